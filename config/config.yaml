@@ -1,0 +1,119 @@
+# The paper's campaign (paper.tex): 20 missions x 10 seeds x 9 flight times.
+# Units are in every key's name or in workflow/schemas/config.schema.yaml.
+
+data:
+  # Folders searched (":"-separated) come from this environment variable; else the file is downloaded.
+  search_path_env: HOPLIB_DATA_DIR
+  shape: eros001708.tab            # the paper's 856-vertex, 1708-plate model
+  audit_shape: eros007790.tab      # finer model of the same shape, for the clearance audit
+  files:
+    eros001708.tab:
+      url: https://sbnarchive.psi.edu/pds3/near/NEAR_A_5_COLLECTED_MODELS_V1_0/data/msi/eros001708.tab
+      sha256: 35ca1477407ac6d5a5d11194f4f18c2f4b2b8205167937560dc708a287f7abd5
+    eros001708.lbl:
+      url: https://sbnarchive.psi.edu/pds3/near/NEAR_A_5_COLLECTED_MODELS_V1_0/data/msi/eros001708.lbl
+      sha256: 7f76afaebde859e2b766776a6946b0fbe98e3b54bd08c519381f9ed21edc0b38
+    eros007790.tab:
+      url: https://sbnarchive.psi.edu/pds3/near/NEAR_A_5_COLLECTED_MODELS_V1_0/data/msi/eros007790.tab
+      sha256: 183df4df96ea6c66dee7a4b2368dc706d81c4942fbfb043198260f5406233ff0
+    eros007790.lbl:
+      url: https://sbnarchive.psi.edu/pds3/near/NEAR_A_5_COLLECTED_MODELS_V1_0/data/msi/eros007790.lbl
+      sha256: 9966474bc47bb8037b731150775d3962a58975bf481e9665b7f0e5c7b535d168
+
+body:                               # paper Table II
+  omega_rad_s: 3.312e-4             # rotation rate about +z
+  density_kg_m3: 2670.0
+  mu_km3_s2: 4.463e-4               # used only for the flat-body ballistic baseline
+  mean_radius_km: 8.43              # used only for the flat-body ballistic baseline
+
+spacecraft:                         # paper Table I
+  m_wet_kg: 250.0
+  m_dry_kg: 220.0
+  thrust_max_kN: 0.01               # 10 N; kN = kg km/s^2, the library's thrust unit
+  isp_s: 220.0
+  g0_m_s2: 9.80665
+
+sites_km:                           # paper Table IV (snapped to the nearest mesh vertex)
+  P1: [-0.116, -3.076, 0.942]
+  P2: [-17.578, -1.471, -0.551]
+  P3: [15.032, -3.657, 0.466]
+  P4: [8.325, -2.547, 5.859]
+  P5: [-2.354, 8.431, -0.550]
+
+missions:                           # paper Table III order
+  M01: [P1, P2]
+  M02: [P1, P3]
+  M03: [P1, P4]
+  M04: [P1, P5]
+  M05: [P2, P3]
+  M06: [P2, P4]
+  M07: [P2, P5]
+  M08: [P3, P4]
+  M09: [P3, P5]
+  M10: [P4, P5]
+  M11: [P5, P4]
+  M12: [P5, P3]
+  M13: [P5, P2]
+  M14: [P5, P1]
+  M15: [P4, P3]
+  M16: [P4, P2]
+  M17: [P4, P1]
+  M18: [P3, P2]
+  M19: [P3, P1]
+  M20: [P2, P1]
+
+seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+tf_grid_h: [1.5, 1.75, 2.0, 2.25, 2.5, 3.0, 3.5, 4.0, 4.5]   # paper Sec. III-C
+
+gravity_grid:                       # precomputed g and dg/dr (paper Sec. II-A)
+  spacing_km: 0.1
+  half_extent_km: [26.0, 18.0, 16.0]  # box |x|,|y|,|z| covered by the grid
+
+warmstart:                          # paper Sec. III-A
+  control_box_km: 15.0              # P1 in [-15, 15]^3
+  n_nodes: 300                      # N intervals of the Bezier reference (N+1 nodes)
+  effort_stride: 5                  # S: every fifth node
+  weights: [0.1, 100.0, 1000.0]     # w1, w2, w3
+  phi_buf_km: 0.5
+  n_trials: 50                      # GP-BO evaluations
+  n_startup_trials: 10              # random trials before the GP takes over
+
+scp:                                # paper Sec. III-B
+  n_intervals: 300
+  gravity_source: grid              # grid | exact
+  d_safe_km: 0.05
+  glide_slope_deg: 60.0
+  glide_radius_km: 0.8
+  pointing_cos: 0.1
+  trust_init_km: 20.0
+  trust_min_km: 0.5
+  trust_max_km: 15.0
+  trust_shrink: 0.7
+  trust_grow: 1.2
+  w_virtual: 1.0e4
+  w_slack: 1.0e5
+  tol_position_km: 1.0e-2
+  tol_virtual: 1.0e-3
+  tol_slack_km: 1.0e-3
+  max_iterations: 25
+
+selection:
+  method: utopia                    # d_k = sqrt(t^2 + w_m (1 - m)^2), w_m = m_wet / (m_wet - m_dry)
+
+ablation:
+  seed: 0
+
+perturbation:                       # paper Sec. IV-D
+  n_targets: 10
+  offset_km: 0.015
+  trust_km: 1.0
+
+montecarlo:                         # paper Sec. IV-D
+  runs: 500
+  kp_s2: 1.0e-3
+  kv_s: 5.0e-2
+  sigma_r0_km: 0.010
+  sigma_actuation: 0.02
+  substeps: 5
+  exact_gravity_runs: 20            # per trajectory of seed 0, flown on the exact polyhedral gravity
+  audit_threshold_km: 0.15
