@@ -90,8 +90,8 @@ scp:                                # paper Sec. III-B
   trust_max_km: 15.0
   trust_shrink: 0.7
   trust_grow: 1.2
-  w_virtual: 1.0e4
-  w_slack: 1.0e5
+  w_virtual: 1.0e+4
+  w_slack: 1.0e+5
   tol_position_km: 1.0e-2
   tol_virtual: 1.0e-3
   tol_slack_km: 1.0e-3
