@@ -156,7 +156,8 @@ _OBJ_F_RE = re.compile(r"^\s*f\s+(\S+)\s+(\S+)\s+(\S+)\s*$")
 
 def _label_rows(lbl: Path) -> tuple[int, int] | None:
     text = lbl.read_text(errors="replace")
-    rows = re.findall(r"OBJECT\s*=\s*(VERTEX_TABLE|FACET_TABLE).*?ROWS\s*=\s*(\d+)", text, flags=re.S)
+    rows = re.findall(r"^\s*OBJECT\s*=\s*(VERTEX_TABLE|FACET_TABLE)\s*$.*?^\s*ROWS\s*=\s*(\d+)", text,
+                      flags=re.S | re.M)
     d = {k: int(n) for k, n in rows}
     if "VERTEX_TABLE" in d and "FACET_TABLE" in d:
         return d["VERTEX_TABLE"], d["FACET_TABLE"]
