@@ -1,0 +1,30 @@
+# Two entry points (see README): `make run` reproduces the study, `make test` runs the tests.
+# Each first creates .venv from environment.lock if it is missing or stale.
+PY      ?= python3
+VENV    ?= .venv
+BIN     := $(VENV)/bin
+JOBS    ?= 2
+STAMP   := $(VENV)/.hoplib-installed
+
+.PHONY: run test smoke lint setup
+run: $(STAMP)
+	$(BIN)/snakemake --profile workflow/profiles/default -j$(JOBS)
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+smoke: $(STAMP)
+	$(BIN)/snakemake --profile workflow/profiles/default -j$(JOBS) --configfile config/smoke.yaml
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests workflow/scripts
+	$(BIN)/snakemake --lint
+
+setup: $(STAMP)
+
+$(STAMP): environment.lock pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -r environment.lock
+	$(BIN)/python -m pip install -q --no-deps -e .
+	touch $@
