@@ -1,0 +1,116 @@
+# Smoke campaign for CI: a complete config (same schema as config/config.yaml) small enough to run in a few
+# minutes while exercising every rule.  Differences from the paper campaign, and why:
+#   missions   M01 (P1->P2, 17.6 km, converges in ~2 iterations) and M03 (P1->P4, 9.8 km, short, ~7 iterations)
+#   seeds      [0, 1]                       (two seeds: seed statistics and std columns are exercised)
+#   tf_grid_h  [1.5, 2.0, 4.0]              (three flight times: the Pareto selection has a real choice)
+#   gravity_grid.spacing_km 0.5             (the 0.1 km grid takes far too long to build for CI)
+#   warmstart.n_trials 15, n_startup_trials 8   (BO budget reduced from 50 / 10 for time)
+# Node counts N stay at 300 (warmstart.n_nodes, scp.n_intervals), every other setting is the paper's.
+# The published numbers (paper:) are not repeated here: the workflow borrows them from config/config.yaml.
+# Units are in every key's name or in workflow/schemas/config.schema.yaml.
+
+data:
+  # Folders searched (":"-separated) come from this environment variable; else the file is downloaded.
+  search_path_env: HOPLIB_DATA_DIR
+  shape: eros001708.tab            # the paper's 856-vertex, 1708-plate model
+  audit_shape: eros007790.tab      # finer model of the same shape, for the clearance audit
+  files:
+    eros001708.tab:
+      url: https://sbnarchive.psi.edu/pds3/near/NEAR_A_5_COLLECTED_MODELS_V1_0/data/msi/eros001708.tab
+      sha256: 35ca1477407ac6d5a5d11194f4f18c2f4b2b8205167937560dc708a287f7abd5
+    eros001708.lbl:
+      url: https://sbnarchive.psi.edu/pds3/near/NEAR_A_5_COLLECTED_MODELS_V1_0/data/msi/eros001708.lbl
+      sha256: 7f76afaebde859e2b766776a6946b0fbe98e3b54bd08c519381f9ed21edc0b38
+    eros007790.tab:
+      url: https://sbnarchive.psi.edu/pds3/near/NEAR_A_5_COLLECTED_MODELS_V1_0/data/msi/eros007790.tab
+      sha256: 183df4df96ea6c66dee7a4b2368dc706d81c4942fbfb043198260f5406233ff0
+    eros007790.lbl:
+      url: https://sbnarchive.psi.edu/pds3/near/NEAR_A_5_COLLECTED_MODELS_V1_0/data/msi/eros007790.lbl
+      sha256: 9966474bc47bb8037b731150775d3962a58975bf481e9665b7f0e5c7b535d168
+
+body:                               # paper Table II
+  omega_rad_s: 3.312e-4             # rotation rate about +z
+  density_kg_m3: 2670.0
+  mu_km3_s2: 4.463e-4               # used only for the flat-body ballistic baseline
+  mean_radius_km: 8.43              # used only for the flat-body ballistic baseline
+
+spacecraft:                         # paper Table I
+  m_wet_kg: 250.0
+  m_dry_kg: 220.0
+  thrust_max_kN: 0.01               # 10 N; kN = kg km/s^2, the library's thrust unit
+  isp_s: 220.0
+  g0_m_s2: 9.80665
+
+sites_km:                           # paper Table IV (snapped to the nearest mesh vertex)
+  P1: [-0.116, -3.076, 0.942]
+  P2: [-17.578, -1.471, -0.551]
+  P3: [15.032, -3.657, 0.466]
+  P4: [8.325, -2.547, 5.859]
+  P5: [-2.354, 8.431, -0.550]
+
+missions:                           # paper Table III ids
+  M01: [P1, P2]
+  M03: [P1, P4]
+
+seeds: [0, 1]
+tf_grid_h: [1.5, 2.0, 4.0]         # subset of the paper's grid (Sec. III-C)
+
+gravity_grid:                       # precomputed g and dg/dr (paper Sec. II-A)
+  spacing_km: 0.5                   # paper: 0.1 (reduced for CI time)
+  half_extent_km: [26.0, 18.0, 16.0]  # box |x|,|y|,|z| covered by the grid
+
+warmstart:                          # paper Sec. III-A
+  control_box_km: 15.0              # P1 in [-15, 15]^3
+  n_nodes: 300                      # N intervals of the Bezier reference (N+1 nodes)
+  effort_stride: 5                  # S: every fifth node
+  weights: [0.1, 100.0, 1000.0]     # w1, w2, w3
+  phi_buf_km: 0.5
+  n_trials: 15                      # GP-BO evaluations (paper: 50; reduced for CI time)
+  n_startup_trials: 8               # random trials before the GP takes over (paper: 10)
+
+scp:                                # paper Sec. III-B
+  n_intervals: 300
+  gravity_source: grid              # grid | exact
+  d_safe_km: 0.05
+  glide_slope_deg: 60.0
+  glide_radius_km: 0.8
+  pointing_cos: 0.1
+  trust_init_km: 20.0
+  trust_min_km: 0.5
+  trust_max_km: 15.0
+  trust_shrink: 0.7
+  trust_grow: 1.2
+  w_virtual: 1.0e+4
+  w_slack: 1.0e+5
+  tol_position_km: 1.0e-2
+  tol_virtual: 1.0e-3
+  tol_slack_km: 1.0e-3
+  max_iterations: 25
+
+selection:
+  method: utopia                    # d_k = sqrt(t^2 + w_m (1 - m)^2), w_m = m_wet / (m_wet - m_dry)
+
+ablation:
+  seed: 0
+
+perturbation:                       # paper Sec. IV-D
+  n_targets: 10
+  offset_km: 0.015
+  trust_km: 1.0
+
+montecarlo:                         # paper Sec. IV-D
+  runs: 500
+  kp_s2: 1.0e-3
+  kv_s: 5.0e-2
+  sigma_r0_km: 0.010
+  sigma_actuation: 0.02
+  substeps: 5
+  exact_gravity_runs: 20            # per trajectory of seed 0, flown on the exact polyhedral gravity
+  audit_threshold_km: 0.15
+
+# Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
+#   snakemake --config missions_only='[M02]' --forcerun warmstart
+# Left unset (null) here: the default target is the whole campaign.
+missions_only: null
+seeds_only: null
+
