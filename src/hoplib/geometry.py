@@ -10,9 +10,10 @@ The nearest facet (paper Sec. III-B half-spaces, Sec. IV-D audit) is the facet h
 closest surface point; exact ties go to the lowest facet index.
 
 Acceleration: a bounding-volume hierarchy (BVH) over the triangles with AABB pruning, plus a
-coarse uniform grid of exact signed distances at cell centres.  Because phi is 1-Lipschitz, a
-grid value d_c at centre c gives |phi(p)| in [|d_c| - |p - c|, |d_c| + |p - c|]: the upper bound
-seeds the BVH search radius and the lower bound lets the audit kernel skip far points.
+coarse uniform grid storing, at every cell centre c, the exact signed distance d_c and the
+nearest facet.  That facet is tested first, so the BVH search starts with a radius of at most
+|d_c| + |p - c|; and because phi is 1-Lipschitz, |phi(p)| >= |d_c| - |p - c| with the sign of d_c
+when positive, which lets the audit kernel skip far points without any triangle test.
 
 Everything is exposed as numba kernels so that other ``@njit`` code can call them through
 :class:`SurfaceIndex` (``kernel(*kernel_args, x, y, z)``).
@@ -114,8 +115,9 @@ def _aabb_d2(lo, hi, i, px, py, pz):
 
 
 @njit(cache=True)
-def _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, px, py, pz, r2):
-    """Exact closest facet within squared radius r2 (km^2).
+def _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, px, py, pz, r2, t0):
+    """Exact closest facet within squared radius r2 (km^2), seeded with candidate triangle t0
+    (BVH order, -1 for none).
 
     Returns (d2, facet index (original numbering, -1 if none within r2), sign +1/-1).
     """
@@ -126,6 +128,17 @@ def _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, p
     best_qy = 0.0
     best_qz = 0.0
     best_reg = 0
+    if t0 >= 0:
+        qx, qy, qz, reg = _closest_on_triangle(px, py, pz, A[t0], B[t0], C[t0])
+        d2 = (px - qx) ** 2 + (py - qy) ** 2 + (pz - qz) ** 2
+        if d2 <= best_d2:
+            best_d2 = d2
+            best_i = orig[t0]
+            best_t = t0
+            best_qx = qx
+            best_qy = qy
+            best_qz = qz
+            best_reg = reg
     stack = np.empty(_STACK, np.int64)
     sp = 0
     if _aabb_d2(lo, hi, 0, px, py, pz) <= best_d2 * (1.0 + _TIE_REL):
@@ -168,7 +181,7 @@ def _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, p
                 stack[sp + 1] = r_
             sp += 2
     if best_i < 0:
-        return best_d2, -1, 1.0
+        return best_d2, -1, 1.0, -1
     t = best_t
     if best_reg == 0:
         nx, ny, nz = fn[t, 0], fn[t, 1], fn[t, 2]
@@ -179,7 +192,7 @@ def _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, p
         k = best_reg - 4
         nx, ny, nz = epn[t, k, 0], epn[t, k, 1], epn[t, k, 2]
     s = (px - best_qx) * nx + (py - best_qy) * ny + (pz - best_qz) * nz
-    return best_d2, best_i, (1.0 if s >= 0.0 else -1.0)
+    return best_d2, best_i, (1.0 if s >= 0.0 else -1.0), best_t
 
 
 @njit(cache=True, inline="always")
@@ -198,33 +211,29 @@ def _grid_cell(g_origin, g_h, g_n, px, py, pz):
 
 @njit(cache=True)
 def _facet_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                 g_origin, g_h, g_n, g_vals, px, py, pz):
+                 g_origin, g_h, g_n, g_vals, g_tri, px, py, pz):
     """(nearest facet index, signed distance km) of one point; grid-seeded BVH search."""
-    r2 = np.inf
+    t0 = -1
     i, j, k, rc = _grid_cell(g_origin, g_h, g_n, px, py, pz)
     if i >= 0:
-        ub = abs(g_vals[i, j, k]) + rc
-        r2 = ub * ub * (1.0 + 1e-9) + 1e-18
-    d2, fi, sg = _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                            px, py, pz, r2)
-    if fi < 0:  # round-off defeated the seed radius: search unbounded
-        d2, fi, sg = _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                                px, py, pz, np.inf)
+        t0 = g_tri[i, j, k]  # nearest facet of the cell centre: a close first candidate
+    d2, fi, sg, _t = _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
+                                px, py, pz, np.inf, t0)
     return fi, sg * np.sqrt(d2)
 
 
 @njit(cache=True)
 def _signed_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                   g_origin, g_h, g_n, g_vals, px, py, pz):
+                   g_origin, g_h, g_n, g_vals, g_tri, px, py, pz):
     """Exact signed clearance of one point, km (+ outside, - inside)."""
     fi, sd = _facet_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                          g_origin, g_h, g_n, g_vals, px, py, pz)
+                          g_origin, g_h, g_n, g_vals, g_tri, px, py, pz)
     return sd
 
 
 @njit(cache=True)
 def _bounded_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                    g_origin, g_h, g_n, g_vals, px, py, pz, cutoff):
+                    g_origin, g_h, g_n, g_vals, g_tri, px, py, pz, cutoff):
     """Signed clearance, exact whenever |phi| < cutoff (km).
 
     Otherwise returns v with sign(v) = sign(phi) and cutoff <= |v| <= |phi| (a certified lower
@@ -241,33 +250,42 @@ def _bounded_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, e
         if lb >= cutoff:
             return lb if dc > 0.0 else -lb
     return _signed_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                          g_origin, g_h, g_n, g_vals, px, py, pz)
+                          g_origin, g_h, g_n, g_vals, g_tri, px, py, pz)
 
 
 @njit(cache=True, parallel=True)
 def _batch_signed(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                  g_origin, g_h, g_n, g_vals, P, out):
+                  g_origin, g_h, g_n, g_vals, g_tri, P, out):
     for n in prange(P.shape[0]):
         out[n] = _signed_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                                g_origin, g_h, g_n, g_vals, P[n, 0], P[n, 1], P[n, 2])
+                                g_origin, g_h, g_n, g_vals, g_tri, P[n, 0], P[n, 1], P[n, 2])
 
 
 @njit(cache=True, parallel=True)
 def _batch_bounded(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                   g_origin, g_h, g_n, g_vals, P, cutoff, out):
+                   g_origin, g_h, g_n, g_vals, g_tri, P, cutoff, out):
     for n in prange(P.shape[0]):
         out[n] = _bounded_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                                 g_origin, g_h, g_n, g_vals, P[n, 0], P[n, 1], P[n, 2], cutoff)
+                                 g_origin, g_h, g_n, g_vals, g_tri, P[n, 0], P[n, 1], P[n, 2], cutoff)
 
 
 @njit(cache=True, parallel=True)
 def _batch_facet(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                 g_origin, g_h, g_n, g_vals, P, idx, out):
+                 g_origin, g_h, g_n, g_vals, g_tri, P, idx, out):
     for n in prange(P.shape[0]):
         fi, sd = _facet_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
-                              g_origin, g_h, g_n, g_vals, P[n, 0], P[n, 1], P[n, 2])
+                              g_origin, g_h, g_n, g_vals, g_tri, P[n, 0], P[n, 1], P[n, 2])
         idx[n] = fi
         out[n] = sd
+
+
+@njit(cache=True, parallel=True)
+def _grid_values(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, P, out, tri):
+    for n in prange(P.shape[0]):
+        d2, fi, sg, t = _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
+                                   P[n, 0], P[n, 1], P[n, 2], np.inf, -1)
+        out[n] = sg * np.sqrt(d2)
+        tri[n] = t
 
 
 # ---------------------------------------------------------------------------------------------
@@ -418,13 +436,12 @@ class SurfaceIndex:
             np.meshgrid(*[g_origin[k] + (np.arange(g_n[k]) + 0.5) * h for k in range(3)], indexing="ij"),
             axis=-1,
         ).reshape(-1, 3)
-        empty = np.zeros((1, 1, 1))
-        noseed = (np.zeros(3), 1.0, np.zeros(3, np.int64), empty)
         vals = np.empty(len(centres))
-        _batch_signed(*bvh, *noseed, centres, vals)
+        tri_c = np.empty(len(centres), np.int64)
+        _grid_values(*bvh, centres, vals, tri_c)
         self.grid_spacing_km = h
         self.grid_shape = tuple(int(x) for x in g_n)
-        self.kernel_args = (*bvh, g_origin, h, g_n, vals.reshape(tuple(g_n)))
+        self.kernel_args = (*bvh, g_origin, h, g_n, vals.reshape(tuple(g_n)), tri_c.reshape(tuple(g_n)))
 
     def _points(self, points) -> np.ndarray:
         P = np.asarray(points, dtype=np.float64)
