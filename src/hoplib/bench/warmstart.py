@@ -1,0 +1,157 @@
+"""Benchmark and seed-0 characterization of the BO warm start: ``python -m hoplib.bench.warmstart``.
+
+Prints
+1. wall time of one warm start (``n_trials`` GP evaluations, exact polyhedral gravity) for a few missions,
+   with the share spent in the J_BO evaluations (after a warm-up call that compiles the numba kernels);
+2. a seed-0 characterization over the config's missions at one flight time (default: the sweep's first
+   point): missions whose BO reference clears the body, worst BO penetration, worst straight-chord
+   penetration, control points on the box boundary, for each ``accel_unit`` (and, for m/s^2, without the
+   log transform of the objective).
+
+Options: ``--config PATH``, ``--tf-h H``, ``--seed S``, ``--trials N``, ``--units km/s^2,m/s^2,mm/s^2``,
+``--timing-only``, ``--no-raw`` (skip the untransformed-objective row).  The shape is found through
+HOPLIB_DATA_DIR (``data.search_path_env``) or downloaded and verified.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from hoplib.body import load_shape, mission_catalog  # noqa: E402
+from hoplib.config import BodyParams, Spacecraft, load_config  # noqa: E402
+from hoplib.data import locate  # noqa: E402
+from hoplib.gravity import PolyhedralGravity  # noqa: E402
+from hoplib.warmstart import ACCEL_UNITS, BezierCost, bo_warmstart, line_warmstart  # noqa: E402
+
+TIMING_MISSIONS = ("M02", "M05", "M08", "M14")
+
+
+def _setup(cfg_path: str | None):
+    cfg = load_config(cfg_path)
+    d = cfg["data"]
+    shape = load_shape(locate(d["shape"], d["files"], d["search_path_env"]))
+    body = BodyParams.from_config(cfg["body"])
+    sc = Spacecraft.from_config(cfg["spacecraft"])
+    cat = mission_catalog(shape, cfg["sites_km"], cfg["missions"], body.mu_km3_s2, body.mean_radius_km)
+    grav = PolyhedralGravity(shape, body.density_kg_m3)
+    return cfg, shape, body, sc, cat, grav
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m hoplib.bench.warmstart", description=__doc__.split("\n")[0])
+    ap.add_argument("--config", default=None)
+    ap.add_argument("--tf-h", type=float, default=None, help="flight time, h (default: first tf_grid_h)")
+    ap.add_argument("--seed", type=int, default=None, help="default: ablation.seed (0)")
+    ap.add_argument("--trials", type=int, default=None, help="GP evaluations (default: warmstart.n_trials)")
+    ap.add_argument("--units", default="km/s^2,m/s^2,mm/s^2")
+    ap.add_argument("--timing-only", action="store_true")
+    ap.add_argument("--no-raw", action="store_true")
+    a = ap.parse_args(argv)
+
+    cfg, shape, body, sc, cat, grav = _setup(a.config)
+    tf_h = a.tf_h if a.tf_h is not None else float(cfg["tf_grid_h"][0])
+    tf = tf_h * 3600.0
+    seed = a.seed if a.seed is not None else int(cfg.get("ablation", {}).get("seed", 0))
+    ws_cfg = dict(cfg["warmstart"])
+    if a.trials is not None:
+        ws_cfg["n_trials"] = a.trials
+    units = [u.strip() for u in a.units.split(",") if u.strip()]
+    for u in units:
+        if u not in ACCEL_UNITS:
+            raise SystemExit(f"--units: unknown unit {u!r}; choose from {sorted(ACCEL_UNITS)}")
+    w = body.omega_rad_s
+
+    print(f"# warm-start benchmark: t_f = {tf_h} h, seed {seed}, {ws_cfg['n_trials']} GP evaluations, "
+          f"N = {ws_cfg['n_nodes']}, exact polyhedral gravity ({len(shape.faces)} faces), "
+          f"u_max = {sc.u_max_kms2:.3e} km/s^2 = {sc.u_max_kms2 * 1e3:.3f} m/s^2")
+
+    # ---- 1. timing
+    m0 = cat[TIMING_MISSIONS[0]]
+    t0 = time.perf_counter()
+    bo_warmstart(m0.origin.position, m0.target.position, tf, grav, shape, dict(ws_cfg, n_trials=3),
+                 sc, w, seed)
+    print(f"warm-up (numba compile + first calls): {time.perf_counter() - t0:.2f} s")
+    cost = BezierCost(m0.origin.position, m0.target.position, tf, grav, shape, sc.u_max_kms2, w, ws_cfg)
+    p = np.array([1.0, 2.0, 3.0])
+    n_rep = 50
+    t0 = time.perf_counter()
+    for _ in range(n_rep):
+        cost(p)
+    t_eval = (time.perf_counter() - t0) / n_rep
+    print(f"one J_BO evaluation ({len(cost.S)} gravity nodes, {cost.n_nodes} clearance nodes): "
+          f"{t_eval * 1e3:.2f} ms")
+    print("\n| mission | wall (s) | J_BO share | P1* (km) | clears |")
+    print("|---|---|---|---|---|")
+    walls = []
+    for mid in TIMING_MISSIONS:
+        m = cat[mid]
+        ws = bo_warmstart(m.origin.position, m.target.position, tf, grav, shape, ws_cfg, sc, w, seed)
+        walls.append(ws.wall_s)
+        share = ws.n_trials * t_eval / ws.wall_s
+        print(f"| {mid} | {ws.wall_s:.2f} | {share:.1%} | {np.round(ws.p1_km, 2).tolist()} | {ws.clears} |")
+    print(f"mean warm-start wall time: {np.mean(walls):.2f} s (max {np.max(walls):.2f} s)")
+    if a.timing_only:
+        return
+
+    # ---- 2. characterization
+    line_pen = {}
+    for mid, m in cat.items():
+        ln = line_warmstart(m.origin.position, m.target.position, tf, grav, shape, ws_cfg, sc, w)
+        line_pen[mid] = ln.max_penetration_km
+    worst_line = max(line_pen, key=line_pen.get)
+    n_line_pen = sum(v > 0 for v in line_pen.values())
+    print(f"\nstraight chord: {n_line_pen}/{len(cat)} penetrate; "
+          f"worst {line_pen[worst_line]:.2f} km ({worst_line})")
+    endpoint = 2 * ws_cfg["weights"][1] * np.exp(20 * ws_cfg["phi_buf_km"])
+    print(f"endpoint offset of J_BO (phi = 0 at both sites, independent of P1): 2 w2 e^(20 phi_buf) = "
+          f"{endpoint:.3e}")
+
+    variants = [(u, "log") for u in units]
+    if not a.no_raw and "m/s^2" in units:
+        variants.append(("m/s^2", "none"))
+    rows = []
+    per_mission: dict[tuple[str, str], dict[str, tuple]] = {}
+    for unit, tr in variants:
+        s = dict(ws_cfg, accel_unit=unit, objective_transform=tr)
+        res = {}
+        t0 = time.perf_counter()
+        for mid, m in cat.items():
+            ws = bo_warmstart(m.origin.position, m.target.position, tf, grav, shape, s, sc, w, seed)
+            on_box = bool(np.any(np.isclose(np.abs(ws.p1_km), ws_cfg["control_box_km"])))
+            res[mid] = (ws.clears, ws.max_penetration_km, on_box, ws.p1_km, ws.terms["effort"])
+        wall = time.perf_counter() - t0
+        per_mission[(unit, tr)] = res
+        n_clear = sum(r[0] for r in res.values())
+        worst = max(res, key=lambda k: res[k][1])
+        n_box = sum(r[2] for r in res.values())
+        eff = np.median([r[4] for r in res.values()])
+        rows.append((unit, tr, n_clear, res[worst][1], worst, n_box, eff, wall))
+
+    print(f"\n| accel unit | objective | clears (of {len(cat)}) | worst BO pen. (km) | P1* on box | "
+          f"median w1-term | sweep wall (s) |")
+    print("|---|---|---|---|---|---|---|")
+    for unit, tr, n_clear, wp, wm, n_box, eff, wall in rows:
+        print(f"| {unit} | {'ln J' if tr == 'log' else 'J'} | {n_clear} | {wp:.3f} ({wm}) | {n_box} | "
+              f"{eff:.3g} | {wall:.1f} |")
+    print("paper (MATLAB bayesopt): clears 16/20, worst BO penetration <= 0.92 km, chord 4.5 km")
+
+    ref = per_mission[variants[0]]
+    print(f"\nper mission ({variants[0][0]}, ln J): P1* km, BO penetration km, chord penetration km")
+    print("| mission | P1* (km) | BO pen. | chord pen. | P1* differs from other units |")
+    print("|---|---|---|---|---|")
+    for mid in cat:
+        c, pen, _, p1, _ = ref[mid]
+        diff = [f"{u}" for (u, tr), r in per_mission.items()
+                if tr == "log" and (u, tr) != variants[0] and not np.allclose(r[mid][3], p1, atol=1e-6)]
+        print(f"| {mid} | {np.round(p1, 2).tolist()} | {pen:.3f} | {line_pen[mid]:.2f} | "
+              f"{', '.join(diff) or '-'} |")
+
+
+if __name__ == "__main__":
+    main()
