@@ -244,3 +244,37 @@ def test_cache_and_errors(shape, data_dir):
         surface_index(shape).bounded_clearance(np.zeros((1, 3)), -1.0)
     assert signed_clearance(shape, np.zeros(3)).shape == (1,)
     assert contains(shape, shape.centroid)[0]
+
+
+def _tetra() -> Shape:
+    v = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]]) * 0.7
+    f = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], np.int64)
+    return Shape(v, f)
+
+
+def test_tetrahedron_sharp_edges():
+    """Reference: analytic convex-polytope geometry.  Inside iff every face-plane function
+    n_i . p - h_i < 0; inside distance = -max_i(n_i . p - h_i); outside distance = brute-force
+    trimesh.triangles.closest_point.  The tetrahedron's 109.5 deg normal turn at each edge makes
+    a face-normal sign rule fail in the edge and vertex regions; the pseudo-normal rule must not."""
+    tet = _tetra()
+    tet.validate()
+    rng = np.random.default_rng(11)
+    v = tet.vertices
+    e = tet.edges[rng.integers(0, 6, 1500)]
+    t = rng.uniform(0, 1, (1500, 1))
+    P = np.concatenate([
+        v[e[:, 0]] * (1 - t) + v[e[:, 1]] * t + rng.normal(size=(1500, 3)) * 0.05,
+        v[rng.integers(0, 4, 500)] + rng.normal(size=(500, 3)) * 0.05,
+        rng.uniform(-1.5, 1.5, (500, 3)),
+    ])
+    n = tet.face_normals
+    h = np.einsum("ij,ij->i", n, v[tet.faces[:, 0]])
+    plane = P @ n.T - h
+    inside = np.all(plane < 0, axis=1)
+    d = signed_clearance(tet, P)
+    assert 200 < inside.sum() < len(P) - 200
+    np.testing.assert_array_equal(d < 0, inside)
+    np.testing.assert_allclose(d[inside], plane[inside].max(axis=1), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(d[~inside], brute_closest(tet, P[~inside]).min(axis=1), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(contains(tet, P), inside)

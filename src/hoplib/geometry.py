@@ -49,69 +49,71 @@ _TIE_REL = 1e-12  # relative tolerance on squared distance for "tie -> lowest fa
 
 
 @njit(cache=True, inline="always")
-def _closest_on_triangle(px, py, pz, a, b, c):
-    """Closest point q on triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
+def _closest_on_triangle(px, py, pz, A, B, C, t):
+    """Closest point q on triangle t, corners (A[t], B[t], C[t]), to p.
+
+    Ericson, Real-Time Collision Detection (2005), Sec. 5.1.5.
 
     Returns (qx, qy, qz, region) with region 0 = interior, 1/2/3 = vertex a/b/c,
     4/5/6 = edge ab/bc/ca.
     """
-    abx = b[0] - a[0]
-    aby = b[1] - a[1]
-    abz = b[2] - a[2]
-    acx = c[0] - a[0]
-    acy = c[1] - a[1]
-    acz = c[2] - a[2]
-    apx = px - a[0]
-    apy = py - a[1]
-    apz = pz - a[2]
+    a0, a1, a2 = A[t, 0], A[t, 1], A[t, 2]
+    b0, b1, b2 = B[t, 0], B[t, 1], B[t, 2]
+    c0, c1, c2 = C[t, 0], C[t, 1], C[t, 2]
+    abx = b0 - a0
+    aby = b1 - a1
+    abz = b2 - a2
+    acx = c0 - a0
+    acy = c1 - a1
+    acz = c2 - a2
+    apx = px - a0
+    apy = py - a1
+    apz = pz - a2
     d1 = abx * apx + aby * apy + abz * apz
     d2 = acx * apx + acy * apy + acz * apz
     if d1 <= 0.0 and d2 <= 0.0:
-        return a[0], a[1], a[2], 1
-    bpx = px - b[0]
-    bpy = py - b[1]
-    bpz = pz - b[2]
+        return a0, a1, a2, 1
+    bpx = px - b0
+    bpy = py - b1
+    bpz = pz - b2
     d3 = abx * bpx + aby * bpy + abz * bpz
     d4 = acx * bpx + acy * bpy + acz * bpz
     if d3 >= 0.0 and d4 <= d3:
-        return b[0], b[1], b[2], 2
+        return b0, b1, b2, 2
     vc = d1 * d4 - d3 * d2
     if vc <= 0.0 and d1 >= 0.0 and d3 <= 0.0:
         v = d1 / (d1 - d3)
-        return a[0] + v * abx, a[1] + v * aby, a[2] + v * abz, 4
-    cpx = px - c[0]
-    cpy = py - c[1]
-    cpz = pz - c[2]
+        return a0 + v * abx, a1 + v * aby, a2 + v * abz, 4
+    cpx = px - c0
+    cpy = py - c1
+    cpz = pz - c2
     d5 = abx * cpx + aby * cpy + abz * cpz
     d6 = acx * cpx + acy * cpy + acz * cpz
     if d6 >= 0.0 and d5 <= d6:
-        return c[0], c[1], c[2], 3
+        return c0, c1, c2, 3
     vb = d5 * d2 - d1 * d6
     if vb <= 0.0 and d2 >= 0.0 and d6 <= 0.0:
         w = d2 / (d2 - d6)
-        return a[0] + w * acx, a[1] + w * acy, a[2] + w * acz, 6
+        return a0 + w * acx, a1 + w * acy, a2 + w * acz, 6
     va = d3 * d6 - d5 * d4
     if va <= 0.0 and (d4 - d3) >= 0.0 and (d5 - d6) >= 0.0:
         w = (d4 - d3) / ((d4 - d3) + (d5 - d6))
-        return b[0] + w * (c[0] - b[0]), b[1] + w * (c[1] - b[1]), b[2] + w * (c[2] - b[2]), 5
+        return b0 + w * (c0 - b0), b1 + w * (c1 - b1), b2 + w * (c2 - b2), 5
     denom = 1.0 / (va + vb + vc)
     v = vb * denom
     w = vc * denom
-    return (a[0] + abx * v + acx * w, a[1] + aby * v + acy * w, a[2] + abz * v + acz * w, 0)
+    return (a0 + abx * v + acx * w, a1 + aby * v + acy * w, a2 + abz * v + acz * w, 0)
 
 
 @njit(cache=True, inline="always")
 def _aabb_d2(lo, hi, i, px, py, pz):
-    d2 = 0.0
-    for k in range(3):
-        p = px if k == 0 else (py if k == 1 else pz)
-        if p < lo[i, k]:
-            t = lo[i, k] - p
-            d2 += t * t
-        elif p > hi[i, k]:
-            t = p - hi[i, k]
-            d2 += t * t
-    return d2
+    """Squared distance, km^2, from p to the box of node i (0 inside)."""
+    d = max(lo[i, 0] - px, 0.0, px - hi[i, 0])
+    d2 = d * d
+    d = max(lo[i, 1] - py, 0.0, py - hi[i, 1])
+    d2 += d * d
+    d = max(lo[i, 2] - pz, 0.0, pz - hi[i, 2])
+    return d2 + d * d
 
 
 @njit(cache=True)
@@ -129,7 +131,7 @@ def _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, p
     best_qz = 0.0
     best_reg = 0
     if t0 >= 0:
-        qx, qy, qz, reg = _closest_on_triangle(px, py, pz, A[t0], B[t0], C[t0])
+        qx, qy, qz, reg = _closest_on_triangle(px, py, pz, A, B, C, t0)
         d2 = (px - qx) ** 2 + (py - qy) ** 2 + (pz - qz) ** 2
         if d2 <= best_d2:
             best_d2 = d2
@@ -152,7 +154,7 @@ def _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, p
         if left[nd] < 0:
             s = start[nd]
             for t in range(s, s + count[nd]):
-                qx, qy, qz, reg = _closest_on_triangle(px, py, pz, A[t], B[t], C[t])
+                qx, qy, qz, reg = _closest_on_triangle(px, py, pz, A, B, C, t)
                 dx = px - qx
                 dy = py - qy
                 dz = pz - qz

@@ -67,13 +67,15 @@ def _make_bounded_loop(kern):
     return loop
 
 
-def _rate(fn, n: int, repeat: int = 3) -> float:
-    best = np.inf
+def _rate(fn, n: int, repeat: int = 3) -> tuple[float, float]:
+    """(points per wall-clock second, CPU microseconds per point summed over threads); best of repeat."""
+    best, cpu = np.inf, np.inf
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fn()
         best = min(best, time.perf_counter() - t)
-    return n / best
+        cpu = min(cpu, time.process_time() - c)
+    return n / best, cpu / n * 1e6
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -112,7 +114,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"shape {path.name}: {len(shape.faces)} facets, BVH {si.n_nodes} nodes, grid {si.grid_shape} "
           f"@ {si.grid_spacing_km * 1e3:.0f} m, build {build_s:.2f} s; "
           f"numba threads {numba.get_num_threads()}")
-    print(f"{'query':52s} {'points':>8s} {'points/s':>12s} {'ratio':>8s}")
+    print(f"{'query':52s} {'points':>8s} {'points/s':>12s} {'ratio':>8s} {'CPU us/pt':>10s}")
     rows = [
         ("trimesh.proximity.signed_distance", n_tm, r_tm),
         ("hoplib signed_clearance (same points)", n_tm, r_ours_same),
@@ -120,8 +122,9 @@ def main(argv: list[str] | None = None) -> None:
         ("njit kernel, serial loop", n_big, r_kern),
         (f"njit bounded kernel (cutoff 150 m, {near:.0%} near), serial", n_big, r_bound),
     ]
-    for name, n, r in rows:
-        print(f"{name:52s} {n:8d} {r:12.3g} {r / r_tm:8.1f}")
+    for name, n, (r, c) in rows:
+        print(f"{name:52s} {n:8d} {r:12.3g} {r / r_tm[0]:8.1f} {c:10.2f}")
+    print("ratio = points/s over trimesh's points/s, same run; CPU us/pt sums all threads")
     print(f"max | |phi| - |trimesh| | on the {n_tm} points: {dmax:.2e} km "
           "(trimesh's accelerated query can miss the nearest facet near edges)")
 
