@@ -21,8 +21,13 @@ def _frame() -> pd.DataFrame:
 def test_round_trip_values_metadata_units(tmp_path):
     """Values, run metadata (numpy types included) and units survive a write/read; pyarrow sees the units."""
     df = _frame()
-    meta = {"mission": "M01", "seed": np.int64(3), "tf_h": np.float64(1.5), "p1": np.arange(3.0),
-            "ok": np.bool_(1)}
+    meta = {
+        "mission": "M01",
+        "seed": np.int64(3),
+        "tf_h": np.float64(1.5),
+        "p1": np.arange(3.0),
+        "ok": np.bool_(1),
+    }
     units = {"t": "s", "x": "km", "label": ""}
     p = write_parquet(df, tmp_path / "sub" / "a.parquet", meta, units)
     back, md = read_parquet(p)

@@ -24,7 +24,13 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 __all__ = [
-    "META_KEY", "UNITS_KEY", "IOSchemaError", "to_jsonable", "write_parquet", "read_parquet", "read_units",
+    "META_KEY",
+    "UNITS_KEY",
+    "IOSchemaError",
+    "to_jsonable",
+    "write_parquet",
+    "read_parquet",
+    "read_units",
 ]
 
 META_KEY = b"hoplib.metadata"

@@ -157,7 +157,10 @@ properties:
   seeds_only:
     description: "partial reruns: restrict the per-(mission, seed) targets to these seeds (null = all)"
     type: ["array", "null"]
-    items: {type: integer, minimum: 0}
+    items:
+      anyOf:
+        - {type: integer, minimum: 0}
+        - {type: string, pattern: "^[0-9]+$", description: "--config seeds_only='[3]' passes strings"}
     minItems: 1
     uniqueItems: true
     default: null

@@ -1,0 +1,37 @@
+# hoplib campaign: shape model -> gravity grid -> warm starts -> t_f sweeps -> Pareto selection -> catalog -> tables.
+#
+#   snakemake                                   full paper campaign (config/config.yaml; profile workflow/profiles/default)
+#   snakemake --configfile config/smoke.yaml    the CI smoke campaign (replaces config/config.yaml entirely)
+#   snakemake --config missions_only='[M02]' --forcerun warmstart        rerun one mission, all seeds
+#   snakemake --config missions_only='[M02]' seeds_only='[3]' --forcerun warmstart   one mission and seed
+#   (then a plain `snakemake` refreshes the catalog and tables from the new files)
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+# A --configfile on the command line replaces the paper campaign instead of being merged into it
+# (merging would keep all 20 missions in the smoke run).
+if not workflow.overwrite_configfiles:
+
+    configfile: "config/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/body.smk"
+include: "workflow/rules/optimize.smk"
+include: "workflow/rules/report.smk"
+
+
+if exists("workflow/rules/studies.smk"):
+
+    include: "workflow/rules/studies.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        all_targets(),

@@ -1,0 +1,11 @@
+# Local runs (picked up automatically: Snakemake uses workflow/profiles/default when no --profile is given).
+cores: 2
+scheduler: greedy              # the ILP scheduler costs seconds per decision on 600+ jobs; greedy is enough here
+rerun-incomplete: true
+printshellcmds: true
+show-failed-logs: true
+latency-wait: 5
+keep-going: false
+default-resources:
+  mem_mb: 1000
+  runtime: 30

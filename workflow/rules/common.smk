@@ -1,0 +1,98 @@
+# Lists, paths, parameter slices and resources shared by the rules.  Functions only: no rules here.
+import math
+import re
+from os.path import exists
+from pathlib import Path
+
+import yaml
+
+from hoplib.campaign import tf_tag
+from hoplib.config import validate_config
+
+# cross-field checks the JSON schema cannot express (sites of every mission exist, t_f ascending, masses)
+validate_config(config)
+
+MISSIONS = list(config["missions"])
+SEEDS = [int(s) for s in config["seeds"]]
+TF_H = [float(t) for t in config["tf_grid_h"]]
+TF_TAGS = [tf_tag(t) for t in TF_H]
+if len(set(TF_TAGS)) != len(TF_TAGS):
+    raise ValueError(f"tf_grid_h values {TF_H} collide at two decimals (file tags {TF_TAGS})")
+
+TARGET_MISSIONS = list(config.get("missions_only") or MISSIONS)
+TARGET_SEEDS = [int(s) for s in (config.get("seeds_only") or SEEDS)]
+for _m in TARGET_MISSIONS:
+    if _m not in config["missions"]:
+        raise ValueError(f"missions_only: {_m} is not a mission of this config ({', '.join(MISSIONS)})")
+for _s in TARGET_SEEDS:
+    if _s not in SEEDS:
+        raise ValueError(f"seeds_only: {_s} is not a seed of this config ({SEEDS})")
+PARTIAL = bool(config.get("missions_only") or config.get("seeds_only"))
+
+SHAPE_FILE = config["data"]["shape"]
+SHAPE = f"resources/{SHAPE_FILE}"
+GRID = "resources/gravity_grid.parquet"
+DATA_FILES = list(config["data"]["files"])
+
+# The published numbers are data, not run settings: a config without `paper:` (the smoke config) borrows them.
+PAPER = config.get("paper") or (yaml.safe_load(Path("config/config.yaml").read_text()) or {}).get("paper", {})
+
+# Study rules (workflow/rules/studies.smk) append their final outputs here to join the default target.
+STUDY_TARGETS = []
+
+
+wildcard_constraints:
+    mission=r"M[0-9]{2}",
+    seed=r"[0-9]+",
+    tf=r"[0-9]+\.[0-9]{2}",
+    datafile="|".join(re.escape(f) for f in DATA_FILES),
+
+
+def sweep_files(mission, seed):
+    """The per-t_f trajectory files of one (mission, seed) sweep."""
+    return [f"results/sweep/{mission}/seed{seed}/tf{t}.parquet" for t in TF_TAGS]
+
+
+def shape_inputs():
+    """The shape model and, when declared, its PDS label (row-count check in load_shape)."""
+    lbl = SHAPE_FILE.rsplit(".", 1)[0] + ".lbl"
+    return [SHAPE] + ([f"resources/{lbl}"] if lbl in config["data"]["files"] else [])
+
+
+def mission_slice(wildcards):
+    """Everything one mission needs from the config: its id, site names and the two sites' coordinates."""
+    a, b = config["missions"][wildcards.mission]
+    return {"id": wildcards.mission, "origin": a, "target": b,
+            "sites_km": {a: list(config["sites_km"][a]), b: list(config["sites_km"][b])}}
+
+
+def grid_input(wildcards=None):
+    """The gravity grid, only when the solvers use it."""
+    return [GRID] if config["scp"]["gravity_source"] == "grid" else []
+
+
+def grid_nodes():
+    """Node count of the configured gravity grid box."""
+    h = float(config["gravity_grid"]["spacing_km"])
+    return math.prod(int(round(2 * e / h)) + 1 for e in config["gravity_grid"]["half_extent_km"])
+
+
+def grid_mem_mb():
+    """Memory of a job holding the grid: g (3) and J (9) float64 per node, twice for loading, plus 1.5 GB."""
+    return int(grid_nodes() * 12 * 8 * 2 / 1e6) + 1500 if config["scp"]["gravity_source"] == "grid" else 1500
+
+
+def pareto_files():
+    return expand("results/pareto/{mission}/seed{seed}.parquet", mission=MISSIONS, seed=SEEDS)
+
+
+def all_targets():
+    """Default target: the tables (the whole campaign), or only the per-(mission, seed) results of a
+    partial rerun (missions_only / seeds_only), so that nothing else is touched."""
+    if PARTIAL:
+        return expand("results/selected/{mission}/seed{seed}.parquet", mission=TARGET_MISSIONS, seed=TARGET_SEEDS)
+    return [
+        "results/tables/table3.csv",
+        "results/tables/summary.csv",
+        "results/tables/benchmarks.csv",
+    ] + STUDY_TARGETS

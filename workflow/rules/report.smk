@@ -1,0 +1,57 @@
+# Tables: Table III (CSV, Markdown, LaTeX), the Sec. IV-A summary beside the paper, and the benchmark report.
+
+
+rule tables:
+    """Table III and the Sec. IV-A summary figures, each beside the paper's published value."""
+    input:
+        catalog="results/catalog.parquet",
+        points="results/sweep_points.parquet",
+    output:
+        csv="results/tables/table3.csv",
+        md="results/tables/table3.md",
+        tex="results/tables/table3.tex",
+        summary="results/tables/summary.csv",
+        summary_md="results/tables/summary.md",
+    params:
+        paper=PAPER,
+        spacecraft=config["spacecraft"],
+        d_safe_km=config["scp"]["d_safe_km"],
+        max_iterations=config["scp"]["max_iterations"],
+    log:
+        "logs/tables.log",
+    benchmark:
+        "benchmarks/tables.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/tables.py"
+
+
+rule benchmark_report:
+    """Where the campaign's time goes: the benchmark files of every finished job, per rule, and the
+    start-up overhead share of the sweep jobs (benchmark wall time vs the library's own timing)."""
+    input:
+        catalog="results/catalog.parquet",
+        sweeps=lambda w: [f for m in MISSIONS for s in SEEDS for f in sweep_files(m, s)],
+    output:
+        csv="results/tables/benchmarks.csv",
+        md="results/tables/benchmarks.md",
+        overhead="results/tables/overhead.csv",
+    params:
+        bench_dir="benchmarks",
+    log:
+        "logs/benchmark_report.log",
+    benchmark:
+        "benchmarks/benchmark_report.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/benchmark_report.py"

@@ -1,0 +1,11 @@
+"""Rule gravity_grid: build and save the gravity interpolant of the polyhedron."""
+
+import os
+
+sm = snakemake  # noqa: F821  (injected by Snakemake)
+os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
+
+from hoplib.campaign import build_gravity_grid, script_session  # noqa: E402
+
+with script_session(sm.log[0], "gravity_grid"):
+    build_gravity_grid(sm.input[0], sm.params.density_kg_m3, sm.params.grid, sm.output[0])

@@ -1,0 +1,10 @@
+"""Rule provision_data: a NEAR PDS file from the search path or the archive, sha256-verified."""
+
+from pathlib import Path
+
+from hoplib.campaign import provision, script_session
+
+sm = snakemake  # noqa: F821  (injected by Snakemake)
+with script_session(sm.log[0], "provision_data"):
+    out = Path(sm.output[0])
+    provision(out.name, sm.params.data, out.parent)

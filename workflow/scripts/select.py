@@ -1,0 +1,13 @@
+"""Rule select: utopia-point flight-time selection over one (mission, seed) sweep."""
+
+from hoplib.campaign import run_selection, script_session
+
+sm = snakemake  # noqa: F821  (injected by Snakemake)
+with script_session(sm.log[0], f"select {sm.wildcards.mission} seed {sm.wildcards.seed}"):
+    run_selection(
+        list(sm.input),
+        sm.params.spacecraft,
+        sm.params.selection["method"],
+        sm.output.front,
+        sm.output.selected,
+    )
