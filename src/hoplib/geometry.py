@@ -496,6 +496,9 @@ def surface_index(shape: Shape) -> SurfaceIndex:
         if not isinstance(shape, Shape):
             raise TypeError(f"expected a hoplib.body.Shape, got {type(shape).__name__}")
         key = _content_key(shape)
+        if len(_BY_ID) > 64:  # drop entries of shapes that no longer exist
+            for k in [k for k, (r, _) in _BY_ID.items() if r() is None]:
+                del _BY_ID[k]
         try:
             _BY_ID[id(shape)] = (weakref.ref(shape), key)
         except TypeError:
