@@ -1,0 +1,1 @@
+"""Reporting: tables (:mod:`hoplib.report.tables`) and figures (:mod:`hoplib.report.figures`)."""

@@ -1,0 +1,637 @@
+"""Tables of the campaign: Table III (CSV, Markdown, LaTeX), the Sec. IV-A summary beside the paper's
+published values, and the benchmark report (where the campaign's time goes).
+
+Conventions of Table III (paper Sec. IV-A): t_f and fuel are seed mean +- sample standard deviation
+(ddof = 1); the value is printed bare when the spread rounds to zero at the printed precision (t_f 2
+decimals, fuel 3 decimals); Delta-V_SCP, Delta and the iterations are seed means; Delta-V_SCP =
+v_ex ln(m_wet / m_f) and Delta = (Delta-V_SCP / Delta-V_bal - 1) 100.  Units: km, h, kg, m/s, %.
+"""
+
+from __future__ import annotations
+
+import glob
+import logging
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from hoplib.io import read_parquet
+
+__all__ = [
+    "mean_std",
+    "format_pm",
+    "table3",
+    "table3_vs_paper",
+    "render_markdown",
+    "render_latex",
+    "summary",
+    "write_tables",
+    "benchmark_table",
+    "overhead_table",
+    "write_benchmark_report",
+]
+
+log = logging.getLogger("hoplib.report.tables")
+
+TABLE3_COLUMNS = [
+    "mission",
+    "pair",
+    "d_km",
+    "tf_mean_h",
+    "tf_std_h",
+    "fuel_mean_kg",
+    "fuel_std_kg",
+    "dv_scp_ms",
+    "dv_bal_ms",
+    "delta_pct",
+    "iterations",
+    "n_seeds",
+    "converged",
+]
+
+
+def mean_std(x: Sequence[float]) -> tuple[float, float]:
+    """Mean and sample standard deviation (ddof = 1; 0 for a single value)."""
+    a = np.asarray(x, float)
+    if a.size == 0:
+        return float("nan"), float("nan")
+    return float(a.mean()), float(a.std(ddof=1)) if a.size > 1 else 0.0
+
+
+def format_pm(mean: float, std: float, decimals: int, latex: bool = False) -> str:
+    """``mean +- std`` at ``decimals``; the bare mean when the std rounds to zero (the paper's rule)."""
+    if not np.isfinite(mean):
+        return "--"
+    m = f"{mean:.{decimals}f}"
+    if not np.isfinite(std) or round(std, decimals) == 0:
+        return m
+    s = f"{std:.{decimals}f}"
+    return f"${m}\\pm{s}$" if latex else f"{m} ± {s}"
+
+
+def table3(catalog: pd.DataFrame) -> pd.DataFrame:
+    """Per-mission rows of Table III from a catalog (one row per mission and seed), in catalog order."""
+    rows = []
+    for mid, g in catalog.groupby("mission", sort=False):
+        tf, tfs = mean_std(g["tf_h"])
+        fu, fus = mean_std(g["fuel_kg"])
+        rows.append(
+            {
+                "mission": mid,
+                "pair": g["pair"].iloc[0],
+                "d_km": float(g["d_km"].mean()),
+                "tf_mean_h": tf,
+                "tf_std_h": tfs,
+                "fuel_mean_kg": fu,
+                "fuel_std_kg": fus,
+                "dv_scp_ms": float(g["dv_scp_ms"].mean()),
+                "dv_bal_ms": float(g["dv_bal_ms"].mean()),
+                "delta_pct": float(g["delta_pct"].mean()),
+                "iterations": float(g["iterations"].mean()),
+                "n_seeds": int(len(g)),
+                "converged": int(g["converged"].sum()),
+            }
+        )
+    return pd.DataFrame(rows, columns=TABLE3_COLUMNS)
+
+
+def table3_vs_paper(t3: pd.DataFrame, paper_t3: Mapping[str, Mapping[str, Any]]) -> pd.DataFrame:
+    """Table III beside the paper's row of each mission, with differences (ours - paper)."""
+    pairs = [
+        ("d_km", "d_km"),
+        ("tf_mean_h", "tf_h"),
+        ("tf_std_h", "tf_std_h"),
+        ("fuel_mean_kg", "fuel_kg"),
+        ("fuel_std_kg", "fuel_std_kg"),
+        ("dv_scp_ms", "dv_scp_ms"),
+        ("dv_bal_ms", "dv_bal_ms"),
+        ("delta_pct", "delta_pct"),
+        ("iterations", "iterations"),
+    ]
+    out = []
+    for _, r in t3.iterrows():
+        p = paper_t3.get(r["mission"], {})
+        row = {"mission": r["mission"], "pair": r["pair"]}
+        for ours, theirs in pairs:
+            v, pv = float(r[ours]), float(p[theirs]) if theirs in p else float("nan")
+            row[ours], row[f"paper_{ours}"], row[f"diff_{ours}"] = v, pv, v - pv
+        out.append(row)
+    return pd.DataFrame(out)
+
+
+_HEAD = ["ID", "Pair", "d (km)", "t_f (h)", "Fuel (kg)", "ΔV_SCP (m/s)", "ΔV_bal (m/s)", "Δ (%)", "Iters"]
+
+
+def _cells(r: pd.Series, latex: bool) -> list[str]:
+    arrow = "$\\to$" if latex else "→"
+    neg = (lambda s: f"${s}$" if s.startswith("-") else s) if latex else (lambda s: s)
+    return [
+        r["mission"],
+        str(r["pair"]).replace("->", arrow),
+        f"{r['d_km']:.1f}",
+        format_pm(r["tf_mean_h"], r["tf_std_h"], 2, latex),
+        format_pm(r["fuel_mean_kg"], r["fuel_std_kg"], 3, latex),
+        f"{r['dv_scp_ms']:.1f}",
+        f"{r['dv_bal_ms']:.1f}",
+        neg(f"{r['delta_pct']:.1f}"),
+        f"{r['iterations']:.1f}",
+    ]
+
+
+def render_markdown(t3: pd.DataFrame) -> str:
+    """Table III as a Markdown table (paper formatting)."""
+    lines = ["| " + " | ".join(_HEAD) + " |", "|" + "|".join(["---"] * len(_HEAD)) + "|"]
+    lines += ["| " + " | ".join(_cells(r, False)) + " |" for _, r in t3.iterrows()]
+    return "\n".join(lines) + "\n"
+
+
+def render_latex(t3: pd.DataFrame, n_seeds: int | None = None) -> str:
+    """Table III as a LaTeX ``tabular`` (paper formatting)."""
+    head = [
+        "ID",
+        "Pair",
+        "$d$ (km)",
+        "$t_f$ (h)",
+        "Fuel (kg)",
+        "$\\Delta V_{\\mathrm{SCP}}$ (m/s)",
+        "$\\Delta V_{\\mathrm{bal}}$ (m/s)",
+        "$\\Delta$ (\\%)",
+        "Iters",
+    ]
+    n = n_seeds if n_seeds is not None else (int(t3["n_seeds"].max()) if len(t3) else 0)
+    lines = [
+        "\\begin{table*}[t]",
+        "\\centering",
+        f"\\caption{{Per-Mission Results Across {n} Seeds ({int(t3['n_seeds'].sum())} Runs)}}",
+        "\\label{tab:results}",
+        "\\begin{tabular}{clccccccc}",
+        "\\hline",
+        " & ".join(head) + " \\\\",
+        "\\hline",
+    ]
+    lines += [" & ".join(_cells(r, True)) + " \\\\" for _, r in t3.iterrows()]
+    lines += ["\\hline", "\\end{tabular}", "\\end{table*}"]
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------------------------- summary
+def _fig(section: str, key: str, desc: str, unit: str, value: Any, paper: Any = None) -> dict:
+    v = float(value) if value is not None and not isinstance(value, str) else value
+    p = float(paper) if isinstance(paper, (int, float)) and not isinstance(paper, bool) else None
+    diff = v - p if isinstance(v, float) and p is not None and np.isfinite(v) else None
+    return {
+        "section": section,
+        "figure": key,
+        "description": desc,
+        "unit": unit,
+        "value": v,
+        "paper": p if p is not None else paper,
+        "difference": diff,
+    }
+
+
+def summary(
+    catalog: pd.DataFrame,
+    points: pd.DataFrame,
+    paper: Mapping[str, Any],
+    spacecraft: Mapping[str, Any],
+    d_safe_km: float,
+    max_iterations: int,
+    active_tol_km: float = 1.0e-3,
+) -> pd.DataFrame:
+    """The Sec. IV-A (and IV-C seed-total) figures of a catalog, each beside the paper's value.
+
+    catalog: one row per (mission, seed) at the selected t_f; points: every sweep solve.  A mission's
+    clearance constraint counts as active when the median over seeds of its minimum cruise clearance is
+    within ``active_tol_km`` of ``d_safe_km`` (or below it).
+    """
+    pc = dict(paper.get("catalog", {}))
+    ps = dict(paper.get("seeds", {}))
+    budget = float(spacecraft["m_wet_kg"]) - float(spacecraft["m_dry_kg"])
+    figs: list[dict] = []
+    A = "IV-A"
+    n_m, n_s = catalog["mission"].nunique(), catalog["seed"].nunique()
+    figs.append(_fig(A, "runs", "(mission, seed) runs in the catalog", "1", len(catalog)))
+    figs.append(
+        _fig(
+            A,
+            "mean_fuel_per_hop_kg",
+            "mean fuel per hop",
+            "kg",
+            catalog["fuel_kg"].mean(),
+            pc.get("mean_fuel_per_hop_kg"),
+        )
+    )
+    per_seed = catalog.groupby("seed")["fuel_kg"].agg(["sum", "count"])
+    complete = per_seed[per_seed["count"] == n_m]["sum"]
+    tot, tot_sd = mean_std(complete.to_numpy())
+    figs.append(
+        _fig(
+            A,
+            "total_fuel_kg",
+            f"catalog total ({n_m} missions), mean over seeds",
+            "kg",
+            tot,
+            pc.get("total_fuel_kg"),
+        )
+    )
+    figs.append(
+        _fig(
+            A, "total_fuel_std_kg", "catalog total, std over seeds", "kg", tot_sd, pc.get("total_fuel_std_kg")
+        )
+    )
+    for s, v in complete.items():
+        figs.append(_fig(A, f"total_fuel_seed{int(s)}_kg", f"catalog total, seed {int(s)}", "kg", v))
+    if len(complete):
+        figs.append(
+            _fig(
+                "IV-C",
+                "per_seed_total_min_kg",
+                "smallest per-seed catalog total",
+                "kg",
+                complete.min(),
+                ps.get("per_seed_total_min_kg"),
+            )
+        )
+        figs.append(
+            _fig(
+                "IV-C",
+                "per_seed_total_max_kg",
+                "largest per-seed catalog total",
+                "kg",
+                complete.max(),
+                ps.get("per_seed_total_max_kg"),
+            )
+        )
+        figs.append(
+            _fig(
+                "IV-C",
+                "per_seed_spread_pct",
+                "(max - min) / mean of the per-seed totals",
+                "%",
+                (complete.max() - complete.min()) / complete.mean() * 100,
+                ps.get("per_seed_spread_pct"),
+            )
+        )
+    tour = list(pc.get("tour_missions", ["M01", "M05", "M08", "M10"]))
+    have = [m for m in tour if m in set(catalog["mission"])]
+    label = "->".join(tour)
+    if len(have) == len(tour):
+        tours = catalog[catalog["mission"].isin(tour)].groupby("seed")["fuel_kg"].agg(["sum", "count"])
+        tours = tours[tours["count"] == len(tour)]["sum"]
+        tm, tsd = mean_std(tours.to_numpy())
+        figs.append(
+            _fig(
+                A,
+                "tour_fuel_kg",
+                f"tour {label} ({'+'.join(tour)}), mean over seeds",
+                "kg",
+                tm,
+                pc.get("tour_fuel_kg"),
+            )
+        )
+        figs.append(
+            _fig(
+                A,
+                "tour_fuel_std_kg",
+                "tour fuel, std over seeds (paper: identical on all seeds)",
+                "kg",
+                tsd,
+                0.0,
+            )
+        )
+        figs.append(
+            _fig(
+                A,
+                "tour_budget_pct",
+                f"tour fuel / propellant budget ({budget:g} kg)",
+                "%",
+                tm / budget * 100,
+                pc.get("tour_budget_pct"),
+            )
+        )
+    else:
+        figs.append(
+            _fig(
+                A,
+                "tour_fuel_kg",
+                f"tour {label}: missions {sorted(set(tour) - set(have))} not in this campaign",
+                "kg",
+                float("nan"),
+                pc.get("tour_fuel_kg"),
+            )
+        )
+    by_m = catalog.groupby("mission", sort=False)[["dv_scp_ms", "dv_bal_ms", "delta_pct"]].mean()
+    figs.append(
+        _fig(
+            A,
+            "mean_dv_scp_ms",
+            "mean Delta-V_SCP over missions (seed means)",
+            "m/s",
+            by_m["dv_scp_ms"].mean(),
+            pc.get("mean_dv_scp_ms"),
+        )
+    )
+    figs.append(
+        _fig(
+            A,
+            "mean_dv_bal_ms",
+            "mean Delta-V_bal over missions",
+            "m/s",
+            by_m["dv_bal_ms"].mean(),
+            pc.get("mean_dv_bal_ms"),
+        )
+    )
+    figs.append(
+        _fig(
+            A,
+            "mean_reduction_pct",
+            "mean per-mission reduction, -mean(Delta)",
+            "%",
+            -by_m["delta_pct"].mean(),
+            pc.get("mean_reduction_pct"),
+        )
+    )
+    cheaper = int((by_m["dv_scp_ms"] < by_m["dv_bal_ms"]).sum())
+    figs.append(
+        _fig(
+            A,
+            "missions_cheaper_than_ballistic",
+            f"missions with Delta-V_SCP < Delta-V_bal (of {n_m})",
+            "1",
+            cheaper,
+            pc.get("missions_cheaper_than_ballistic"),
+        )
+    )
+    figs.append(
+        _fig(
+            A,
+            "share_cheaper_pct",
+            "share of missions cheaper than ballistic",
+            "%",
+            cheaper / n_m * 100,
+            100.0 * pc["missions_cheaper_than_ballistic"] / 20
+            if "missions_cheaper_than_ballistic" in pc
+            else None,
+        )
+    )
+    it = points["iterations"].astype(float)
+    figs.append(
+        _fig(
+            A,
+            "sweep_solves",
+            f"sweep-point solves ({n_m} missions x {n_s} seeds x t_f grid)",
+            "1",
+            len(points),
+            pc.get("sweep_solves"),
+        )
+    )
+    figs.append(
+        _fig(
+            A,
+            "iterations_median",
+            "SCP iterations over all sweep solves, median",
+            "1",
+            it.median(),
+            pc.get("iterations_median"),
+        )
+    )
+    figs.append(
+        _fig(
+            A,
+            "iterations_mean",
+            "SCP iterations over all sweep solves, mean",
+            "1",
+            it.mean(),
+            pc.get("iterations_mean"),
+        )
+    )
+    figs.append(
+        _fig(
+            A,
+            "iterations_max",
+            "SCP iterations over all sweep solves, max",
+            "1",
+            it.max(),
+            pc.get("iterations_max"),
+        )
+    )
+    cap = points[it >= max_iterations]
+    where = ", ".join(sorted({f"{r.mission} at {r.tf_h:g} h" for r in cap.itertuples()})) or "none"
+    figs.append(
+        _fig(
+            A,
+            "at_cap_pct",
+            f"share of sweep solves at the {max_iterations}-iteration cap ({where})",
+            "%",
+            len(cap) / max(len(points), 1) * 100,
+            pc.get("at_cap_pct"),
+        )
+    )
+    figs.append(
+        _fig(
+            A,
+            "selected_converged_pct",
+            "selected solutions that converged",
+            "%",
+            catalog["converged"].mean() * 100,
+            100.0,
+        )
+    )
+    med = catalog.groupby("mission", sort=False)["min_clearance_km"].median()
+    active = med[med <= d_safe_km + active_tol_km]
+    figs.append(
+        _fig(
+            A,
+            "active_clearance_missions",
+            f"missions with median min cruise clearance within {active_tol_km * 1000:g} m of d_safe "
+            f"({', '.join(active.index) or 'none'})",
+            "1",
+            len(active),
+            pc.get("active_clearance_missions"),
+        )
+    )
+    k = int(np.argmin(catalog["min_clearance_km"].to_numpy()))
+    worst = catalog.iloc[k]
+    figs.append(
+        _fig(
+            A,
+            "min_clearance_m",
+            f"minimum exact cruise clearance of the selected trajectories "
+            f"({worst['mission']} seed {int(worst['seed'])})",
+            "m",
+            1000 * worst["min_clearance_km"],
+            pc.get("min_clearance_m"),
+        )
+    )
+    det = 0
+    for _, g in catalog.groupby("mission", sort=False):
+        if g["tf_h"].nunique() == 1 and g["fuel_kg"].max() - g["fuel_kg"].min() < 0.01:
+            det += 1
+    figs.append(
+        _fig(
+            "IV-C",
+            "deterministic_missions",
+            "missions with identical t_f and fuel spread < 0.01 kg over seeds",
+            "1",
+            det,
+            ps.get("deterministic_missions"),
+        )
+    )
+    return pd.DataFrame(
+        figs, columns=["section", "figure", "description", "unit", "value", "paper", "difference"]
+    )
+
+
+def _md_table(df: pd.DataFrame) -> str:
+    def cell(v: Any) -> str:
+        if v is None or (isinstance(v, float) and not math.isfinite(v)):
+            return ""
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        return str(v)
+
+    lines = ["| " + " | ".join(df.columns) + " |", "|" + "|".join(["---"] * len(df.columns)) + "|"]
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in df.itertuples(index=False)]
+    return "\n".join(lines) + "\n"
+
+
+def _atomic_text(path: str | os.PathLike, text: str) -> None:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(f".{p.name}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, p)
+
+
+def write_tables(
+    catalog_path: str | os.PathLike,
+    points_path: str | os.PathLike,
+    paper: Mapping[str, Any],
+    spacecraft: Mapping[str, Any],
+    d_safe_km: float,
+    max_iterations: int,
+    outputs: Mapping[str, str],
+) -> None:
+    """Write Table III (``csv``, ``md``, ``tex``; plus ``table3_vs_paper.csv`` beside the CSV) and the
+    summary (``summary`` CSV, ``summary_md``) from the catalog and sweep-point tables."""
+    cat, _ = read_parquet(catalog_path)
+    pts, _ = read_parquet(points_path)
+    t3 = table3(cat)
+    _atomic_text(outputs["csv"], t3.to_csv(index=False, float_format="%.6g"))
+    vs = table3_vs_paper(t3, paper.get("table3", {}))
+    _atomic_text(
+        Path(outputs["csv"]).with_name("table3_vs_paper.csv"), vs.to_csv(index=False, float_format="%.6g")
+    )
+    _atomic_text(outputs["md"], render_markdown(t3))
+    _atomic_text(outputs["tex"], render_latex(t3))
+    sm = summary(cat, pts, paper, spacecraft, d_safe_km, max_iterations)
+    _atomic_text(outputs["summary"], sm.to_csv(index=False, float_format="%.6g"))
+    _atomic_text(outputs["summary_md"], _md_table(sm))
+    log.info("Table III: %d missions; summary: %d figures", len(t3), len(sm))
+
+
+# ---------------------------------------------------------------------------------------- benchmarks
+def benchmark_table(bench_dir: str | os.PathLike) -> pd.DataFrame:
+    """Per rule: jobs, wall seconds (total, mean, max, share of all), CPU seconds and peak RSS (MB), from the
+    Snakemake benchmark files ``<bench_dir>/<rule>[/...].tsv``."""
+    rows = []
+    root = Path(bench_dir)
+    for f in sorted(glob.glob(str(root / "**" / "*.tsv"), recursive=True)):
+        rel = Path(f).relative_to(root)
+        rule = rel.parts[0] if len(rel.parts) > 1 else rel.stem
+        b = pd.read_csv(f, sep="\t")
+        if b.empty:
+            continue
+        r = b.iloc[-1]
+        rows.append(
+            {
+                "rule": rule,
+                "s": float(r["s"]),
+                "cpu_s": float(r.get("cpu_time", float("nan"))),
+                "max_rss_mb": pd.to_numeric(r.get("max_rss", float("nan")), errors="coerce"),
+            }
+        )
+    cols = ["rule", "jobs", "total_s", "mean_s", "max_s", "share_pct", "cpu_s", "max_rss_mb"]
+    if not rows:
+        return pd.DataFrame(columns=cols)
+    df = pd.DataFrame(rows)
+    g = (
+        df.groupby("rule")
+        .agg(
+            jobs=("s", "size"),
+            total_s=("s", "sum"),
+            mean_s=("s", "mean"),
+            max_s=("s", "max"),
+            cpu_s=("cpu_s", "sum"),
+            max_rss_mb=("max_rss_mb", "max"),
+        )
+        .reset_index()
+    )
+    g["share_pct"] = g["total_s"] / g["total_s"].sum() * 100
+    return g.sort_values("total_s", ascending=False)[cols].reset_index(drop=True)
+
+
+def overhead_table(bench_dir: str | os.PathLike, sweep_files: Sequence[str | os.PathLike]) -> pd.DataFrame:
+    """Per sweep job: benchmark wall time vs the library's own timing in the outputs' metadata.
+
+    Columns (s): ``bench_s`` (Snakemake, whole job), ``startup_s`` (process start to script body:
+    interpreter, preamble, imports), ``load_s`` (shape, gravity, warm start), ``sweep_s`` (the library's
+    t_f sweep, including the first DPP compile), ``solver_s`` (sum of the conic solves);
+    ``overhead_s = bench_s - sweep_s`` and its share of ``bench_s``.
+    """
+    jobs: dict[tuple[str, int], dict] = {}
+    for f in sweep_files:
+        _, md = read_parquet(f)
+        key = (md["mission"], int(md["seed"]))
+        if key in jobs:
+            continue
+        jt = dict(md.get("job_timing", {}))
+        bf = Path(bench_dir) / "sweep" / key[0] / f"seed{key[1]}.tsv"
+        bench = float(pd.read_csv(bf, sep="\t").iloc[-1]["s"]) if bf.is_file() else float("nan")
+        jobs[key] = {
+            "mission": key[0],
+            "seed": key[1],
+            "bench_s": bench,
+            **{k: float(jt.get(k, float("nan"))) for k in ("startup_s", "load_s", "sweep_s", "solver_s")},
+        }
+    df = pd.DataFrame(
+        list(jobs.values()),
+        columns=["mission", "seed", "bench_s", "startup_s", "load_s", "sweep_s", "solver_s"],
+    )
+    df["overhead_s"] = df["bench_s"] - df["sweep_s"]
+    df["overhead_pct"] = df["overhead_s"] / df["bench_s"] * 100
+    return df
+
+
+def write_benchmark_report(
+    bench_dir: str | os.PathLike,
+    sweep_files: Sequence[str | os.PathLike],
+    csv_out: str | os.PathLike,
+    md_out: str | os.PathLike,
+    overhead_out: str | os.PathLike,
+) -> None:
+    """``benchmarks.csv`` / ``.md`` (per rule) and ``overhead.csv`` (per sweep job), with totals in the md."""
+    bt = benchmark_table(bench_dir)
+    ov = overhead_table(bench_dir, sweep_files)
+    _atomic_text(csv_out, bt.to_csv(index=False, float_format="%.6g"))
+    _atomic_text(overhead_out, ov.to_csv(index=False, float_format="%.6g"))
+    tot = ov[["bench_s", "startup_s", "load_s", "sweep_s", "solver_s", "overhead_s"]].sum()
+    share = tot["overhead_s"] / tot["bench_s"] * 100 if tot["bench_s"] > 0 else float("nan")
+    text = (
+        "# Where the campaign's time goes\n\nPer rule, from the Snakemake benchmark files:\n\n"
+        + _md_table(bt)
+    )
+    text += (
+        f"\nSweep jobs ({len(ov)}): benchmark wall {tot['bench_s']:.1f} s, of which the library's sweep "
+        f"{tot['sweep_s']:.1f} s (conic solves {tot['solver_s']:.1f} s); process start-up and imports "
+        f"{tot['startup_s']:.1f} s, loading inputs {tot['load_s']:.1f} s. Outside the library's sweep: "
+        f"{tot['overhead_s']:.1f} s = {share:.1f}% of the sweep jobs' wall time (per job: overhead.csv).\n"
+    )
+    _atomic_text(md_out, text)
+    log.info("benchmarks: %d rules; sweep overhead %.1f%%", len(bt), share)

@@ -1,0 +1,154 @@
+"""hoplib.report.tables on a small synthetic catalog; references are hand-computed means, sample standard
+deviations (ddof = 1) and the paper's bare-value rule (Table III prints the bare mean when the spread rounds
+to zero at the printed precision)."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+
+from hoplib.io import write_parquet
+from hoplib.report.tables import (
+    benchmark_table,
+    format_pm,
+    mean_std,
+    render_latex,
+    render_markdown,
+    summary,
+    table3,
+    write_tables,
+)
+
+
+def _catalog() -> pd.DataFrame:
+    rows = []
+    # M01: t_f identical, fuel spread 2e-4 kg -> both printed bare
+    for s, f in zip(range(3), [1.434, 1.4342, 1.4338], strict=True):
+        rows.append(("M01", "P1->P2", s, 17.6, 4.0, f, 12.4, 21.0, -41.0, 2, True, "converged", 0.0505))
+    # M02: two corridors
+    for s, (tf, f) in enumerate([(1.5, 1.3), (2.0, 1.3), (2.0, 2.08)]):
+        rows.append(
+            ("M02", "P1->P3", s, 15.2, tf, f, 11.0 + s, 19.5, -40.0 + s, 3 + s, True, "converged", 0.2)
+        )
+    cols = [
+        "mission",
+        "pair",
+        "seed",
+        "d_km",
+        "tf_h",
+        "fuel_kg",
+        "dv_scp_ms",
+        "dv_bal_ms",
+        "delta_pct",
+        "iterations",
+        "converged",
+        "status",
+        "min_clearance_km",
+    ]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def _points() -> pd.DataFrame:
+    it = [2, 2, 25, 3, 4, 25, 5, 6]
+    return pd.DataFrame(
+        {"mission": ["M01"] * 4 + ["M02"] * 4, "tf_h": [1.5, 2.0, 2.0, 4.0] * 2, "iterations": it}
+    )
+
+
+def test_mean_std_sample():
+    """Sample std (ddof = 1): [1.5, 2, 2] -> 0.288675...; a single value has std 0."""
+    m, s = mean_std([1.5, 2.0, 2.0])
+    assert m == pytest.approx(11 / 6) and s == pytest.approx(math.sqrt(1 / 12))
+    assert mean_std([3.0]) == (3.0, 0.0)
+
+
+def test_bare_value_rule():
+    assert format_pm(1.434, 0.0002, 3) == "1.434"
+    assert format_pm(1.779, 0.0009, 3) == "1.779 ± 0.001"
+    assert format_pm(1.88, 0.24, 2, latex=True) == "$1.88\\pm0.24$"
+
+
+def test_table3_values_and_rendering():
+    """Hand-computed: M02 t_f 1.8333 +- 0.2887, fuel 1.56 +- 0.45033 (ddof 1); M01 bare."""
+    t3 = table3(_catalog())
+    m1, m2 = t3.iloc[0], t3.iloc[1]
+    assert list(t3["mission"]) == ["M01", "M02"]
+    assert m1["fuel_mean_kg"] == pytest.approx(1.434) and m1["fuel_std_kg"] == pytest.approx(2e-4)
+    assert m2["tf_mean_h"] == pytest.approx(11 / 6) and m2["tf_std_h"] == pytest.approx(0.2886751346)
+    assert m2["fuel_mean_kg"] == pytest.approx(1.56) and m2["fuel_std_kg"] == pytest.approx(0.4503332099)
+    assert m2["dv_scp_ms"] == pytest.approx(12.0) and m2["iterations"] == pytest.approx(4.0)
+    md = render_markdown(t3)
+    assert "| M01 | P1→P2 | 17.6 | 4.00 | 1.434 | 12.4 | 21.0 | -41.0 | 2.0 |" in md
+    assert "| M02 | P1→P3 | 15.2 | 1.83 ± 0.29 | 1.560 ± 0.450 | 12.0 | 19.5 | -39.0 | 4.0 |" in md
+    tex = render_latex(t3)
+    assert (
+        "M02 & P1$\\to$P3 & 15.2 & $1.83\\pm0.29$ & $1.560\\pm0.450$ & 12.0 & 19.5 & $-39.0$ & 4.0 \\\\"
+        in tex
+    )
+    assert "Across 3 Seeds (6 Runs)" in tex
+
+
+def test_summary_figures():
+    """Totals per seed 2.734, 2.7342, 3.5138: mean 2.994, std 0.4509...; cap share 2/8; M01 active."""
+    paper = {"catalog": {"mean_fuel_per_hop_kg": 1.50, "total_fuel_kg": 29.98, "iterations_max": 19}}
+    sm = summary(_catalog(), _points(), paper, {"m_wet_kg": 250.0, "m_dry_kg": 220.0}, 0.05, 25).set_index(
+        "figure"
+    )
+    totals = [1.434 + 1.3, 1.4342 + 1.3, 1.4338 + 2.08]
+    m, s = sum(totals) / 3, pd.Series(totals).std(ddof=1)
+    assert sm.loc["total_fuel_kg", "value"] == pytest.approx(m)
+    assert sm.loc["total_fuel_std_kg", "value"] == pytest.approx(s)
+    assert sm.loc["total_fuel_kg", "difference"] == pytest.approx(m - 29.98)
+    assert sm.loc["mean_fuel_per_hop_kg", "value"] == pytest.approx(sum(totals) / 6)
+    assert sm.loc["at_cap_pct", "value"] == pytest.approx(25.0)
+    assert "M01 at 2 h, M02 at 2 h" in sm.loc["at_cap_pct", "description"]
+    assert sm.loc["iterations_median", "value"] == pytest.approx(4.5)
+    assert sm.loc["iterations_max", "difference"] == pytest.approx(6.0)
+    assert sm.loc["active_clearance_missions", "value"] == 1
+    assert sm.loc["min_clearance_m", "value"] == pytest.approx(50.5)
+    assert sm.loc["missions_cheaper_than_ballistic", "value"] == 2
+    assert sm.loc["deterministic_missions", "value"] == 1
+    assert math.isnan(sm.loc["tour_fuel_kg", "value"])  # tour missions M05, M08, M10 absent
+
+
+def test_write_tables_and_benchmarks(tmp_path):
+    cat = _catalog()
+    units = {c: "" for c in cat.columns}
+    write_parquet(cat, tmp_path / "catalog.parquet", {}, units)
+    write_parquet(_points(), tmp_path / "points.parquet", {}, {"mission": "", "tf_h": "h", "iterations": "1"})
+    out = {
+        k: str(tmp_path / "t" / n)
+        for k, n in [
+            ("csv", "table3.csv"),
+            ("md", "table3.md"),
+            ("tex", "table3.tex"),
+            ("summary", "summary.csv"),
+            ("summary_md", "summary.md"),
+        ]
+    }
+    write_tables(
+        tmp_path / "catalog.parquet",
+        tmp_path / "points.parquet",
+        {"table3": {"M01": {"fuel_kg": 1.434, "tf_h": 4.0}}},
+        {"m_wet_kg": 250.0, "m_dry_kg": 220.0},
+        0.05,
+        25,
+        out,
+    )
+    vs = pd.read_csv(tmp_path / "t" / "table3_vs_paper.csv").set_index("mission")
+    assert vs.loc["M01", "diff_fuel_mean_kg"] == pytest.approx(0.0, abs=1e-12)
+    assert pd.read_csv(out["csv"]).shape[0] == 2
+    bdir = tmp_path / "bench"
+    (bdir / "sweep" / "M01").mkdir(parents=True)
+    head = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+    for i, s in enumerate([10.0, 30.0]):
+        (bdir / "sweep" / "M01" / f"seed{i}.tsv").write_text(
+            head + f"{s}\t0:00:10\t100\t1\t1\t1\t0\t0\t50\t{s}\n"
+        )
+    (bdir / "catalog.tsv").write_text(head + "2.0\t0:00:02\t50\t1\t1\t1\t0\t0\t50\t1.0\n")
+    bt = benchmark_table(bdir).set_index("rule")
+    assert bt.loc["sweep", "jobs"] == 2 and bt.loc["sweep", "total_s"] == pytest.approx(40.0)
+    assert bt.loc["sweep", "share_pct"] == pytest.approx(40 / 42 * 100)
+    assert bt.loc["catalog", "max_rss_mb"] == pytest.approx(50.0)
