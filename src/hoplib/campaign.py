@@ -144,25 +144,33 @@ def build_gravity_grid(
 
 
 def load_gravity(
-    source: str, shape: Any, density_kg_m3: float, grid_path: str | os.PathLike | None
+    source: str, shape: Any, density_kg_m3: float, grid_path: str | os.PathLike | None, fallback: bool = False
 ) -> tuple[Any, str]:
-    """The gravity field for a solve: ``("grid", GravityGrid)`` from ``grid_path`` or the exact polyhedron.
+    """The gravity field for a solve and a one-line description of it.
 
-    source: ``"grid"`` or ``"exact"``.  Returns ``(field object, description)``.
+    source: ``"grid"`` (the interpolant saved at ``grid_path``, whose mesh sha256 and density must match
+    ``shape`` and ``density_kg_m3`` kg/m^3) or ``"exact"`` (the polyhedron itself).  With ``fallback``, a
+    missing or mismatching grid falls back to exact gravity (said in the description); otherwise it raises.
     """
     from hoplib.gravity import PolyhedralGravity
 
-    if source == "grid":
-        if grid_path is None or not Path(grid_path).is_file():
-            raise FileNotFoundError(
-                f"scp.gravity_source is 'grid' but the grid file {grid_path} does not exist"
-            )
-        from hoplib.gravity_grid import GravityGrid
-
-        return GravityGrid.load(grid_path), f"grid {grid_path}"
+    exact = PolyhedralGravity(shape, density_kg_m3)
     if source == "exact":
-        return PolyhedralGravity(shape, density_kg_m3), "exact polyhedral gravity"
-    raise ValueError(f"gravity source must be 'grid' or 'exact', got {source!r}")
+        return exact, "exact polyhedral gravity"
+    if source != "grid":
+        raise ValueError(f"gravity source must be 'grid' or 'exact', got {source!r}")
+    from hoplib.gravity_grid import GravityGrid, GridMismatchError
+
+    if grid_path is None or not Path(grid_path).is_file():
+        if fallback:
+            return exact, f"exact polyhedral gravity (no grid file at {grid_path})"
+        raise FileNotFoundError(f"scp.gravity_source is 'grid' but the grid file {grid_path} does not exist")
+    try:
+        return GravityGrid.load(grid_path, exact), f"gravity grid {grid_path}"
+    except GridMismatchError as exc:
+        if fallback:
+            return exact, f"exact polyhedral gravity (grid does not match: {exc})"
+        raise
 
 
 def mission_from_sites(shape: Any, mission: Mapping[str, Any], body: Mapping[str, Any]):
@@ -318,6 +326,46 @@ WARMSTART_UNITS = {
 }
 
 
+def compute_warmstart(
+    shape: Any,
+    gravity: Any,
+    mission: Any,
+    seed: int,
+    init: str,
+    tf_h: float,
+    warmstart_cfg: Mapping[str, Any],
+    spacecraft: Mapping[str, Any],
+    body: Mapping[str, Any],
+):
+    """BO (``init="bo"``, seeded) or straight-line (``"line"``) warm start of ``mission`` at ``tf_h`` h."""
+    from hoplib.warmstart import bo_warmstart, line_warmstart
+
+    if init not in ("bo", "line"):
+        raise ValueError(f"init must be 'bo' or 'line', got {init!r}")
+    args = (
+        mission.origin.position,
+        mission.target.position,
+        float(tf_h) * 3600.0,
+        gravity,
+        shape,
+        dict(warmstart_cfg),
+        dict(spacecraft),
+        float(body["omega_rad_s"]),
+    )
+    ws = bo_warmstart(*args, seed=int(seed)) if init == "bo" else line_warmstart(*args)
+    log.info(
+        "%s seed %d: %s warm start J_BO %.4g, max penetration %.3f km, clears %s, %.1f s",
+        mission.id,
+        seed,
+        init,
+        ws.j_bo,
+        ws.max_penetration_km,
+        ws.clears,
+        ws.wall_s,
+    )
+    return ws
+
+
 def run_warmstart(
     shape_path: str | os.PathLike,
     grid_path: str | os.PathLike | None,
@@ -331,40 +379,18 @@ def run_warmstart(
     gravity_source: str,
     out: str | os.PathLike,
 ) -> dict:
-    """BO (or straight-line) warm start of one (mission, seed) at flight time ``tf_h`` (h); writes the
-    reference nodes and its diagnostics (P1 km, J_BO, penetration km, clears, wall s) to ``out``."""
+    """Warm start of one (mission, seed) at flight time ``tf_h`` (h); writes the reference nodes and its
+    diagnostics (P1 km, J_BO, penetration km, clears, wall s) to ``out``."""
     from hoplib.body import load_shape
     from hoplib.geometry import signed_clearance
-    from hoplib.warmstart import bo_warmstart, line_warmstart
 
     shape = load_shape(shape_path)
     gravity, gdesc = load_gravity(gravity_source, shape, float(body["density_kg_m3"]), grid_path)
+    log.info("gravity: %s", gdesc)
     ms = mission_from_sites(shape, mission, body)
+    ws = compute_warmstart(shape, gravity, ms, seed, init, tf_h, warmstart_cfg, spacecraft, body)
     tf_s = float(tf_h) * 3600.0
-    args = (
-        ms.origin.position,
-        ms.target.position,
-        tf_s,
-        gravity,
-        shape,
-        dict(warmstart_cfg),
-        dict(spacecraft),
-        float(body["omega_rad_s"]),
-    )
-    ws = bo_warmstart(*args, seed=int(seed)) if init == "bo" else line_warmstart(*args)
-    log.info(
-        "%s seed %d: %s warm start J_BO %.4g, max penetration %.3f km, clears %s, %.1f s (%s)",
-        ms.id,
-        seed,
-        init,
-        ws.j_bo,
-        ws.max_penetration_km,
-        ws.clears,
-        ws.wall_s,
-        gdesc,
-    )
-    n = len(ws.r)
-    t = np.linspace(0.0, tf_s, n)
+    t = np.linspace(0.0, tf_s, len(ws.r))
     df = pd.DataFrame(
         {
             "t": t,
@@ -427,6 +453,71 @@ def read_warmstart(path: str | os.PathLike):
 
 
 # --------------------------------------------------------------------------------------------- sweep
+def solve_single(
+    shape: Any,
+    gravity: Any,
+    mission: Any,
+    ws: Any,
+    tf_h: float,
+    scp_cfg: Mapping[str, Any],
+    spacecraft: Mapping[str, Any],
+    body: Mapping[str, Any],
+    seed: int,
+):
+    """One SCP solve of ``mission`` at ``tf_h`` hours from the warm start ``ws`` (its reference resampled
+    on ``scp.n_intervals + 1`` nodes)."""
+    from hoplib.scp import solve_hop
+
+    r_ref, v_ref = ws.reference(int(scp_cfg["n_intervals"]) + 1)
+    return solve_hop(
+        mission.origin.position,
+        mission.target.position,
+        mission.origin.normal,
+        mission.target.normal,
+        float(tf_h) * 3600.0,
+        r_ref,
+        None,
+        gravity,
+        shape,
+        dict(spacecraft),
+        dict(scp_cfg),
+        float(body["omega_rad_s"]),
+        v_ref=v_ref,
+        mission_id=mission.id,
+        seed=int(seed),
+        init=ws.init,
+    )
+
+
+def compute_sweep(
+    shape: Any,
+    gravity: Any,
+    mission: Any,
+    ws: Any,
+    tf_grid_h: Sequence[float],
+    scp_cfg: Mapping[str, Any],
+    spacecraft: Mapping[str, Any],
+    body: Mapping[str, Any],
+    seed: int,
+) -> list:
+    """The t_f sweep of :mod:`hoplib.sweep` over ``tf_grid_h`` (h): one HopSolution per flight time."""
+    from hoplib.sweep import sweep
+
+    return list(
+        sweep(
+            mission,
+            ws,
+            [float(t) * 3600.0 for t in tf_grid_h],
+            gravity,
+            shape,
+            dict(spacecraft),
+            dict(scp_cfg),
+            float(body["omega_rad_s"]),
+            seed=int(seed),
+        )
+    )
+
+
 def run_sweep(
     shape_path: str | os.PathLike,
     grid_path: str | os.PathLike | None,
@@ -447,7 +538,6 @@ def run_sweep(
     (start-up, load, library solve time), from which the workflow's overhead is measured.
     """
     from hoplib.body import load_shape
-    from hoplib.sweep import sweep
 
     if len(outputs) != len(tf_grid_h):
         raise ValueError(f"{len(outputs)} output files for {len(tf_grid_h)} flight times")
@@ -462,17 +552,7 @@ def run_sweep(
     log.info("%s seed %d: loaded shape, %s, warm start (%s) in %.2f s", ms.id, seed, gdesc, ws.init, load_s)
 
     t_sweep = time.perf_counter()
-    sols = sweep(
-        ms,
-        ws,
-        [float(t) * 3600.0 for t in tf_grid_h],
-        gravity,
-        shape,
-        dict(spacecraft),
-        dict(scp_cfg),
-        float(body["omega_rad_s"]),
-        seed=int(seed),
-    )
+    sols = compute_sweep(shape, gravity, ms, ws, tf_grid_h, scp_cfg, spacecraft, body, seed)
     sweep_s = time.perf_counter() - t_sweep
     solve_s = float(sum(rec.get("solve_s", 0.0) or 0.0 for s in sols for rec in (s.log or [])))
     job = {

@@ -1,5 +1,4 @@
 # Lists, paths, parameter slices and resources shared by the rules.  Functions only: no rules here.
-import math
 import re
 from os.path import exists
 from pathlib import Path
@@ -71,15 +70,12 @@ def grid_input(wildcards=None):
     return [GRID] if config["scp"]["gravity_source"] == "grid" else []
 
 
-def grid_nodes():
-    """Node count of the configured gravity grid box."""
-    h = float(config["gravity_grid"]["spacing_km"])
-    return math.prod(int(round(2 * e / h)) + 1 for e in config["gravity_grid"]["half_extent_km"])
-
-
 def grid_mem_mb():
-    """Memory of a job holding the grid: g (3) and J (9) float64 per node, twice for loading, plus 1.5 GB."""
-    return int(grid_nodes() * 12 * 8 * 2 / 1e6) + 1500 if config["scp"]["gravity_source"] == "grid" else 1500
+    """Memory of a job holding the gravity grid, MB: a rough scale (4 GB at the paper's 0.1 km spacing,
+    growing as spacing^-3 since the fine band dominates); refine per rule with --set-resources."""
+    if config["scp"]["gravity_source"] != "grid":
+        return 1500
+    return int(1500 + 2500 * (0.1 / float(config["gravity_grid"]["spacing_km"])) ** 3)
 
 
 def pareto_files():
