@@ -1,0 +1,247 @@
+"""Command line: ``hoplib hop``, ``hoplib sweep``, ``hoplib bench``.
+
+    hoplib hop FROM TO --tf HOURS --seed S --init {bo,line} -o FILE.parquet [--config PATH]
+    hoplib sweep FROM TO --seed S -o DIR [--config PATH]
+    hoplib bench {gravity,geometry,scp,warmstart}
+
+FROM / TO: a site name of the config (``P3``) or body-fixed coordinates in km (``15.032,-3.657,0.466``),
+snapped to the nearest mesh vertex (the snap distance is reported).  The trajectory Parquet holds per node
+t (s), x, y, z (km), vx, vy, vz (km/s), m (kg), Tx, Ty, Tz (kN = kg km/s^2), ux, uy, uz, sigma (km/s^2),
+clearance (km, exact signed distance) and cruise (bool); the schema metadata carries the units, the run
+metadata (mission, sites, t_f, seed, init, fuel, iterations, status, config hash) and the SCP iteration log.
+
+Gravity: with ``scp.gravity_source: grid`` the grid file (``--grid``, default
+``resources/gravity_grid.parquet``) is used when present and built for the same mesh and density, else the
+exact polyhedral gravity; the choice is printed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["main", "build_parser", "parse_site", "SiteSpec", "BENCH_TOPICS"]
+
+BENCH_TOPICS = ("gravity", "geometry", "scp", "warmstart")
+
+
+class CLIError(ValueError):
+    """Bad command-line input (message names the argument)."""
+
+
+class SiteSpec:
+    """A parsed FROM/TO argument: a site ``name`` from the config or coordinates ``xyz_km`` (3,)."""
+
+    def __init__(self, text: str, name: str, xyz_km: np.ndarray, named: bool) -> None:
+        self.text, self.name, self.xyz_km, self.named = text, name, xyz_km, named
+
+
+def parse_site(text: str, sites_km: dict[str, Sequence[float]]) -> SiteSpec:
+    """``P3`` (a key of ``sites_km``) or ``x,y,z`` in km -> :class:`SiteSpec`; CLIError otherwise."""
+    t = text.strip()
+    if t in sites_km:
+        return SiteSpec(text, t, np.asarray(sites_km[t], float), True)
+    parts = [p for p in t.replace(" ", "").split(",")]
+    if len(parts) == 3:
+        try:
+            xyz = np.array([float(p) for p in parts])
+        except ValueError:
+            xyz = None
+        if xyz is not None:
+            if not np.all(np.isfinite(xyz)):
+                raise CLIError(f"site {text!r}: coordinates must be finite numbers (km)")
+            return SiteSpec(text, f"({t})", xyz, False)
+    known = ", ".join(sites_km) or "none"
+    raise CLIError(f"site {text!r} is neither a configured site ({known}) nor 'x,y,z' coordinates in km")
+
+
+def _positive_hours(s: str) -> float:
+    try:
+        v = float(s)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--tf must be a number of hours, got {s!r}") from exc
+    if not (v > 0 and np.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"--tf must be positive hours, got {s!r}")
+    return v
+
+
+def _seed(s: str) -> int:
+    try:
+        v = int(s)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--seed must be a non-negative integer, got {s!r}") from exc
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"--seed must be a non-negative integer, got {s!r}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="hoplib", description="Fuel-optimal powered hops on 433 Eros.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("origin", metavar="FROM", help="site name (P1) or x,y,z in km")
+        sp.add_argument("target", metavar="TO", help="site name (P3) or x,y,z in km")
+        sp.add_argument("--seed", type=_seed, required=True, help="seed of the BO warm start")
+        sp.add_argument("--config", type=Path, default=None, help="config YAML (default: config/config.yaml)")
+        sp.add_argument(
+            "--grid",
+            type=Path,
+            default=Path("resources/gravity_grid.parquet"),
+            help="gravity grid file (used when scp.gravity_source is grid, present and matching)",
+        )
+
+    hop = sub.add_parser("hop", help="one fuel-optimal hop at a fixed flight time")
+    common(hop)
+    hop.add_argument("--tf", type=_positive_hours, required=True, metavar="HOURS", help="flight time, h")
+    hop.add_argument("--init", choices=["bo", "line"], default="bo", help="warm start (default bo)")
+    hop.add_argument("-o", "--output", type=Path, required=True, metavar="FILE.parquet")
+
+    sw = sub.add_parser("sweep", help="the t_f sweep of the config with the utopia-point selection")
+    common(sw)
+    sw.add_argument("-o", "--output", type=Path, required=True, metavar="DIR")
+
+    b = sub.add_parser("bench", help="benchmarks (hoplib.bench.<topic>.main)")
+    b.add_argument("topic", choices=BENCH_TOPICS)
+    return p
+
+
+def _shape_path(cfg: dict) -> Path:
+    from hoplib.data import locate, sha256_file
+
+    name = cfg["data"]["shape"]
+    local = Path("resources") / name
+    if local.is_file() and sha256_file(local) == cfg["data"]["files"][name]["sha256"]:
+        return local
+    return locate(
+        name, cfg["data"]["files"], search_path_env=cfg["data"].get("search_path_env", "HOPLIB_DATA_DIR")
+    )
+
+
+def _mission(shape: Any, cfg: dict, a: SiteSpec, b: SiteSpec, out) -> Any:
+    from hoplib.body import Mission, ballistic_dv, snap_site
+
+    sa, sb = snap_site(shape, a.name, a.xyz_km), snap_site(shape, b.name, b.xyz_km)
+    for spec, site in ((a, sa), (b, sb)):
+        print(
+            f"site {spec.text}: vertex {site.vertex} at {np.round(site.position, 4).tolist()} km "
+            f"(snapped {1000 * site.snap_km:.1f} m)",
+            file=out,
+        )
+    if sa.vertex == sb.vertex:
+        raise CLIError(f"FROM and TO snap to the same vertex {sa.vertex}")
+    mid = next(
+        (k for k, (o, t) in cfg["missions"].items() if a.named and b.named and (o, t) == (a.name, b.name)),
+        "custom",
+    )
+    d = float(np.linalg.norm(sb.position - sa.position))
+    body = cfg["body"]
+    return Mission(mid, sa, sb, d, ballistic_dv(d, body["mu_km3_s2"], body["mean_radius_km"]))
+
+
+def _run(args: argparse.Namespace, out) -> int:
+    from hoplib import campaign
+    from hoplib.body import load_shape
+    from hoplib.config import config_hash, load_config
+
+    cfg = load_config(args.config)
+    a, b = parse_site(args.origin, cfg["sites_km"]), parse_site(args.target, cfg["sites_km"])
+    shape = load_shape(_shape_path(cfg))
+    ms = _mission(shape, cfg, a, b, out)
+    gravity, gdesc = campaign.load_gravity(
+        cfg["scp"]["gravity_source"], shape, cfg["body"]["density_kg_m3"], args.grid, fallback=True
+    )
+    print(f"gravity: {gdesc}", file=out)
+    sc, body, scp = cfg["spacecraft"], cfg["body"], cfg["scp"]
+    if args.command == "hop":
+        ws = campaign.compute_warmstart(
+            shape, gravity, ms, args.seed, args.init, args.tf, cfg["warmstart"], sc, body
+        )
+        sol = campaign.solve_single(shape, gravity, ms, ws, args.tf, scp, sc, body, args.seed)
+        meta = campaign.write_trajectory(
+            sol,
+            args.output,
+            ms,
+            sc,
+            shape,
+            float(scp["glide_radius_km"]),
+            {
+                "gravity": gdesc,
+                "config_hash": config_hash([cfg["warmstart"], scp, sc, body]),
+                "warmstart": {"init": ws.init, "p1_km": ws.p1_km, "clears": ws.clears},
+            },
+        )
+        print(
+            f"{ms.pair} t_f {args.tf:g} h: fuel {meta['fuel_kg']:.4f} kg, {meta['iterations']} iterations, "
+            f"{meta['status']}, min cruise clearance {1000 * meta['min_clearance_km']:.1f} m"
+            f" -> {args.output}",
+            file=out,
+        )
+        return 0 if sol.converged else 3
+    tf_grid = [float(t) for t in cfg["tf_grid_h"]]
+    ws = campaign.compute_warmstart(
+        shape, gravity, ms, args.seed, "bo", tf_grid[0], cfg["warmstart"], sc, body
+    )
+    sols = campaign.compute_sweep(shape, gravity, ms, ws, tf_grid, scp, sc, body, args.seed)
+    files = []
+    for sol, tf in zip(sols, tf_grid, strict=True):
+        f = args.output / f"tf{campaign.tf_tag(tf)}.parquet"
+        m = campaign.write_trajectory(
+            sol,
+            f,
+            ms,
+            sc,
+            shape,
+            float(scp["glide_radius_km"]),
+            {"gravity": gdesc, "config_hash": config_hash([cfg["warmstart"], scp, sc, body])},
+        )
+        print(
+            f"t_f {tf:g} h: fuel {m['fuel_kg']:.4f} kg, {m['iterations']} iterations, {m['status']} -> {f}",
+            file=out,
+        )
+        files.append(f)
+    sel = campaign.run_selection(
+        files,
+        sc,
+        cfg["selection"]["method"],
+        args.output / "pareto.parquet",
+        args.output / "selected.parquet",
+    )
+    print(
+        f"selected t_f {sel['tf_h']:g} h (fuel {sel['fuel_kg']:.4f} kg)"
+        f" -> {args.output / 'selected.parquet'}",
+        file=out,
+    )
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``hoplib`` console script.  Exit code 0; 2 on bad input; 3: hop not converged."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "bench":
+        mod = importlib.import_module(f"hoplib.bench.{args.topic}")
+        res = mod.main()
+        return int(res) if isinstance(res, int) else 0
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    for noisy in ("numba", "optuna", "matplotlib"):
+        logging.getLogger(noisy).setLevel(logging.WARNING)
+    from hoplib.config import ConfigError
+    from hoplib.data import DataError
+
+    try:
+        return _run(args, sys.stdout)
+    except (CLIError, ConfigError, DataError, FileNotFoundError) as exc:
+        parser.exit(2, f"hoplib {args.command}: error: {exc}\n")
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
