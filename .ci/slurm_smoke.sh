@@ -18,6 +18,7 @@
 #   SLURM_SMOKE_CONFIG     config file, relative to root    [config/smoke.yaml]
 #   SLURM_SMOKE_REFERENCE  reference tables folder          [<root>/results/tables]
 #   SLURM_SMOKE_IGNORE     regex of timing columns not compared (see .ci/slurm/verify.py)
+#   SLURM_SMOKE_SKIP_TABLES regex of timing tables not compared  [benchmarks.csv, overhead.csv]
 #   SLURM_SMOKE_STATE      scratch folder                   [mktemp -d]
 #   SLURM_SMOKE_KEEP=1     keep the scratch folder after success
 #   SLURM_SMOKE_TIMEOUT    seconds allowed for the Snakemake run [1800]
@@ -260,12 +261,19 @@ fi
 [ -d "$WORK/$PROFILE" ] || die "profile not in the copied tree (is it ignored by git?)"
 rm -rf "$WORK/results" "$WORK/.snakemake"
 
-log "running: snakemake --profile $PROFILE --configfile $CONFIG $* (in $WORK)"
+# The project profile requests production-sized jobs; cap CPU and memory
+# requests at this node's size (only default-resources, set-resources and
+# set-threads are overridden, through a workflow profile).
+"$PYTHON" "$HERE/slurm/node_profile.py" "$WORK/$PROFILE" "$STATE/node-profile" \
+  --cpus "$NCPU" --mem-mb "$REAL_MEM"
+
+SMK=(snakemake --profile "$PROFILE" --workflow-profile "$STATE/node-profile"
+  --configfile "$CONFIG" --slurm-keep-successful-logs "$@")
+log "running: ${SMK[*]} (in $WORK)"
 T_RUN0=$(date +%s)
 set +e
 (cd "$WORK" && CI=true timeout --signal=INT --kill-after=60 "$TIMEOUT" \
-  snakemake --profile "$PROFILE" --configfile "$CONFIG" \
-  --slurm-keep-successful-logs "$@" </dev/null) >"$STATE/snakemake.out" 2>&1
+  "${SMK[@]}" </dev/null) >"$STATE/snakemake.out" 2>&1
 rc=$?
 set -e
 T_RUN1=$(date +%s)
@@ -283,6 +291,7 @@ log "snakemake under SLURM finished in $((T_RUN1 - T_RUN0)) s"
   --workdir "$WORK" \
   --reference "$REFERENCE" \
   --results "$WORK/results/tables" \
-  ${SLURM_SMOKE_IGNORE:+--ignore "$SLURM_SMOKE_IGNORE"}
+  ${SLURM_SMOKE_IGNORE:+--ignore "$SLURM_SMOKE_IGNORE"} \
+  ${SLURM_SMOKE_SKIP_TABLES:+--skip-tables "$SLURM_SMOKE_SKIP_TABLES"}
 
 log "PASS: install $((T_INSTALLED - T_START)) s, cluster start $((T_UP - T_INSTALLED)) s, DAG $((T_RUN1 - T_RUN0)) s, total $(($(date +%s) - T_START)) s"

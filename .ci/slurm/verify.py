@@ -1,16 +1,17 @@
 """Checks after a Snakemake run with the SLURM executor (used by .ci/slurm_smoke.sh).
 
-1. Every job the main Snakemake process did not run as a local rule was executed
-   inside a SLURM job: per rule, the executions found in the SLURM job logs
-   (``.snakemake/slurm_logs``, kept with ``--slurm-keep-successful-logs``) equal the
-   DAG's job count minus the local executions.
+1. Every job ran inside a SLURM job, except the jobs of ``--allow-local`` rules
+   (default: the target rule ``all``, which has no command): per rule, the
+   executions found in the SLURM job logs (``.snakemake/slurm_logs``, kept with
+   ``--slurm-keep-successful-logs``) equal the DAG's job count minus the local ones.
 2. Every submitted SLURM job is known to slurmctld as COMPLETED with exit code 0:0
    (``scontrol show job``; the test cluster keeps finished jobs for MinJobAge).
 3. Every rule log (``logs/**``) written by this run that records ``SLURM_JOB_ID``
    names one of the submitted jobs.
-4. The CSV tables of the SLURM run equal those of the reference (local) run:
-   same files, columns and row order; text cells identical; numeric cells equal
-   to ``--rtol``/``--atol`` (defaults: exact).  Columns matching ``--ignore``
+4. The CSV tables of the SLURM run equal those of the reference (local) run,
+   except ``--skip-tables`` (the wall-clock benchmark report): same files, columns
+   and row order; text cells identical; numeric cells equal to ``--rtol``/``--atol``
+   (defaults: exact).  Columns matching ``--ignore``
    (wall-clock timings) are left out.
 
 Exit status 0 when all checks pass, 1 otherwise.  Prints a short summary.
@@ -36,11 +37,14 @@ DEFAULT_IGNORE = (
     r"total_s|cpu_s|seconds|duration|duration_s|timestamp|date|host|hostname)"
 )
 
+# Tables that consist of wall-clock measurements (the benchmark report) are not compared.
+DEFAULT_SKIP = r"(benchmarks|overhead)\.csv"
+
 SUBMIT_RE = re.compile(r"has been submitted with SLURM jobid (\d+) \(log: (.+?)\)\.?\s*$")
 STATS_START_RE = re.compile(r"^Job stats:\s*$")
 STATS_ROW_RE = re.compile(r"^(\S+)\s+(\d+)\s*$")
 LOCALRULE_RE = re.compile(r"^\s*localrule (\S+):\s*$")
-JOBID_IN_LOG_RE = re.compile(r"SLURM_JOB_ID\s*[=:]\s*(\S+)")
+JOBID_IN_LOG_RE = re.compile(r"SLURM_JOB_ID\s*[=:]\s*(\w+)")
 
 
 def parse_main_log(text: str) -> tuple[Counter, Counter, dict[str, Path]]:
@@ -87,11 +91,15 @@ def slurm_job_state(jobid: str) -> tuple[str, str]:
 
 
 def compare_tables(ref_dir: Path, new_dir: Path, ignore: re.Pattern, rtol: float,
-                   atol: float) -> tuple[list[str], int, int]:
+                   atol: float, skip: re.Pattern | None = None) -> tuple[list[str], int, int]:
     """Return (problems, number of tables, number of compared cells)."""
     problems: list[str] = []
-    ref = {p.name for p in ref_dir.glob("*.csv")}
-    new = {p.name for p in new_dir.glob("*.csv")} if new_dir.is_dir() else set()
+
+    def names(d: Path) -> set[str]:
+        found = {p.name for p in d.glob("*.csv")} if d.is_dir() else set()
+        return {n for n in found if not (skip and skip.fullmatch(n))}
+
+    ref, new = names(ref_dir), names(new_dir)
     if ref - new:
         problems.append(f"tables missing from the SLURM run: {sorted(ref - new)}")
     if new - ref:
@@ -136,6 +144,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--results", type=Path, required=True, help="tables of the SLURM run")
     ap.add_argument("--main-log", type=Path, help="main Snakemake log [newest in .snakemake/log]")
     ap.add_argument("--ignore", default=DEFAULT_IGNORE, help="regex of columns not compared")
+    ap.add_argument("--skip-tables", default=DEFAULT_SKIP, help="regex of table files not compared")
+    ap.add_argument("--allow-local", default="all",
+                    help="regex of rules allowed to run on the submitting host [all]")
     ap.add_argument("--rtol", type=float, default=0.0)
     ap.add_argument("--atol", type=float, default=0.0)
     args = ap.parse_args(argv)
@@ -164,6 +175,11 @@ def main(argv: list[str] | None = None) -> int:
         if not ran:
             problems.append(f"SLURM job {jobid}: no rule execution in {path}")
         in_slurm += ran
+    allow_local = re.compile(args.allow_local)
+    for rule in sorted(local):
+        if not allow_local.fullmatch(rule):
+            problems.append(f"rule {rule}: {local[rule]} job(s) ran on the submitting host, "
+                            "not under SLURM")
     for rule in sorted(set(expected) | set(in_slurm) | set(local)):
         want = expected[rule] - local[rule]
         if in_slurm[rule] != want:
@@ -196,7 +212,8 @@ def main(argv: list[str] | None = None) -> int:
 
     # 4. tables
     table_problems, ntables, ncells = compare_tables(
-        args.reference, args.results, re.compile(args.ignore, re.IGNORECASE), args.rtol, args.atol
+        args.reference, args.results, re.compile(args.ignore, re.IGNORECASE), args.rtol, args.atol,
+        re.compile(args.skip_tables) if args.skip_tables else None,
     )
     problems += table_problems
     if ntables == 0:
@@ -207,7 +224,8 @@ def main(argv: list[str] | None = None) -> int:
           f"local {sum(local.values())}, inside SLURM {sum(in_slurm.values())}")
     print(f"verify: SLURM jobs submitted {len(submitted)} (ids {','.join(sorted(submitted, key=int))})")
     print(f"verify: rule logs recording SLURM_JOB_ID {with_id}, without {without_id}")
-    print(f"verify: tables compared {ntables}, cells {ncells}, ignored columns /{args.ignore}/")
+    print(f"verify: tables compared {ntables}, cells {ncells} "
+          f"(tables skipped /{args.skip_tables}/, columns skipped /{args.ignore}/)")
     for p in problems:
         print(f"verify: FAIL {p}", file=sys.stderr)
     print("verify: " + ("FAIL" if problems else "OK"))
