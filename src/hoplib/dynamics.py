@@ -1,0 +1,166 @@
+"""Rotating-frame translational dynamics and open-loop propagation (paper Sec. II-A).
+
+Frame: asteroid-fixed, rotating at rate ``omega`` (rad/s) about +z.  State: position r (km),
+velocity v (km/s), mass m (kg).  Control: thrust acceleration u = T/m (km/s^2).  Gravity comes from
+any object with ``field(P) -> (g (n,3) km/s^2, J (n,3,3) 1/s^2)`` (grid or exact polyhedron).
+
+Equations of motion::
+
+    r' = v
+    v' = -2 w x v - w x (w x r) + g(r) + u
+    m' = -m |u| / v_ex            (equivalently z = ln m, z' = -|u| / v_ex)
+
+The SCP transcription (:mod:`hoplib.scp`) assumes u(t) piecewise linear between nodes
+(first-order hold, FOH); :func:`propagate` replays a node history with the same hold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any, Protocol
+
+import numpy as np
+
+__all__ = [
+    "GravityField",
+    "rotating_acceleration",
+    "hold_interpolate",
+    "propagate",
+    "replay",
+]
+
+
+class GravityField(Protocol):
+    def field(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+def rotating_acceleration(r: np.ndarray, v: np.ndarray, omega: float) -> np.ndarray:
+    """Coriolis + centrifugal acceleration -2 w x v - w x (w x r), w = omega z-hat.
+
+    r (..., 3) km, v (..., 3) km/s, omega rad/s -> (..., 3) km/s^2.
+    """
+    r = np.asarray(r, float)
+    v = np.asarray(v, float)
+    out = np.empty(np.broadcast_shapes(r.shape, v.shape))
+    w2 = omega * omega
+    out[..., 0] = 2.0 * omega * v[..., 1] + w2 * r[..., 0]
+    out[..., 1] = -2.0 * omega * v[..., 0] + w2 * r[..., 1]
+    out[..., 2] = 0.0
+    return out
+
+
+def hold_interpolate(t_nodes: np.ndarray, values: np.ndarray, hold: str = "foh") -> Callable[[float], Any]:
+    """Return f(t) interpolating node ``values`` (N+1, ...) at times ``t_nodes`` (N+1,) s.
+
+    hold="foh": piecewise linear (the SCP discretization's assumption);
+    hold="zoh": value of the interval's left node (right-continuous steps).
+    """
+    t_nodes = np.asarray(t_nodes, float)
+    values = np.asarray(values, float)
+    if hold not in ("foh", "zoh"):
+        raise ValueError(f"hold must be 'foh' or 'zoh', got {hold!r}")
+    if len(t_nodes) != len(values):
+        raise ValueError(f"t_nodes has {len(t_nodes)} entries but values has {len(values)}")
+    n = len(t_nodes) - 1
+
+    def f(t: float) -> np.ndarray:
+        k = int(np.clip(np.searchsorted(t_nodes, t, side="right") - 1, 0, n - 1))
+        if hold == "zoh":
+            return values[k]
+        tau = (t - t_nodes[k]) / (t_nodes[k + 1] - t_nodes[k])
+        return (1.0 - tau) * values[k] + tau * values[k + 1]
+
+    return f
+
+
+def propagate(
+    r0: np.ndarray,
+    v0: np.ndarray,
+    m0: float | np.ndarray,
+    t_nodes: np.ndarray,
+    u_nodes: np.ndarray,
+    gravity: GravityField,
+    omega: float,
+    v_ex_kms: float,
+    substeps: int = 4,
+    hold: str = "foh",
+    control: str = "acceleration",
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Open-loop RK4 propagation of a node control history through the rotating-frame EOM.
+
+    r0 (3,) or (n_traj,3) km; v0 same shape, km/s; m0 kg (scalar or (n_traj,)).
+    t_nodes (N+1,) s; u_nodes (N+1,3) km/s^2 when control="acceleration" (u = T/m, the SCP control)
+    or kN = kg km/s^2 when control="thrust" (T, divided by the propagated mass).
+    hold: "foh" (piecewise linear, consistent with :mod:`hoplib.scp`) or "zoh".
+    substeps: RK4 steps per node interval (stage times fall on the hold's exact values).
+    Returns r (N+1, [n_traj,] 3) km, v (same) km/s, m (N+1, [n_traj]) kg at the nodes.
+    Gravity is evaluated for all trajectories at once (one ``field`` call per RK4 stage).
+    """
+    if substeps < 1:
+        raise ValueError("substeps must be >= 1")
+    if control not in ("acceleration", "thrust"):
+        raise ValueError(f"control must be 'acceleration' or 'thrust', got {control!r}")
+    t_nodes = np.asarray(t_nodes, float)
+    u_nodes = np.asarray(u_nodes, float)
+    if u_nodes.shape != (len(t_nodes), 3):
+        raise ValueError(f"u_nodes must be (N+1,3) = ({len(t_nodes)},3), got {u_nodes.shape}")
+    single = np.ndim(r0) == 1
+    r = np.atleast_2d(np.asarray(r0, float)).copy()
+    v = np.atleast_2d(np.asarray(v0, float)).copy()
+    m = np.broadcast_to(np.asarray(m0, float), (len(r),)).copy()
+    n_int = len(t_nodes) - 1
+    R = np.empty((n_int + 1,) + r.shape)
+    V = np.empty_like(R)
+    M = np.empty((n_int + 1, len(r)))
+    R[0], V[0], M[0] = r, v, m
+
+    def rhs(rr, vv, mm, uu):
+        g, _ = gravity.field(rr)
+        if control == "thrust":
+            acc_u = uu[None, :] / mm[:, None]
+        else:
+            acc_u = np.broadcast_to(uu, rr.shape)
+        a = rotating_acceleration(rr, vv, omega) + g + acc_u
+        un = np.linalg.norm(acc_u, axis=1)
+        return vv, a, -mm * un / v_ex_kms
+
+    for k in range(n_int):
+        dt = (t_nodes[k + 1] - t_nodes[k]) / substeps
+        u_a, u_b = u_nodes[k], u_nodes[k + 1]
+        for j in range(substeps):
+            if hold == "foh":
+                s0, s1 = j / substeps, (j + 1) / substeps
+                ua = (1 - s0) * u_a + s0 * u_b
+                ub = (1 - s1) * u_a + s1 * u_b
+            else:
+                ua = ub = u_a
+            um = 0.5 * (ua + ub)
+            k1 = rhs(r, v, m, ua)
+            k2 = rhs(r + 0.5 * dt * k1[0], v + 0.5 * dt * k1[1], m + 0.5 * dt * k1[2], um)
+            k3 = rhs(r + 0.5 * dt * k2[0], v + 0.5 * dt * k2[1], m + 0.5 * dt * k2[2], um)
+            k4 = rhs(r + dt * k3[0], v + dt * k3[1], m + dt * k3[2], ub)
+            r = r + dt / 6.0 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+            v = v + dt / 6.0 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+            m = m + dt / 6.0 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
+        R[k + 1], V[k + 1], M[k + 1] = r, v, m
+    if single:
+        return R[:, 0], V[:, 0], M[:, 0]
+    return R, V, M
+
+
+def replay(solution: Any, gravity: GravityField, omega: float | None = None, v_ex_kms: float | None = None,
+           substeps: int = 4, hold: str = "foh") -> tuple[float, float, np.ndarray, np.ndarray]:
+    """Open-loop replay of a :class:`hoplib.scp.HopSolution`'s acceleration history u (FOH by default).
+
+    Starts from the solution's first node (r, v, m); omega rad/s and v_ex km/s default to the
+    values stored on the solution (``omega_rad_s``, ``v_ex_kms``).
+    Returns (terminal position miss km, terminal velocity miss km/s, r (N+1,3) km, v (N+1,3) km/s),
+    misses measured against the solution's last node (the target and zero velocity).
+    """
+    omega = float(solution.omega_rad_s if omega is None else omega)
+    v_ex_kms = float(solution.v_ex_kms if v_ex_kms is None else v_ex_kms)
+    R, V, _ = propagate(solution.r[0], solution.v[0], solution.m[0], solution.t, solution.u, gravity,
+                        omega, v_ex_kms, substeps=substeps, hold=hold)
+    miss = float(np.linalg.norm(R[-1] - solution.r[-1]))
+    vmiss = float(np.linalg.norm(V[-1] - solution.v[-1]))
+    return miss, vmiss, R, V
