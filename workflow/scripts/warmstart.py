@@ -8,7 +8,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 from hoplib.campaign import run_warmstart, script_session  # noqa: E402
 
 with script_session(sm.log[0], f"warmstart {sm.wildcards.mission} seed {sm.wildcards.seed}"):
-    grid = sm.input[1] if len(sm.input) > 1 and str(sm.input[1]).endswith("gravity_grid.parquet") else None
+    grid = next((f for f in sm.input if str(f).endswith("gravity_grid.parquet")), None)
     run_warmstart(
         sm.input[0],
         grid,
