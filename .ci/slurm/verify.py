@@ -7,12 +7,12 @@
 2. Every submitted SLURM job is known to slurmctld as COMPLETED with exit code 0:0
    (``scontrol show job``; the test cluster keeps finished jobs for MinJobAge).
 3. Every rule log (``logs/**``) written by this run that records ``SLURM_JOB_ID``
-   names one of the submitted jobs.
+   names one of the submitted jobs; once any log records it, all of them must.
 4. The CSV tables of the SLURM run equal those of the reference (local) run,
    except ``--skip-tables`` (the wall-clock benchmark report): same files, columns
    and row order; text cells identical; numeric cells equal to ``--rtol``/``--atol``
-   (defaults: exact).  Columns matching ``--ignore``
-   (wall-clock timings) are left out.
+   (defaults: exact).  Columns matching ``--ignore`` (wall-clock timings), and rows
+   of long-format tables whose text cells match it, are left out.
 
 Exit status 0 when all checks pass, 1 otherwise.  Prints a short summary.
 """
@@ -27,6 +27,7 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 # Columns that hold wall-clock measurements, which differ between any two runs.
@@ -114,6 +115,12 @@ def compare_tables(ref_dir: Path, new_dir: Path, ignore: re.Pattern, rtol: float
         if len(a) != len(b):
             problems.append(f"{name}: {len(a)} rows locally, {len(b)} under SLURM")
             continue
+        # long-format tables (one figure per row): rows naming a timing are left out
+        timing_row = np.zeros(len(a), bool)
+        for col in a.columns:
+            if not pd.api.types.is_numeric_dtype(a[col]):
+                timing_row |= a[col].astype(str).map(lambda v: bool(ignore.fullmatch(v))).to_numpy()
+        a, b = a[~timing_row].reset_index(drop=True), b[~timing_row].reset_index(drop=True)
         for col in a.columns:
             if ignore.fullmatch(str(col)):
                 continue
@@ -197,18 +204,22 @@ def main(argv: list[str] | None = None) -> int:
     # 3. rule logs that record SLURM_JOB_ID
     logdir = args.workdir / "logs"
     with_id = 0
-    without_id = 0
+    without_id: list[str] = []
     if logdir.is_dir():
         for f in sorted(p for p in logdir.rglob("*") if p.is_file()):
             ids = set(JOBID_IN_LOG_RE.findall(f.read_text(errors="replace")))
             if not ids:
-                without_id += 1
+                without_id.append(str(f.relative_to(args.workdir)))
                 continue
             with_id += 1
             stray = ids - set(submitted)
             if stray:
                 problems.append(f"{f.relative_to(args.workdir)}: SLURM_JOB_ID {sorted(stray)} "
                                 "is not a job of this run")
+
+    if with_id and without_id:
+        problems.append(f"rule logs without SLURM_JOB_ID (while {with_id} record it): "
+                        + ", ".join(without_id[:5]) + (" ..." if len(without_id) > 5 else ""))
 
     # 4. tables
     table_problems, ntables, ncells = compare_tables(
@@ -223,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"verify: DAG jobs {n_jobs} ({dict(sorted(expected.items()))}), "
           f"local {sum(local.values())}, inside SLURM {sum(in_slurm.values())}")
     print(f"verify: SLURM jobs submitted {len(submitted)} (ids {','.join(sorted(submitted, key=int))})")
-    print(f"verify: rule logs recording SLURM_JOB_ID {with_id}, without {without_id}")
+    print(f"verify: rule logs recording SLURM_JOB_ID {with_id}, without {len(without_id)}")
     print(f"verify: tables compared {ntables}, cells {ncells} "
           f"(tables skipped /{args.skip_tables}/, columns skipped /{args.ignore}/)")
     for p in problems:
