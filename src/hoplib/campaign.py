@@ -500,22 +500,32 @@ def compute_sweep(
     body: Mapping[str, Any],
     seed: int,
 ) -> list:
-    """The t_f sweep of :mod:`hoplib.sweep` over ``tf_grid_h`` (h): one HopSolution per flight time."""
+    """The t_f sweep of :func:`hoplib.sweep.sweep` over ``tf_grid_h`` (h, ascending) from the warm start
+    (its reference resampled on ``scp.n_intervals + 1`` nodes): one HopSolution per flight time."""
+    from types import SimpleNamespace
+
     from hoplib.sweep import sweep
 
-    return list(
-        sweep(
-            mission,
-            ws,
-            [float(t) * 3600.0 for t in tf_grid_h],
-            gravity,
-            shape,
-            dict(spacecraft),
-            dict(scp_cfg),
-            float(body["omega_rad_s"]),
-            seed=int(seed),
-        )
+    grid = [float(t) for t in tf_grid_h]
+    if grid != sorted(grid):
+        raise ValueError(f"tf_grid_h must be ascending, got {grid}")
+    r_ref, _ = ws.reference(int(scp_cfg["n_intervals"]) + 1)
+    res = sweep(
+        mission.origin.position,
+        mission.target.position,
+        mission.origin.normal,
+        mission.target.normal,
+        grid,
+        SimpleNamespace(r=r_ref, init=ws.init),
+        gravity,
+        shape,
+        dict(spacecraft),
+        dict(scp_cfg),
+        float(body["omega_rad_s"]),
+        mission_id=mission.id,
+        seed=int(seed),
     )
+    return list(res.solutions)
 
 
 def run_sweep(
@@ -619,6 +629,7 @@ FRONT_UNITS = {
     "delta_pct": "%",
     "d_km": "km",
     "selected": "",
+    "utopia_d": "1",
     "sweep_s": "s",
     "solver_s": "s",
 }
@@ -635,7 +646,7 @@ def run_selection(
     ``selected`` flag and a copy of the selected trajectory (with its metadata)."""
     import shutil
 
-    from hoplib.sweep import utopia_select
+    from hoplib.sweep import utopia_distances
 
     if method != "utopia":
         raise ValueError(f"selection.method {method!r} is not supported (only 'utopia')")
@@ -668,14 +679,19 @@ def run_selection(
         rows[-1]["solver_s"] = float(sum(r.get("solve_s", 0.0) or 0.0 for r in md.get("log", [])))
     front = pd.DataFrame(rows)
     front["seed"] = front["seed"].astype("int64")
-    k = int(
-        utopia_select(
-            front["tf_h"].to_numpy(),
-            front["m_final_kg"].to_numpy(),
-            float(spacecraft["m_wet_kg"]),
-            float(spacecraft["m_dry_kg"]),
-        )
+    ok = front["converged"].to_numpy(bool)
+    if not ok.any():
+        log.warning("no converged sweep point: selecting among all points (flagged converged=False)")
+        ok = np.ones(len(front), bool)
+    d = np.full(len(front), np.nan)
+    d[ok] = utopia_distances(
+        front["tf_h"].to_numpy()[ok],
+        front["m_final_kg"].to_numpy()[ok],
+        float(spacecraft["m_wet_kg"]),
+        float(spacecraft["m_dry_kg"]),
     )
+    front["utopia_d"] = d
+    k = int(np.nanargmin(d))
     front["selected"] = np.arange(len(front)) == k
     sel = metas[k]
     log.info(
