@@ -261,3 +261,22 @@ def test_bo_reference_beats_straight_line_on_m02(catalog, gravity, shape, cfg):
     np.testing.assert_allclose(v, bo.v, atol=1e-15)
     assert np.array_equal(bo.r[0], m.origin.position) and np.array_equal(bo.r[-1], m.target.position)
     assert bo.r.shape == (cfg["warmstart"]["n_nodes"] + 1, 3)
+
+
+def test_settings_dataclass_and_units(shape, catalog, gravity, cfg):
+    """WarmStartSettings from hoplib.config is accepted like the dict; the configured accel unit only
+    rescales the effort term (reference: the same candidate evaluated in km/s^2)."""
+    from hoplib.config import Spacecraft, WarmStartSettings
+
+    m = catalog["M03"]
+    st = WarmStartSettings.from_config(cfg["warmstart"])
+    sc = Spacecraft.from_config(cfg["spacecraft"])
+    P1 = np.array([-5.0, -8.0, 12.0])
+    a = BezierCost(m.origin.position, m.target.position, 5400.0, gravity, shape, sc.u_max_kms2, OMEGA, st)
+    b = BezierCost(m.origin.position, m.target.position, 5400.0, gravity, shape, sc.u_max_kms2, OMEGA,
+                   dict(cfg["warmstart"], accel_unit="km/s^2"))
+    ta, tb = a.terms(P1), b.terms(P1)
+    assert a.n_nodes == cfg["warmstart"]["n_nodes"] + 1
+    assert ta["clearance"] == tb["clearance"] > 0  # both endpoints sit on the surface
+    assert ta["effort"] == pytest.approx(ACCEL_UNITS[a.accel_unit] ** 2 * tb["effort"], rel=1e-12)
+    assert jbo(P1, m.origin.position, m.target.position, 5400.0, gravity, shape, st, sc, OMEGA) == ta["j_bo"]

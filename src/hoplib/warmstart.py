@@ -411,7 +411,8 @@ def bo_warmstart(
     ``points (n,3) km -> (n,) km`` (+ outside).  settings: the ``warmstart`` config section (dict or
     ``WarmStartSettings``; missing keys take the paper defaults).  spacecraft: ``Spacecraft`` (uses
     ``u_max_kms2``), the ``spacecraft`` config dict, or u_max in km/s^2.  omega_rad_s: rad/s about +z.
-    seed: seeds the sampler; the same seed gives the same reference.
+    seed: seeds the sampler; the same seed gives the same reference.  Side effects: torch is set to one
+    thread (``torch.set_num_threads(1)``, needed for bit-reproducible GP fits) and optuna logging to WARNING.
 
     Returns a :class:`WarmStart` with ``init = "bo"``: r (N+1,3) km on the Bezier of the best trial,
     v = r'(tau) / t_f (km/s).
