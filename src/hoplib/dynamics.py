@@ -73,6 +73,24 @@ def hold_interpolate(t_nodes: np.ndarray, values: np.ndarray, hold: str = "foh")
     return f
 
 
+class _KernelField:
+    """``field`` through an njit single-point kernel: for a few points, this avoids the per-call
+    overhead of a batched (threaded) ``field`` (0.2 ms against ~10 ms per point on the exact
+    1708-face polyhedron)."""
+
+    def __init__(self, gravity: Any) -> None:
+        self.kernel = gravity.kernel
+        self.args = tuple(gravity.kernel_args)
+
+    def field(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        P = np.atleast_2d(P)
+        g = np.empty((len(P), 3))
+        J = np.empty((len(P), 3, 3))
+        for i in range(len(P)):
+            self.kernel(*self.args, float(P[i, 0]), float(P[i, 1]), float(P[i, 2]), g[i], J[i])
+        return g, J
+
+
 def propagate(
     r0: np.ndarray,
     v0: np.ndarray,
@@ -94,7 +112,9 @@ def propagate(
     hold: "foh" (piecewise linear, consistent with :mod:`hoplib.scp`) or "zoh".
     substeps: RK4 steps per node interval (stage times fall on the hold's exact values).
     Returns r (N+1, [n_traj,] 3) km, v (same) km/s, m (N+1, [n_traj]) kg at the nodes.
-    Gravity is evaluated for all trajectories at once (one ``field`` call per RK4 stage).
+    Gravity is evaluated for all trajectories at once (one ``field`` call per RK4 stage); for up to
+    four trajectories a gravity object's njit point kernel (``kernel``/``kernel_args``) is used
+    instead when it has one (same values, less call overhead).
     """
     if substeps < 1:
         raise ValueError("substeps must be >= 1")
@@ -105,6 +125,11 @@ def propagate(
     if u_nodes.shape != (len(t_nodes), 3):
         raise ValueError(f"u_nodes must be (N+1,3) = ({len(t_nodes)},3), got {u_nodes.shape}")
     single = np.ndim(r0) == 1
+    if hold not in ("foh", "zoh"):
+        raise ValueError(f"hold must be 'foh' or 'zoh', got {hold!r}")
+    if np.ndim(r0) == 1 or len(np.atleast_2d(r0)) <= 4:
+        if hasattr(gravity, "kernel") and hasattr(gravity, "kernel_args"):
+            gravity = _KernelField(gravity)
     r = np.atleast_2d(np.asarray(r0, float)).copy()
     v = np.atleast_2d(np.asarray(v0, float)).copy()
     m = np.broadcast_to(np.asarray(m0, float), (len(r),)).copy()
