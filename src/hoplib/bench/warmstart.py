@@ -86,16 +86,21 @@ def main(argv: list[str] | None = None) -> None:
     t_eval = (time.perf_counter() - t0) / n_rep
     print(f"one J_BO evaluation ({len(cost.S)} gravity nodes, {cost.n_nodes} clearance nodes): "
           f"{t_eval * 1e3:.2f} ms")
-    print("\n| mission | wall (s) | J_BO share | P1* (km) | clears |")
-    print("|---|---|---|---|---|")
-    walls = []
+    print(f"load average before timing: {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print("\n| mission | wall (s) | CPU (s) | J_BO share of wall | P1* (km) | clears |")
+    print("|---|---|---|---|---|---|")
+    walls, cpus = [], []
     for mid in TIMING_MISSIONS:
         m = cat[mid]
+        c0 = time.process_time()
         ws = bo_warmstart(m.origin.position, m.target.position, tf, grav, shape, ws_cfg, sc, w, seed)
+        cpus.append(time.process_time() - c0)
         walls.append(ws.wall_s)
         share = ws.n_trials * t_eval / ws.wall_s
-        print(f"| {mid} | {ws.wall_s:.2f} | {share:.1%} | {np.round(ws.p1_km, 2).tolist()} | {ws.clears} |")
-    print(f"mean warm-start wall time: {np.mean(walls):.2f} s (max {np.max(walls):.2f} s)")
+        p1 = np.round(ws.p1_km, 2).tolist()
+        print(f"| {mid} | {ws.wall_s:.2f} | {cpus[-1]:.2f} | {share:.1%} | {p1} | {ws.clears} |")
+    print(f"mean warm-start wall time: {np.mean(walls):.2f} s (max {np.max(walls):.2f} s); "
+          f"mean CPU {np.mean(cpus):.2f} s; load average after: {os.getloadavg()[0]:.2f}")
     if a.timing_only:
         return
 
