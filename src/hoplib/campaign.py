@@ -565,11 +565,13 @@ def run_sweep(
     sols = compute_sweep(shape, gravity, ms, ws, tf_grid_h, scp_cfg, spacecraft, body, seed)
     sweep_s = time.perf_counter() - t_sweep
     solve_s = float(sum(rec.get("solve_s", 0.0) or 0.0 for s in sols for rec in (s.log or [])))
+    iter_s = float(sum(rec.get("total_s", 0.0) or 0.0 for s in sols for rec in (s.log or [])))
     job = {
         "startup_s": float((timing or {}).get("startup_s", float("nan"))),
         "load_s": load_s,
         "sweep_s": sweep_s,
         "solver_s": solve_s,
+        "iter_s": iter_s,
         "n_solves": len(sols),
     }
     chash = config_hash([dict(mission), list(tf_grid_h), dict(scp_cfg), dict(spacecraft), dict(body)])
