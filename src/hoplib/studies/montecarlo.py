@@ -10,11 +10,12 @@ State propagation is classic RK4 at dt = Delta t / substeps in the rotating fram
 
     r' = v,  v' = -2 w x v - w x (w x r) + g(r) + u_total,   w = omega z^.
 
-Reference between SCP nodes, consistent with the trapezoidal SCP discretization:
-u_nom first-order hold (linear), log-mass linear (sigma held over an interval), r_ref the cubic
-Hermite through (r_k, v_k, r_k+1, v_k+1) and v_ref its derivative.  When the nodes satisfy the
-trapezoidal rule r_k+1 - r_k = Delta t (v_k + v_k+1)/2 the Hermite collapses to the quadratic with
-linear velocity that the trapezoid integrates exactly.
+Reference between SCP nodes, consistent with the SCP transcription (``hoplib.scp``: first-order
+hold on u, velocity row = trapezoid of a linear-in-time acceleration, position row = its exact double
+integral): u_nom linear between nodes, log-mass linear, r_ref the cubic Hermite through
+(r_k, v_k, r_k+1, v_k+1) and v_ref its derivative.  A linear-in-time acceleration makes the
+trajectory over an interval a cubic, and a cubic is fixed by its end positions and velocities, so
+the Hermite is exactly the motion the transcription describes between nodes.
 
 Clearance audit: after every integration step in cruise (reference farther than the glide radius
 from both sites, paper Sec. II-B) the signed clearance is evaluated with a cheap certified lower
@@ -45,6 +46,8 @@ __all__ = [
     "simulate",
     "summarize",
     "run_trajectory",
+    "run_study",
+    "MC_UNITS",
 ]
 
 
@@ -400,3 +403,49 @@ def run_trajectory(sol, mission_id: str, seed: int, gravity, omega_rad_s: float,
         row["exact_dmiss_max_m"] = float(np.max(np.abs(ex["miss_m"] - out["miss_m"][:k])))
         row["exact_dclear_max_m"] = float(np.max(np.abs(ex["min_clearance_m"] - out["min_clearance_m"][:k])))
     return row
+
+
+MC_UNITS = {
+    "mission": "", "seed": "", "tf_s": "s", "runs": "1",
+    "miss_mean_m": "m", "miss_p997_m": "m", "miss_max_m": "m",
+    "vterm_mean_mms": "mm/s", "vterm_p997_mms": "mm/s", "vterm_max_mms": "mm/s",
+    "min_clearance_m": "m (cruise, every integration step, every run)", "sat_frac_mean": "1",
+    "exact_runs": "1", "exact_miss_mean_m": "m", "exact_miss_p997_m": "m", "exact_miss_max_m": "m",
+    "exact_vterm_mean_mms": "mm/s", "exact_vterm_p997_mms": "mm/s", "exact_vterm_max_mms": "mm/s",
+    "exact_min_clearance_m": "m", "exact_sat_frac_mean": "1", "exact_dmiss_max_m": "m",
+    "exact_dclear_max_m": "m", "nominal_min_clearance_m": "m (cruise nodes)", "wall_s": "s",
+}
+
+
+def run_study(trajectories, gravity, exact_gravity, surface, omega_rad_s: float, thrust_max_kN: float,
+              settings: TrackerSettings, glide_radius_km: float = 0.8, exact_seeds=(0,), log=None):
+    """Monte Carlo of every trajectory (``hoplib.studies.Trajectory`` records with meta mission/seed).
+
+    The first ``settings.exact_gravity_runs`` runs of trajectories whose seed is in ``exact_seeds``
+    are re-flown on ``exact_gravity``.  Returns a DataFrame, one row per (mission, seed), columns
+    :data:`MC_UNITS`.
+    """
+    import time
+
+    import pandas as pd
+
+    rows = []
+    for tr in trajectories:
+        t0 = time.perf_counter()
+        ex = exact_gravity if (exact_gravity is not None and tr.seed in set(exact_seeds)) else None
+        row = run_trajectory(tr, tr.mission_id, tr.seed, gravity, omega_rad_s, thrust_max_kN, settings,
+                             surface, ex, glide_radius_km)
+        cl = np.asarray(tr.clearance)[np.asarray(tr.cruise, bool)]
+        row["nominal_min_clearance_m"] = float(cl.min() * 1e3) if cl.size else float("nan")
+        row["wall_s"] = time.perf_counter() - t0
+        if log is not None:
+            log.info("MC %s seed %d: miss mean %.3f m, p99.7 %.3f m, max %.3f m, vterm p99.7 %.2f mm/s, "
+                     "min clearance %.1f m, %.1f s", row["mission"], row["seed"], row["miss_mean_m"],
+                     row["miss_p997_m"], row["miss_max_m"], row["vterm_p997_mms"], row["min_clearance_m"],
+                     row["wall_s"])
+        rows.append(row)
+    df = pd.DataFrame(rows)
+    for c in MC_UNITS:
+        if c not in df.columns:
+            df[c] = np.nan
+    return df[list(MC_UNITS)]
