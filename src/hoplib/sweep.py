@@ -1,0 +1,129 @@
+"""Time-of-flight sweep with warm starts and utopia-point selection (paper Sec. III-C).
+
+t_f is swept over a grid in ascending order.  The first point starts from the warm start; every
+next point starts from the previous converged solution, time-rescaled: the same node positions,
+velocities scaled by tf_old / tf_new, the log-mass profile kept.  A point that does not converge
+is skipped as a source: the next one starts from the last converged solution (or the warm start
+when none has converged yet).  Selection: normalized utopia distance
+d_k = sqrt(tbar_k^2 + w_m (1 - mbar_k)^2), w_m = m_wet / (m_wet - m_dry).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hoplib.scp import HopSolution, _get, solve_hop
+
+__all__ = ["SweepResult", "sweep", "utopia_distances", "utopia_select", "rescale_reference"]
+
+
+@dataclass
+class SweepResult:
+    """tf_h (n,) hours; solutions (n,) HopSolution, grid order; selected: index into the grid of
+    the utopia choice among converged points (None if none converged); distances (n,) utopia
+    distances (NaN for points that did not converge)."""
+
+    tf_h: np.ndarray
+    solutions: list[HopSolution]
+    selected: int | None
+    distances: np.ndarray
+
+    @property
+    def best(self) -> HopSolution | None:
+        return None if self.selected is None else self.solutions[self.selected]
+
+
+def rescale_reference(sol: HopSolution, tf_new_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Reference for a new time of flight from a solution: positions (N+1,3) km unchanged,
+    velocities (N+1,3) km/s scaled by tf_old/tf_new, log-mass (N+1,) ln(m/kg) unchanged."""
+    if not tf_new_s > 0:
+        raise ValueError(f"tf_new_s must be positive, got {tf_new_s}")
+    return sol.r.copy(), sol.v * (sol.tf_s / tf_new_s), np.log(sol.m)
+
+
+def utopia_distances(tf_h: Any, m_final_kg: Any, m_wet: float, m_dry: float) -> np.ndarray:
+    """Weighted utopia distances (paper eq. utopia) of candidates (t_f h, final mass kg).
+
+    Both objectives are normalized to [0,1] over the given candidates; a degenerate axis (all
+    equal) normalizes to 0.  Returns (n,) distances."""
+    t = np.asarray(tf_h, float).reshape(-1)
+    m = np.asarray(m_final_kg, float).reshape(-1)
+    if t.shape != m.shape or t.size == 0:
+        raise ValueError(f"tf_h and m_final_kg must be equal-length non-empty, got {t.shape}, {m.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(m))):
+        raise ValueError("tf_h and m_final_kg must be finite (pass converged candidates only)")
+    if not m_wet > m_dry > 0:
+        raise ValueError(f"need m_wet > m_dry > 0, got {m_wet}, {m_dry}")
+    w_m = m_wet / (m_wet - m_dry)
+    span_t = t.max() - t.min()
+    span_m = m.max() - m.min()
+    tb = (t - t.min()) / span_t if span_t > 0 else np.zeros_like(t)
+    mb = (m - m.min()) / span_m if span_m > 0 else np.ones_like(m)
+    return np.sqrt(tb**2 + w_m * (1.0 - mb) ** 2)
+
+
+def utopia_select(tf_h: Any, m_final_kg: Any, m_wet: float, m_dry: float) -> int:
+    """Index of the fuel-priority candidate: argmin of :func:`utopia_distances` (first on ties).
+
+    tf_h: (n,) flight times, h; m_final_kg: (n,) final masses, kg, of converged candidates."""
+    return int(np.argmin(utopia_distances(tf_h, m_final_kg, m_wet, m_dry)))
+
+
+def sweep(
+    r0: np.ndarray,
+    rf: np.ndarray,
+    n0: np.ndarray,
+    nf: np.ndarray,
+    tf_grid_h: Any,
+    warm_start: Any,
+    gravity: Any,
+    shape: Any,
+    spacecraft: Any,
+    settings: Any,
+    omega: float,
+    mission_id: str = "",
+    seed: int | None = None,
+    trust_init_km: float | None = None,
+    replay: bool = True,
+) -> SweepResult:
+    """Solve the hop for every t_f of ``tf_grid_h`` (hours; sorted ascending here) and select one.
+
+    warm_start: object with ``r`` (N+1,3) km (e.g. :class:`hoplib.warmstart.WarmStart`) and
+    optionally ``init`` ("bo" | "line"), or an (N+1,3) array.  Other arguments as
+    :func:`hoplib.scp.solve_hop` (km, s, kg; omega rad/s).  The warm start's timing is irrelevant:
+    only its positions are used.  Returns a :class:`SweepResult` in ascending t_f order.
+    """
+    grid = np.sort(np.asarray(tf_grid_h, float).reshape(-1))
+    if grid.size == 0 or np.any(grid <= 0) or len(np.unique(grid)) != len(grid):
+        raise ValueError(f"tf_grid_h must be distinct positive hours, got {tf_grid_h}")
+    ws_r = np.asarray(getattr(warm_start, "r", warm_start), float)
+    init = str(getattr(warm_start, "init", "line" if not hasattr(warm_start, "r") else ""))
+    sols: list[HopSolution] = []
+    last: HopSolution | None = None
+    for tfh in grid:
+        tf_s = float(tfh) * 3600.0
+        if last is None:
+            r_ref, v_ref, z_ref = ws_r, None, None
+            src = init
+        else:
+            r_ref, v_ref, z_ref = rescale_reference(last, tf_s)
+            src = f"{init}+sweep"
+        sol = solve_hop(r0, rf, n0, nf, tf_s, r_ref, z_ref, gravity, shape, spacecraft, settings, omega,
+                        trust_init_km=trust_init_km, v_ref=v_ref, mission_id=mission_id, seed=seed,
+                        init=src, replay=replay)
+        sols.append(sol)
+        if sol.converged:
+            last = sol
+    ok = np.array([s.converged for s in sols])
+    dist = np.full(len(grid), np.nan)
+    selected = None
+    if ok.any():
+        m_f = np.array([s.m[-1] for s in sols])
+        m_wet = float(_get(spacecraft, "m_wet_kg"))
+        m_dry = float(_get(spacecraft, "m_dry_kg"))
+        dist[ok] = utopia_distances(grid[ok], m_f[ok], m_wet, m_dry)
+        selected = int(np.flatnonzero(ok)[int(np.nanargmin(dist[ok]))])
+    return SweepResult(grid, sols, selected, dist)

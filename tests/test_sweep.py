@@ -1,0 +1,109 @@
+"""t_f sweep and utopia-point selection (hoplib.sweep, paper Sec. III-C)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import hoplib.sweep as sw
+from hoplib.body import mission_catalog
+from hoplib.config import BodyParams, SCPSettings, Spacecraft
+from hoplib.scp import HopSolution
+
+
+def test_utopia_select_hand_computed_front():
+    """Reference: hand computation.  t = [1.5, 2, 3, 4] h, m = [248, 248.5, 248.6, 248.65] kg,
+    w_m = 250/30: tbar = [0, .2, .6, 1], mbar = [0, 10/13, 12/13, 1],
+    d = [sqrt(w_m), sqrt(.04 + w_m (3/13)^2), sqrt(.36 + w_m (1/13)^2), 1] = [2.887, .6956, .6398, 1]."""
+    t = [1.5, 2.0, 3.0, 4.0]
+    m = [248.0, 248.5, 248.6, 248.65]
+    wm = 250.0 / 30.0
+    d = sw.utopia_distances(t, m, 250.0, 220.0)
+    ref = [math.sqrt(wm), math.sqrt(0.04 + wm * (3 / 13) ** 2), math.sqrt(0.36 + wm * (1 / 13) ** 2), 1.0]
+    assert np.allclose(d, ref, rtol=1e-12)
+    assert sw.utopia_select(t, m, 250.0, 220.0) == 2
+    # a dominated point (later and heavier fuel) is never selected
+    assert sw.utopia_select(t + [4.5], m + [248.0], 250.0, 220.0) != 4
+    # deterministic and order-independent up to the permutation
+    perm = [3, 1, 0, 2]
+    assert perm[sw.utopia_select(np.take(t, perm), np.take(m, perm), 250.0, 220.0)] == 2
+    assert sw.utopia_select(t, m, 250.0, 220.0) == sw.utopia_select(t, m, 250.0, 220.0)
+
+
+def test_utopia_bad_input():
+    """Reference: the documented argument contract."""
+    with pytest.raises(ValueError, match="equal-length"):
+        sw.utopia_select([1.0, 2.0], [249.0], 250.0, 220.0)
+    with pytest.raises(ValueError, match="finite"):
+        sw.utopia_select([1.0, 2.0], [249.0, np.nan], 250.0, 220.0)
+    with pytest.raises(ValueError, match="m_wet"):
+        sw.utopia_select([1.0, 2.0], [249.0, 248.0], 220.0, 250.0)
+
+
+def _fake(n, tf_s, converged):
+    t = np.linspace(0, tf_s, n + 1)
+    r = np.linspace([0, 0, 0], [1, 2, 3], n + 1) + tf_s * 1e-6
+    v = np.full((n + 1, 3), 1e-3)
+    m = np.linspace(250.0, 248.0 + tf_s / 3600.0 * 0.1, n + 1)
+    return HopSolution(t, r, v, m, np.zeros((n + 1, 3)), np.zeros((n + 1, 3)), np.zeros(n + 1),
+                       250.0 - m[-1], 3, converged, "converged" if converged else "max_iterations",
+                       [], tf_s)
+
+
+def test_sweep_warm_start_chain_and_fallback(monkeypatch):
+    """Reference: the warm-start rules of Sec. III-C, checked on the references handed to the solver
+    (a recording stand-in for solve_hop): ascending t_f, first from the warm start, next from the
+    previous converged solution rescaled (positions kept, v * tf_old/tf_new, log-mass kept), and
+    after a failure from the last converged one."""
+    calls = []
+
+    def fake_solve(r0, rf, n0, nf, tf_s, r_ref, z_ref, *a, v_ref=None, init="", **k):
+        calls.append((tf_s, np.array(r_ref), None if z_ref is None else np.array(z_ref),
+                      None if v_ref is None else np.array(v_ref), init))
+        return _fake(len(r_ref) - 1, tf_s, converged=(tf_s != 2.0 * 3600.0))
+
+    monkeypatch.setattr(sw, "solve_hop", fake_solve)
+    ws = np.linspace([0, 0, 0], [1, 1, 1], 11)
+    res = sw.sweep(np.zeros(3), np.ones(3), np.array([0, 0, 1.0]), np.array([0, 0, 1.0]), [3.0, 1.5, 2.0],
+                   ws, None, None, {"m_wet_kg": 250.0, "m_dry_kg": 220.0}, None, 3e-4)
+    assert [c[0] for c in calls] == [5400.0, 7200.0, 10800.0]
+    assert np.array_equal(calls[0][1], ws) and calls[0][2] is None
+    first = _fake(10, 5400.0, True)
+    for k in (1, 2):  # 2.0 h did not converge: 3.0 h also starts from 1.5 h
+        assert np.allclose(calls[k][1], first.r)
+        assert np.allclose(calls[k][2], np.log(first.m))
+        assert np.allclose(calls[k][3], first.v * 5400.0 / calls[k][0])
+    assert np.isnan(res.distances[1]) and res.selected in (0, 2)
+    ok = [0, 2]
+    mf = [res.solutions[i].m[-1] for i in ok]
+    assert res.selected == ok[sw.utopia_select(res.tf_h[ok], mf, 250.0, 220.0)]
+
+
+def test_sweep_end_to_end_small(shape, config):
+    """Reference: each sweep point equals a direct solve_hop from the documented reference
+    (so the chain is reproducible), and the selection equals utopia_select on the converged points.
+    N = 30 on the exact polyhedral gravity, M03 at 1.5 and 2.0 h."""
+    from hoplib.gravity import PolyhedralGravity
+    from hoplib.scp import solve_hop
+
+    sc = Spacecraft.from_config(config["spacecraft"])
+    st = SCPSettings.from_config(config["scp"])
+    bp = BodyParams.from_config(config["body"])
+    m = mission_catalog(shape, config["sites_km"], config["missions"], bp.mu_km3_s2, bp.mean_radius_km)["M03"]
+    grav = PolyhedralGravity(shape, bp.density_kg_m3)
+    ws = np.linspace(m.origin.position, m.target.position, 31)
+    args = (m.origin.position, m.target.position, m.origin.normal, m.target.normal)
+    res = sw.sweep(*args, [1.5, 2.0], ws, grav, shape, sc, st, bp.omega_rad_s, mission_id="M03", replay=False)
+    assert [s.tf_s for s in res.solutions] == [5400.0, 7200.0]
+    a = res.solutions[0]
+    if a.converged:
+        r, v, z = sw.rescale_reference(a, 7200.0)
+    else:
+        r, v, z = ws, None, None
+    b = solve_hop(*args, 7200.0, r, z, grav, shape, sc, st, bp.omega_rad_s, v_ref=v, replay=False)
+    assert np.array_equal(b.r, res.solutions[1].r) and b.fuel_kg == res.solutions[1].fuel_kg
+    ok = [i for i, s in enumerate(res.solutions) if s.converged]
+    mf = [res.solutions[i].m[-1] for i in ok]
+    assert res.selected == ok[sw.utopia_select(res.tf_h[ok], mf, sc.m_wet_kg, sc.m_dry_kg)]
