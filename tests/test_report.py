@@ -152,3 +152,67 @@ def test_write_tables_and_benchmarks(tmp_path):
     assert bt.loc["sweep", "jobs"] == 2 and bt.loc["sweep", "total_s"] == pytest.approx(40.0)
     assert bt.loc["sweep", "share_pct"] == pytest.approx(40 / 42 * 100)
     assert bt.loc["catalog", "max_rss_mb"] == pytest.approx(50.0)
+
+
+def _sweep_file(path, tf_h, m_f, converged, seed=0):
+    meta = {
+        "mission": "M01",
+        "pair": "P1->P2",
+        "seed": seed,
+        "tf_h": tf_h,
+        "fuel_kg": 250.0 - m_f,
+        "m_final_kg": m_f,
+        "iterations": 3,
+        "converged": converged,
+        "status": "converged" if converged else "max_iterations",
+        "min_clearance_km": 0.06,
+        "dv_scp_ms": 12.0,
+        "dv_bal_ms": 21.0,
+        "delta_pct": -42.0,
+        "d_km": 17.6,
+        "log": [{"solve_s": 0.5}, {"solve_s": 0.25}],
+        "job_timing": {"sweep_s": 9.0},
+    }
+    write_parquet(pd.DataFrame({"t": [0.0, tf_h * 3600]}), path, meta, {"t": "s"})
+
+
+def test_selection_and_catalog(tmp_path):
+    """Utopia selection over converged points only, by hand: t_f (1.5, 2, 4) h, m_f (248.2, 248.5, 248.6) kg,
+    w_m = 250/30 -> d = (2.887, 0.749, 1.000): 2.0 h; the non-converged 4.5 h point (m_f 249) is ignored
+    (it would change the normalization).  The catalog takes the selected row."""
+    from hoplib.campaign import build_catalog, run_selection
+    from hoplib.io import read_parquet
+
+    files = []
+    for tf, m, ok in [(1.5, 248.2, True), (2.0, 248.5, True), (4.0, 248.6, True), (4.5, 249.0, False)]:
+        files.append(tmp_path / f"tf{tf:.2f}.parquet")
+        _sweep_file(files[-1], tf, m, ok)
+    sel = run_selection(
+        files,
+        {"m_wet_kg": 250.0, "m_dry_kg": 220.0},
+        "utopia",
+        tmp_path / "front.parquet",
+        tmp_path / "selected.parquet",
+    )
+    assert sel["tf_h"] == 2.0
+    front, md = read_parquet(tmp_path / "front.parquet")
+    assert md["selected_tf_h"] == 2.0 and list(front["selected"]) == [False, True, False, False]
+    w = 250.0 / 30.0
+    assert front["utopia_d"].iloc[0] == pytest.approx(math.sqrt(w))
+    assert front["utopia_d"].iloc[1] == pytest.approx(math.sqrt(0.2**2 + w * 0.25**2))
+    assert math.isnan(front["utopia_d"].iloc[3]) and front["solver_s"].iloc[0] == pytest.approx(0.75)
+    assert (tmp_path / "selected.parquet").read_bytes() == files[1].read_bytes()
+    with pytest.raises(ValueError, match="not supported"):
+        run_selection(
+            files,
+            {"m_wet_kg": 250.0, "m_dry_kg": 220.0},
+            "knee",
+            tmp_path / "f.parquet",
+            tmp_path / "s.parquet",
+        )
+    cat = build_catalog(
+        [tmp_path / "front.parquet"], tmp_path / "catalog.parquet", tmp_path / "points.parquet"
+    )
+    assert len(cat) == 1 and cat["tf_h"].iloc[0] == 2.0 and cat["fuel_kg"].iloc[0] == pytest.approx(1.5)
+    with pytest.raises(ValueError, match="duplicate"):
+        build_catalog([tmp_path / "front.parquet"] * 2, tmp_path / "c2.parquet", tmp_path / "p2.parquet")
