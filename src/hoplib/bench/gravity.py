@@ -1,0 +1,230 @@
+"""Gravity benchmarks: ``python -m hoplib.bench.gravity [--grid] [--shape eros001708.tab]``.
+
+Without ``--grid``: points/s of ``PolyhedralGravity.field`` (g + J) and of polyhedral-gravity's cached
+``GravityEvaluable`` (potential + g + second derivatives) on the same points in the same run, their ratio,
+the largest differences between the two, and the time of an exact evaluation at 300 points.
+
+With ``--grid``: builds the :class:`hoplib.gravity_grid.GravityGrid` (build time, nodes, memory,
+Parquet size),
+measures single-point kernel evaluations/s in a serial njit loop (trajectory-like coherent points and random
+points) and the error table vs direct evaluation binned by signed clearance (hoplib.geometry).
+The shape is found through HOPLIB_DATA_DIR unless given.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from hoplib.body import Shape, load_shape
+from hoplib.gravity import PolyhedralGravity
+
+
+def _find_shape(arg: str | None) -> Path:
+    if arg:
+        return Path(arg)
+    for d in os.environ.get("HOPLIB_DATA_DIR", "").split(":"):
+        if d and (Path(d) / "eros001708.tab").is_file():
+            return Path(d) / "eros001708.tab"
+    raise SystemExit("give --shape, or set HOPLIB_DATA_DIR to the folder holding eros001708.tab")
+
+
+def surface_points(shape: Shape, n: int, alt_lo: float, alt_hi: float, seed: int) -> np.ndarray:
+    """Random points on random faces pushed out along the normal by a log-uniform height in [lo, hi] km."""
+    rng = np.random.default_rng(seed)
+    f = rng.integers(0, len(shape.faces), n)
+    w = rng.dirichlet(np.ones(3), n)
+    base = np.einsum("ni,nij->nj", w, shape.face_vertices[f])
+    h = np.exp(rng.uniform(np.log(alt_lo), np.log(alt_hi), n))
+    return base + h[:, None] * shape.face_normals[f]
+
+
+def _best(fn, repeat: int = 3) -> float:
+    ts = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return min(ts)
+
+
+def bench_exact(shape: Shape, density: float, n: int = 20_000) -> None:
+    import polyhedral_gravity as pg
+
+    grav = PolyhedralGravity(shape, density)
+    P = surface_points(shape, n, 0.05, 100.0, seed=0)
+    grav.field(P[:32])
+    t_h = _best(lambda: grav.field(P), 2)
+    poly = pg.Polyhedron(
+        (shape.vertices, shape.faces),
+        density * 1e9,
+        integrity_check=pg.PolyhedronIntegrity.DISABLE,
+        metric_unit=pg.MetricUnit.KILOMETER,
+    )
+    ev = pg.GravityEvaluable(poly)
+    ev(P[:32])
+    res = None
+
+    def run():
+        nonlocal res
+        res = ev(P)
+
+    t_p = _best(run, 2)
+    gr = np.array([r[1] for r in res])
+    t6 = np.array([r[2] for r in res])
+    Jr = np.stack([t6[:, [0, 3, 4]], t6[:, [3, 1, 5]], t6[:, [4, 5, 2]]], axis=1)
+    g, J = grav.field(P)
+    eg = np.linalg.norm(g - gr, axis=1) / np.linalg.norm(gr, axis=1)
+    eJ = np.linalg.norm(J - Jr, axis=(1, 2)) / np.linalg.norm(Jr, axis=(1, 2))
+    P300 = P[:300]
+    t300 = _best(lambda: grav.field(P300), 5)
+    threads = os.environ.get("NUMBA_NUM_THREADS", "default")
+    print(
+        f"exact polyhedral gravity, {len(shape.faces)} faces, {n} points 50 m - 100 km, "
+        f"NUMBA_NUM_THREADS={threads}"
+    )
+    print(f"{'evaluator':58s} {'points/s':>12s}")
+    print(f"{'hoplib PolyhedralGravity.field (g + J)':58s} {n / t_h:12.0f}")
+    print(f"{'polyhedral_gravity GravityEvaluable (cached), parallel':58s} {n / t_p:12.0f}")
+    print(f"{'ratio hoplib / polyhedral_gravity (same run)':58s} {t_p / t_h:12.2f}")
+    print(f"max relative difference vs polyhedral_gravity: g {eg.max():.2e}, J {eJ.max():.2e}")
+    print(f"exact field at 300 points: {t300 * 1e3:.2f} ms")
+    print(f"volume {shape.volume:.4f} km^3, mu = G rho V = {grav.mu:.6e} km^3/s^2")
+
+
+@njit(cache=True)
+def _serial_loop(kernel, args, P, g, J):
+    for i in range(P.shape[0]):
+        kernel(*args, P[i, 0], P[i, 1], P[i, 2], g, J)
+
+
+def bench_grid(
+    shape: Shape,
+    density: float,
+    spacing: float,
+    half_extent,
+    coarse_factor: int,
+    band_cells: int,
+    n: int = 40_000,
+    load: str | None = None,
+    save: str | None = None,
+) -> None:
+    from hoplib.geometry import signed_clearance
+    from hoplib.gravity_grid import GravityGrid
+
+    grav = PolyhedralGravity(shape, density)
+    grav.field(shape.vertices[:4] * 2)
+    t0 = time.perf_counter()
+    if load:
+        grid = GravityGrid.load(load, grav)
+        t_load = time.perf_counter() - t0
+        t_build = float(grid.meta["build_s"]["total"])
+        disk = Path(load).stat().st_size
+        t_save = float("nan")
+    else:
+        grid = GravityGrid.build(
+            grav, spacing, half_extent, coarse_factor=coarse_factor, band_cells=band_cells
+        )
+        t_build = time.perf_counter() - t0
+        with tempfile.TemporaryDirectory() as td:
+            path = Path(save) if save else Path(td) / "grid.parquet"
+            t0 = time.perf_counter()
+            grid.save(path)
+            t_save = time.perf_counter() - t0
+            disk = path.stat().st_size
+            t0 = time.perf_counter()
+            GravityGrid.load(path, grav)
+            t_load = time.perf_counter() - t0
+    nc, nf = grid.n_nodes
+    print(
+        f"gravity grid: fine {grid.fine.h:g} km near the surface (band {band_cells} coarse cells), "
+        f"coarse {grid.hc:g} km, box lo {grid.lo.tolist()} km hi {grid.meta['bounds_hi_km']} km"
+    )
+    print(
+        f"nodes: coarse {nc}, fine {nf}; memory {grid.nbytes / 2**20:.0f} MiB; "
+        f"Parquet {disk / 2**20:.0f} MiB; "
+        f"build {t_build:.1f} s ({grid.meta['build_s']}), save {t_save:.1f} s, load {t_load:.1f} s"
+    )
+    # errors by altitude
+    P = np.vstack(
+        [surface_points(shape, n, 0.05, 1.0, seed=1), surface_points(shape, n // 2, 1.0, 30.0, seed=2)]
+    )
+    P = P[np.all((P > grid.lo) & (P < np.asarray(grid.meta["bounds_hi_km"])), axis=1)]
+    alt = signed_clearance(shape, P)
+    P, alt = P[alt >= 0.05], alt[alt >= 0.05]
+    ge, Je = grav.field(P)
+    gg, Jg, fb = grid.field_info(P)
+    eg = np.linalg.norm(gg - ge, axis=1) / np.linalg.norm(ge, axis=1)
+    eJ = np.linalg.norm(Jg - Je, axis=(1, 2)) / np.linalg.norm(Je, axis=(1, 2))
+    print(
+        f"error vs direct evaluation ({len(P)} points, clearance >= 50 m; {int(fb.sum())} fell back to exact)"
+    )
+    print(f"{'clearance':>12s} {'n':>7s} {'g p99':>10s} {'g max':>10s} {'J p99':>10s} {'J max':>10s}")
+    for a, b, lab in [
+        (0.05, 0.1, "50-100 m"),
+        (0.1, 1.0, "0.1-1 km"),
+        (1.0, 5.0, "1-5 km"),
+        (5.0, 1e9, "> 5 km"),
+    ]:
+        k = (alt >= a) & (alt < b)
+        if k.any():
+            print(
+                f"{lab:>12s} {int(k.sum()):7d} {np.percentile(eg[k], 99):10.2e} {eg[k].max():10.2e} "
+                f"{np.percentile(eJ[k], 99):10.2e} {eJ[k].max():10.2e}"
+            )
+    # throughput: serial njit loop over the single-point kernel
+    g = np.empty(3)
+    J = np.empty((3, 3))
+    rng = np.random.default_rng(3)
+    ext = P[rng.permutation(len(P))[:20_000]]
+    A = ext[rng.integers(0, len(ext), 600)]
+    B = ext[rng.integers(0, len(ext), 600)]
+    s = np.linspace(0.0, 1.0, 301)[:, None]
+    T = np.ascontiguousarray((A[:, None, :] * (1 - s) + B[:, None, :] * s).reshape(-1, 3))
+    _, _, fbT = grid.field_info(T)
+    T = np.ascontiguousarray(T[~fbT])
+    R = np.ascontiguousarray(T[rng.permutation(len(T))])
+    _serial_loop(grid.kernel, grid.kernel_args, T[:8], g, J)
+    tc = _best(lambda: _serial_loop(grid.kernel, grid.kernel_args, T, g, J))
+    tr = _best(lambda: _serial_loop(grid.kernel, grid.kernel_args, R, g, J))
+    print("single-point kernel, serial njit loop (1 core), points outside the body:")
+    print(f"  along 600 straight 300-interval segments: {len(T) / tc:12.0f} evals/s")
+    print(f"  same points in random order:             {len(R) / tr:12.0f} evals/s")
+    P300 = T[:300]
+    grid.field(P300)
+    grav.field(P300)
+    tg = _best(lambda: grid.field(P300), 20)
+    te = _best(lambda: grav.field(P300), 5)
+    print(f"300 points: exact field {te * 1e3:.2f} ms, grid field {tg * 1e3:.3f} ms (ratio {te / tg:.0f})")
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m hoplib.bench.gravity")
+    ap.add_argument("--grid", action="store_true", help="benchmark the gravity grid instead of exact gravity")
+    ap.add_argument(
+        "--shape", default=None, help="PDS plate model (default: eros001708.tab in HOPLIB_DATA_DIR)"
+    )
+    ap.add_argument("--density", type=float, default=2670.0, help="kg/m^3")
+    ap.add_argument("--spacing", type=float, default=0.1, help="fine grid spacing, km")
+    ap.add_argument("--half-extent", type=float, nargs=3, default=[26.0, 18.0, 16.0], help="km")
+    ap.add_argument("--coarse-factor", type=int, default=4)
+    ap.add_argument("--band-cells", type=int, default=2)
+    ap.add_argument("--save", default=None, help="keep the built grid in this Parquet file")
+    ap.add_argument("--load", default=None, help="benchmark a saved grid instead of building one")
+    a = ap.parse_args(argv)
+    shape = load_shape(_find_shape(a.shape))
+    if a.grid:
+        bench_grid(shape, a.density, a.spacing, a.half_extent, a.coarse_factor, a.band_cells,
+                   load=a.load, save=a.save)
+    else:
+        bench_exact(shape, a.density)
+
+
+if __name__ == "__main__":
+    main()

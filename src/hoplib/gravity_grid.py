@@ -1,0 +1,765 @@
+"""Precomputed polyhedral gravity on a two-level grid with a local, C1 tricubic Hermite interpolant.
+
+Design
+------
+* Coarse level: nodes every ``coarse_factor * spacing_km`` over the whole box [-H, H]^3 (H per axis).
+* Fine level: nodes every ``spacing_km`` in the coarse cells within ``band_cells`` coarse cells of the
+  surface (cells holding surface samples, dilated).
+* Every node stores, for each component g_i, the tricubic Hermite data g_i, dg_i/dx_j (= J_ij, exact),
+  d^2 g_i/dx_j dx_k (j != k) and d^3 g_i/dx dy dz (central differences of the exact J between nodes).
+  Inside a cell g is the tensor-product cubic Hermite interpolant of the 8 corners (local: a value depends
+  only on its cell's corners), C1 across cells, and J is its exact derivative (continuous, consistent with g;
+  symmetric to interpolation accuracy).
+* The levels are blended with a C1 weight w (smoothstep of coarse-node weights; w = 1 deep in the fine band,
+  0 outside it): g = w g_fine + (1 - w) g_coarse, J = its derivative.  The result is continuous everywhere.
+* Nodes inside the body store the analytic continuation of the *exterior* field across the nearest face
+  (w_f -> w_f - 4 pi: g - 4 pi G rho n (n.r_f), J + 4 pi G rho n n), so cells straddling the surface
+  interpolate a smooth field: above the surface the grid approximates the exterior field down to 0 m; below
+  the surface (within the fine band) it returns that continuation, not the interior field.
+* Points outside the box, or in coarse cells entirely inside the body and outside the fine band, fall back
+  to the exact polyhedral gravity (same kernel signature).
+
+Units: km, s; g km/s^2, J 1/s^2.  Parquet files hold the exact nodal g and J (continuation inside);
+the difference data are recomputed on load.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numba import njit, prange
+
+from hoplib.body import Shape
+from hoplib.gravity import PolyhedralGravity, point_field
+
+__all__ = ["GravityGrid", "GridMismatchError"]
+
+FORMAT = "hoplib.gravity_grid/1"
+
+
+class GridMismatchError(ValueError):
+    """A saved grid does not belong to the given shape/density (mesh sha256 or density differ)."""
+
+
+# ----------------------------------------------------------------------------------------- numba kernels
+
+
+@njit(cache=True)
+def _lookup(index, i, j, k):
+    if i < 0 or j < 0 or k < 0 or i >= index.shape[0] or j >= index.shape[1] or k >= index.shape[2]:
+        return -1
+    return index[i, j, k]
+
+
+@njit(cache=True)
+def _d1(vals, index, i, j, k, axis, c, h):
+    """Derivative along ``axis`` of column c of vals at node (i,j,k): central, else one-sided."""
+    di = 1 if axis == 0 else 0
+    dj = 1 if axis == 1 else 0
+    dk = 1 if axis == 2 else 0
+    p1 = _lookup(index, i + di, j + dj, k + dk)
+    m1 = _lookup(index, i - di, j - dj, k - dk)
+    n0 = index[i, j, k]
+    if p1 >= 0 and m1 >= 0:
+        return (vals[p1, c] - vals[m1, c]) / (2.0 * h)
+    if p1 >= 0:
+        p2 = _lookup(index, i + 2 * di, j + 2 * dj, k + 2 * dk)
+        if p2 >= 0:
+            return (-3.0 * vals[n0, c] + 4.0 * vals[p1, c] - vals[p2, c]) / (2.0 * h)
+        return (vals[p1, c] - vals[n0, c]) / h
+    if m1 >= 0:
+        m2 = _lookup(index, i - 2 * di, j - 2 * dj, k - 2 * dk)
+        if m2 >= 0:
+            return (3.0 * vals[n0, c] - 4.0 * vals[m1, c] + vals[m2, c]) / (2.0 * h)
+        return (vals[n0, c] - vals[m1, c]) / h
+    return 0.0
+
+
+# J column index of J_ij in the 9-vector [J00 J01 J02 J10 ... J22]
+@njit(parallel=True, cache=True)
+def _hermite_data(ijk, index, gj, h):
+    """Node data (n, 24): per component i, [g, h dx, h dy, h dz, h^2 dxy, h^2 dxz, h^2 dyz, h^3 dxyz] of g_i.
+
+    gj (n, 12): g (3) and J (9, row-major) at the nodes."""
+    n = ijk.shape[0]
+    q = np.empty((n, 9))  # second derivatives d_xy, d_xz, d_yz of g_i, i = 0..2
+    for m in prange(n):
+        i, j, k = ijk[m, 0], ijk[m, 1], ijk[m, 2]
+        for c in range(3):
+            jx = 3 + 3 * c
+            # d_xy g_c = (d_y J_cx + d_x J_cy) / 2, etc.
+            q[m, 3 * c + 0] = 0.5 * (
+                _d1(gj, index, i, j, k, 1, jx + 0, h) + _d1(gj, index, i, j, k, 0, jx + 1, h)
+            )
+            q[m, 3 * c + 1] = 0.5 * (
+                _d1(gj, index, i, j, k, 2, jx + 0, h) + _d1(gj, index, i, j, k, 0, jx + 2, h)
+            )
+            q[m, 3 * c + 2] = 0.5 * (
+                _d1(gj, index, i, j, k, 2, jx + 1, h) + _d1(gj, index, i, j, k, 1, jx + 2, h)
+            )
+    out = np.empty((n, 24))
+    for m in prange(n):
+        i, j, k = ijk[m, 0], ijk[m, 1], ijk[m, 2]
+        for c in range(3):
+            o = 8 * c
+            out[m, o + 0] = gj[m, c]
+            out[m, o + 1] = h * gj[m, 3 + 3 * c + 0]
+            out[m, o + 2] = h * gj[m, 3 + 3 * c + 1]
+            out[m, o + 3] = h * gj[m, 3 + 3 * c + 2]
+            out[m, o + 4] = h * h * q[m, 3 * c + 0]
+            out[m, o + 5] = h * h * q[m, 3 * c + 1]
+            out[m, o + 6] = h * h * q[m, 3 * c + 2]
+            dxyz = (
+                _d1(q, index, i, j, k, 2, 3 * c + 0, h)
+                + _d1(q, index, i, j, k, 1, 3 * c + 1, h)
+                + _d1(q, index, i, j, k, 0, 3 * c + 2, h)
+            ) / 3.0
+            out[m, o + 7] = h * h * h * dxyz
+    return out
+
+
+@njit(cache=True)
+def _basis(t, corner):
+    """Cubic Hermite basis on [0, 1] for the value and derivative data of corner 0 or 1, and d/dt."""
+    t2 = t * t
+    t3 = t2 * t
+    if corner == 0:
+        return 2 * t3 - 3 * t2 + 1.0, t3 - 2 * t2 + t, 6 * t2 - 6 * t, 3 * t2 - 4 * t + 1.0
+    return -2 * t3 + 3 * t2, t3 - t2, -6 * t2 + 6 * t, 3 * t2 - 2 * t
+
+
+@njit(cache=True)
+def _level_eval(data, index, ci, cj, ck, tx, ty, tz, h, g, J):
+    """Accumulate the Hermite interpolant of cell (ci,cj,ck) at local coordinates t into g (3,), J (3,3).
+    Returns False if a corner node is missing."""
+    for c in range(3):
+        g[c] = 0.0
+        for d in range(3):
+            J[c, d] = 0.0
+    inv_h = 1.0 / h
+    for a in range(2):
+        bx0, bx1, dx0, dx1 = _basis(tx, a)
+        for b in range(2):
+            by0, by1, dy0, dy1 = _basis(ty, b)
+            for cc in range(2):
+                bz0, bz1, dz0, dz1 = _basis(tz, cc)
+                nd = index[ci + a, cj + b, ck + cc]
+                if nd < 0:
+                    return False
+                # weights of [f, fx, fy, fz, fxy, fxz, fyz, fxyz] and their x, y, z derivatives
+                w0 = bx0 * by0 * bz0
+                w1 = bx1 * by0 * bz0
+                w2 = bx0 * by1 * bz0
+                w3 = bx0 * by0 * bz1
+                w4 = bx1 * by1 * bz0
+                w5 = bx1 * by0 * bz1
+                w6 = bx0 * by1 * bz1
+                w7 = bx1 * by1 * bz1
+                x0 = dx0 * by0 * bz0
+                x1 = dx1 * by0 * bz0
+                x2 = dx0 * by1 * bz0
+                x3 = dx0 * by0 * bz1
+                x4 = dx1 * by1 * bz0
+                x5 = dx1 * by0 * bz1
+                x6 = dx0 * by1 * bz1
+                x7 = dx1 * by1 * bz1
+                y0 = bx0 * dy0 * bz0
+                y1 = bx1 * dy0 * bz0
+                y2 = bx0 * dy1 * bz0
+                y3 = bx0 * dy0 * bz1
+                y4 = bx1 * dy1 * bz0
+                y5 = bx1 * dy0 * bz1
+                y6 = bx0 * dy1 * bz1
+                y7 = bx1 * dy1 * bz1
+                z0 = bx0 * by0 * dz0
+                z1 = bx1 * by0 * dz0
+                z2 = bx0 * by1 * dz0
+                z3 = bx0 * by0 * dz1
+                z4 = bx1 * by1 * dz0
+                z5 = bx1 * by0 * dz1
+                z6 = bx0 * by1 * dz1
+                z7 = bx1 * by1 * dz1
+                for c in range(3):
+                    o = 8 * c
+                    f0 = data[nd, o]
+                    f1 = data[nd, o + 1]
+                    f2 = data[nd, o + 2]
+                    f3 = data[nd, o + 3]
+                    f4 = data[nd, o + 4]
+                    f5 = data[nd, o + 5]
+                    f6 = data[nd, o + 6]
+                    f7 = data[nd, o + 7]
+                    g[c] += f0 * w0 + f1 * w1 + f2 * w2 + f3 * w3 + f4 * w4 + f5 * w5 + f6 * w6 + f7 * w7
+                    J[c, 0] += (
+                        f0 * x0 + f1 * x1 + f2 * x2 + f3 * x3 + f4 * x4 + f5 * x5 + f6 * x6 + f7 * x7
+                    ) * inv_h
+                    J[c, 1] += (
+                        f0 * y0 + f1 * y1 + f2 * y2 + f3 * y3 + f4 * y4 + f5 * y5 + f6 * y6 + f7 * y7
+                    ) * inv_h
+                    J[c, 2] += (
+                        f0 * z0 + f1 * z1 + f2 * z2 + f3 * z3 + f4 * z4 + f5 * z5 + f6 * z6 + f7 * z7
+                    ) * inv_h
+    return True
+
+
+@njit(cache=True)
+def _smooth(t):
+    return t * t * (3.0 - 2.0 * t), 6.0 * t * (1.0 - t)
+
+
+@njit(cache=True)
+def grid_point(
+    lo,
+    hc,
+    ncell,
+    cdata,
+    cindex,
+    wnode,
+    cellflag,
+    m,
+    fdata,
+    findex,
+    verts,
+    faces,
+    edges,
+    E,
+    normals,
+    grho,
+    x,
+    y,
+    z,
+    g_out,
+    J_out,
+):
+    """Single-point grid kernel: fills g_out (3,) km/s^2 and J_out (3,3) 1/s^2 at (x, y, z) km.
+
+    Returns 0 when interpolated, 1 when it fell back to the exact polyhedral gravity."""
+    ux = (x - lo[0]) / hc
+    uy = (y - lo[1]) / hc
+    uz = (z - lo[2]) / hc
+    if not (0.0 <= ux <= ncell[0] and 0.0 <= uy <= ncell[1] and 0.0 <= uz <= ncell[2]):
+        point_field(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out)
+        return 1
+    ci = min(int(ux), ncell[0] - 1)
+    cj = min(int(uy), ncell[1] - 1)
+    ck = min(int(uz), ncell[2] - 1)
+    if cellflag[ci, cj, ck] == 2:  # entirely inside the body, outside the fine band
+        point_field(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out)
+        return 1
+    tx = ux - ci
+    ty = uy - cj
+    tz = uz - ck
+    # blend weight (C1): sum of corner weights times smoothstep products
+    w = 0.0
+    dw0 = 0.0
+    dw1 = 0.0
+    dw2 = 0.0
+    if cellflag[ci, cj, ck] == 1:
+        sx, dsx = _smooth(tx)
+        sy, dsy = _smooth(ty)
+        sz, dsz = _smooth(tz)
+        for a in range(2):
+            ax = sx if a == 1 else 1.0 - sx
+            dax = dsx if a == 1 else -dsx
+            for b in range(2):
+                ay = sy if b == 1 else 1.0 - sy
+                day = dsy if b == 1 else -dsy
+                for c in range(2):
+                    az = sz if c == 1 else 1.0 - sz
+                    daz = dsz if c == 1 else -dsz
+                    wn = wnode[ci + a, cj + b, ck + c]
+                    w += wn * ax * ay * az
+                    dw0 += wn * dax * ay * az
+                    dw1 += wn * ax * day * az
+                    dw2 += wn * ax * ay * daz
+    gc = np.empty(3)
+    Jc = np.empty((3, 3))
+    if w < 1.0:
+        _level_eval(cdata, cindex, ci, cj, ck, tx, ty, tz, hc, gc, Jc)
+    if w <= 0.0:
+        for i in range(3):
+            g_out[i] = gc[i]
+            for j in range(3):
+                J_out[i, j] = Jc[i, j]
+        return 0
+    hf = hc / m
+    vx = min(ux * m, ncell[0] * m - 1e-9)
+    vy = min(uy * m, ncell[1] * m - 1e-9)
+    vz = min(uz * m, ncell[2] * m - 1e-9)
+    fi = min(max(int(vx), ci * m), ci * m + m - 1)
+    fj = min(max(int(vy), cj * m), cj * m + m - 1)
+    fk = min(max(int(vz), ck * m), ck * m + m - 1)
+    _level_eval(fdata, findex, fi, fj, fk, vx - fi, vy - fj, vz - fk, hf, g_out, J_out)
+    if w >= 1.0:
+        return 0
+    inv = 1.0 / hc
+    dw = (dw0 * inv, dw1 * inv, dw2 * inv)
+    for i in range(3):
+        d = g_out[i] - gc[i]
+        g_out[i] = gc[i] + w * d
+        for j in range(3):
+            J_out[i, j] = Jc[i, j] + w * (J_out[i, j] - Jc[i, j]) + d * dw[j]
+    return 0
+
+
+@njit(parallel=True, cache=True)
+def _grid_many(
+    lo,
+    hc,
+    ncell,
+    cdata,
+    cindex,
+    wnode,
+    cellflag,
+    m,
+    fdata,
+    findex,
+    verts,
+    faces,
+    edges,
+    E,
+    normals,
+    grho,
+    P,
+    g,
+    J,
+    fb,
+):
+    for i in prange(P.shape[0]):
+        fb[i] = grid_point(
+            lo,
+            hc,
+            ncell,
+            cdata,
+            cindex,
+            wnode,
+            cellflag,
+            m,
+            fdata,
+            findex,
+            verts,
+            faces,
+            edges,
+            E,
+            normals,
+            grho,
+            P[i, 0],
+            P[i, 1],
+            P[i, 2],
+            g[i],
+            J[i],
+        )
+
+
+@njit(cache=True)
+def _mark_cells(pts, lo, hc, ncell, mark):
+    for p in range(pts.shape[0]):
+        i = int((pts[p, 0] - lo[0]) / hc)
+        j = int((pts[p, 1] - lo[1]) / hc)
+        k = int((pts[p, 2] - lo[2]) / hc)
+        if 0 <= i < ncell[0] and 0 <= j < ncell[1] and 0 <= k < ncell[2]:
+            mark[i, j, k] = True
+
+
+def _dilate(mask: np.ndarray, r: int) -> np.ndarray:
+    out = mask.copy()
+    for _ in range(r):
+        d = out.copy()
+        for ax in range(3):
+            d |= np.roll(out, 1, axis=ax) & _shift_valid(out.shape, ax, 1)
+            d |= np.roll(out, -1, axis=ax) & _shift_valid(out.shape, ax, -1)
+        out = d
+    return out
+
+
+def _shift_valid(shape, ax, s):
+    v = np.ones(shape, bool)
+    sl = [slice(None)] * 3
+    sl[ax] = 0 if s > 0 else -1
+    v[tuple(sl)] = False
+    return v
+
+
+# ------------------------------------------------------------------------------------------ Python API
+
+
+@dataclass
+class _Level:
+    h: float
+    ijk: np.ndarray  # (n, 3) int32
+    gj: np.ndarray  # (n, 12) g, J row-major
+    inside: np.ndarray  # (n,) bool
+    dims: tuple[int, int, int]  # node counts per axis
+
+    def index(self) -> np.ndarray:
+        idx = np.full(self.dims, -1, dtype=np.int32)
+        idx[self.ijk[:, 0], self.ijk[:, 1], self.ijk[:, 2]] = np.arange(len(self.ijk), dtype=np.int32)
+        return idx
+
+
+def _exterior_continuation(gravity: PolyhedralGravity, P, W, g, J) -> None:
+    """In place: replace the field at P (inside the body, or on its surface) by the exterior field continued
+    across the nearest face f.  With W the solid-angle sum at P (4 pi inside, 2 pi on a face, where the face's
+    own solid angle is taken as 0):  g - W G rho n_f (n_f . (c_f - p)),  J + W G rho n_f n_f^T."""
+    from hoplib.geometry import nearest_facet
+
+    if len(P) == 0:
+        return
+    idx = nearest_facet(gravity.shape, P)[0]
+    n = gravity.shape.face_normals[idx]
+    c = gravity.shape.face_centroids[idx]
+    k = (W * gravity.grho)[:, None]
+    g -= k * n * np.einsum("ij,ij->i", n, c - P)[:, None]
+    J += k[:, :, None] * n[:, :, None] * n[:, None, :]
+
+
+def _evaluate_nodes(gravity, lo, h, ijk, chunk=200_000):
+    n = len(ijk)
+    gj = np.empty((n, 12))
+    inside = np.empty(n, bool)
+    for s in range(0, n, chunk):
+        P = lo + h * ijk[s : s + chunk].astype(np.float64)
+        _, g, J, W = gravity.evaluate(P)
+        ins = W > 2.0 * np.pi
+        cont = W > 1e-9  # inside, or on the surface
+        gi, Ji = g[cont], J[cont]
+        _exterior_continuation(gravity, P[cont], W[cont], gi, Ji)
+        g[cont], J[cont] = gi, Ji
+        gj[s : s + chunk, :3] = g
+        gj[s : s + chunk, 3:] = J.reshape(-1, 9)
+        inside[s : s + chunk] = ins
+    return gj, inside
+
+
+class GravityGrid:
+    """Two-level tricubic Hermite gravity grid (see module docstring).
+
+    Use :meth:`build` or :meth:`load`; then :meth:`field` (P (n,3) km -> g (n,3) km/s^2, J (n,3,3) 1/s^2) or
+    the njit kernel ``kernel(*kernel_args, x, y, z, g_out, J_out)``.
+    """
+
+    def __init__(
+        self,
+        gravity: PolyhedralGravity,
+        lo,
+        hc: float,
+        ncell,
+        m: int,
+        coarse: _Level,
+        fine: _Level,
+        meta: dict,
+    ):
+        self.gravity = gravity
+        self.lo = np.asarray(lo, dtype=np.float64)
+        self.hc = float(hc)
+        self.ncell = np.asarray(ncell, dtype=np.int64)
+        self.m = int(m)
+        self.coarse = coarse
+        self.fine = fine
+        self.meta = meta
+        self._assemble()
+
+    # --- construction -----------------------------------------------------------------------------
+    @classmethod
+    def build(
+        cls,
+        gravity: PolyhedralGravity,
+        spacing_km: float,
+        half_extent_km,
+        coarse_factor: int = 4,
+        band_cells: int = 2,
+        fine_region_km=None,
+        verbose: bool = False,
+    ) -> GravityGrid:
+        """Build the grid.
+
+        gravity: exact :class:`PolyhedralGravity` (its shape's sha256 and density are recorded).
+        spacing_km: fine node spacing near the surface, km.  coarse_factor: coarse spacing / fine spacing
+        (integer >= 2).  half_extent_km: (3,) box half sizes, km (rounded up to whole coarse cells).
+        band_cells: the fine level covers coarse cells within this many cells of a surface-crossing cell.
+        fine_region_km: optional ((3,), (3,)) lower/upper corners, km: the fine level only in cells inside
+        this box (for quick partial grids; elsewhere the coarse level, and its accuracy, applies).
+        """
+        t0 = time.perf_counter()
+        H = np.asarray(half_extent_km, dtype=np.float64).reshape(-1)
+        if H.size == 1:
+            H = np.repeat(H, 3)
+        if H.size != 3 or not np.all(np.isfinite(H)) or np.any(H <= 0):
+            raise ValueError(f"half_extent_km must be 3 positive numbers (km), got {half_extent_km!r}")
+        if not (np.isfinite(spacing_km) and spacing_km > 0):
+            raise ValueError(f"spacing_km must be positive (km), got {spacing_km!r}")
+        m = int(coarse_factor)
+        if m < 2 or m != coarse_factor:
+            raise ValueError(f"coarse_factor must be an integer >= 2, got {coarse_factor!r}")
+        hc = spacing_km * m
+        half_cells = np.ceil(H / hc).astype(np.int64)
+        ncell = 2 * half_cells
+        lo = -half_cells * hc
+        shape = gravity.shape
+        if np.any(shape.vertices.min(0) <= lo) or np.any(shape.vertices.max(0) >= -lo):
+            raise ValueError("the grid box must contain the whole body")
+        # coarse nodes: the whole box
+        cd = tuple(int(n + 1) for n in ncell)
+        cijk = np.stack(np.meshgrid(*[np.arange(n, dtype=np.int32) for n in cd], indexing="ij"), -1).reshape(
+            -1, 3
+        )
+        cgj, cins = _evaluate_nodes(gravity, lo, hc, cijk)
+        t1 = time.perf_counter()
+        # fine band: coarse cells crossed by the surface (dense samples of every face), dilated
+        surf = np.zeros(tuple(ncell), bool)
+        nsub = max(
+            2,
+            int(
+                np.ceil(
+                    2.0
+                    * np.max(
+                        np.linalg.norm(shape.face_vertices - np.roll(shape.face_vertices, 1, axis=1), axis=2)
+                    )
+                    / hc
+                )
+            ),
+        )
+        uv = np.array([(a, b) for a in range(nsub + 1) for b in range(nsub + 1 - a)], float) / nsub
+        bary = np.column_stack([1 - uv.sum(1), uv])
+        samples = np.einsum("sk,fkj->fsj", bary, shape.face_vertices).reshape(-1, 3)
+        _mark_cells(samples, lo, hc, ncell, surf)
+        band = _dilate(surf, int(band_cells))
+        cins_grid = cins.reshape(cd)
+        all_in = np.ones(tuple(ncell), bool)
+        for a in (0, 1):
+            for b in (0, 1):
+                for c in (0, 1):
+                    all_in &= cins_grid[a : a + ncell[0], b : b + ncell[1], c : c + ncell[2]]
+        band &= ~all_in | _dilate(surf, 1)  # keep the band shallow inside the body
+        if fine_region_km is not None:
+            rlo, rhi = (np.asarray(v, dtype=np.float64).reshape(3) for v in fine_region_km)
+            cidx = np.indices(tuple(ncell)).reshape(3, -1).T
+            clo = lo + hc * cidx
+            inreg = np.all((clo >= rlo) & (clo + hc <= rhi), axis=1).reshape(tuple(ncell))
+            band &= inreg
+        cells = np.argwhere(band).astype(np.int32)
+        off = (
+            np.stack(np.meshgrid(*[np.arange(m + 1)] * 3, indexing="ij"), -1).reshape(-1, 3).astype(np.int32)
+        )
+        fd = tuple(int(n * m + 1) for n in ncell)
+        fijk = (cells[:, None, :] * m + off[None, :, :]).reshape(-1, 3)
+        key = (fijk[:, 0].astype(np.int64) * fd[1] + fijk[:, 1]) * fd[2] + fijk[:, 2]
+        key = np.unique(key)
+        fijk = np.stack([key // (fd[1] * fd[2]), (key // fd[2]) % fd[1], key % fd[2]], 1).astype(np.int32)
+        fgj, fins = _evaluate_nodes(gravity, lo, spacing_km, fijk)
+        t2 = time.perf_counter()
+        meta = cls._meta(gravity, lo, hc, ncell, m, spacing_km, band_cells)
+        meta["build_s"] = {"coarse_nodes": t1 - t0, "fine_nodes": t2 - t1}
+        grid = cls(
+            gravity,
+            lo,
+            hc,
+            ncell,
+            m,
+            _Level(hc, cijk, cgj, cins, cd),
+            _Level(spacing_km, fijk, fgj, fins, fd),
+            meta,
+        )
+        grid.meta["build_s"]["total"] = time.perf_counter() - t0
+        if verbose:
+            print(f"grid: {len(cijk)} coarse + {len(fijk)} fine nodes, {grid.meta['build_s']}")
+        return grid
+
+    @staticmethod
+    def _meta(gravity, lo, hc, ncell, m, spacing, band_cells) -> dict:
+        return {
+            "format": FORMAT,
+            "mesh_sha256": gravity.shape.sha256,
+            "density_kg_m3": gravity.density_kg_m3,
+            "G_km3_kg_s2": gravity.grho / (gravity.density_kg_m3 * 1e9),
+            "bounds_lo_km": [float(v) for v in lo],
+            "bounds_hi_km": [float(v) for v in (lo + hc * np.asarray(ncell))],
+            "coarse_spacing_km": float(hc),
+            "fine_spacing_km": float(spacing),
+            "coarse_factor": int(m),
+            "ncell": [int(v) for v in ncell],
+            "band_cells": int(band_cells),
+            "units": {"position": "km", "g": "km/s^2", "J": "1/s^2"},
+            "columns": "level (0 coarse, 1 fine), i, j, k node indices; inside; g_x..g_z; "
+            "J_xx..J_zz row-major",
+        }
+
+    def _assemble(self) -> None:
+        c, f = self.coarse, self.fine
+        self._cindex = c.index()
+        self._findex = f.index()
+        self._cdata = _hermite_data(c.ijk, self._cindex, c.gj, c.h)
+        self._fdata = _hermite_data(f.ijk, self._findex, f.gj, f.h)
+        n = tuple(int(v) for v in self.ncell)
+        m = self.m
+        # fine cells present: the coarse cells whose centre-most fine node exists (m >= 2)
+        mid = m // 2
+        fine_cell = np.zeros(n, bool)
+        cc = np.argwhere(np.ones(n, bool))
+        probe = self._findex[cc[:, 0] * m + mid, cc[:, 1] * m + mid, cc[:, 2] * m + mid]
+        fine_cell[cc[:, 0], cc[:, 1], cc[:, 2]] = probe >= 0
+        # node weight 1 where all 8 adjacent cells are fine cells
+        pad = np.zeros(tuple(v + 2 for v in n), bool)
+        pad[1:-1, 1:-1, 1:-1] = fine_cell
+        wn = np.ones(tuple(v + 1 for v in n), bool)
+        for a in (0, 1):
+            for b in (0, 1):
+                for cz in (0, 1):
+                    wn &= pad[a : a + n[0] + 1, b : b + n[1] + 1, cz : cz + n[2] + 1]
+        ins = c.inside.reshape(c.dims)
+        all_in = np.ones(n, bool)
+        for a in (0, 1):
+            for b in (0, 1):
+                for cz in (0, 1):
+                    all_in &= ins[a : a + n[0], b : b + n[1], cz : cz + n[2]]
+        flag = np.zeros(n, np.int8)
+        flag[fine_cell] = 1
+        flag[~fine_cell & all_in] = 2
+        self._wnode = wn.astype(np.float64)
+        self._cellflag = flag
+        gv = self.gravity
+        self.kernel = grid_point
+        self.kernel_args = (
+            self.lo,
+            self.hc,
+            self.ncell,
+            self._cdata,
+            self._cindex,
+            self._wnode,
+            self._cellflag,
+            self.m,
+            self._fdata,
+            self._findex,
+            *gv.kernel_args,
+        )
+
+    # --- evaluation -------------------------------------------------------------------------------
+    def field_info(self, P) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(g (n,3) km/s^2, J (n,3,3) 1/s^2, fallback (n,) bool: exact gravity used) at P (n,3) km."""
+        P = PolyhedralGravity._points(P)
+        n = len(P)
+        g = np.empty((n, 3))
+        J = np.empty((n, 3, 3))
+        fb = np.empty(n, np.int64)
+        _grid_many(*self.kernel_args, P, g, J, fb)
+        return g, J, fb.astype(bool)
+
+    def field(self, P) -> tuple[np.ndarray, np.ndarray]:
+        """(g (n,3) km/s^2, J = dg/dr (n,3,3) 1/s^2) at P (n,3) km."""
+        g, J, _ = self.field_info(P)
+        return g, J
+
+    def acceleration(self, P) -> np.ndarray:
+        """g (n,3) km/s^2 at P (n,3) km."""
+        return self.field(P)[0]
+
+    def gradient(self, P) -> np.ndarray:
+        """dg/dr (n,3,3) 1/s^2 at P (n,3) km."""
+        return self.field(P)[1]
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held by the interpolation arrays, bytes."""
+        arrs = (self._cdata, self._cindex, self._fdata, self._findex, self._wnode, self._cellflag)
+        return int(sum(a.nbytes for a in arrs))
+
+    @property
+    def n_nodes(self) -> tuple[int, int]:
+        return len(self.coarse.ijk), len(self.fine.ijk)
+
+    # --- persistence ------------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write the nodal data to Parquet (atomic rename).
+
+        Schema metadata: b"hoplib" (JSON meta: bounds, spacing, mesh sha256, density, units) and
+        b"hoplib_mesh" (the mesh).  Returns the path."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        path = Path(path)
+        cols = {}
+        lv = np.concatenate([np.zeros(len(self.coarse.ijk), np.int8), np.ones(len(self.fine.ijk), np.int8)])
+        ijk = np.concatenate([self.coarse.ijk, self.fine.ijk])
+        gj = np.concatenate([self.coarse.gj, self.fine.gj])
+        cols["level"] = lv
+        for a, nm in enumerate("ijk"):
+            cols[nm] = ijk[:, a]
+        cols["inside"] = np.concatenate([self.coarse.inside, self.fine.inside])
+        names = ["g_x", "g_y", "g_z"] + [f"J_{a}{b}" for a in "xyz" for b in "xyz"]
+        for c, nm in enumerate(names):
+            cols[nm] = gj[:, c]
+        table = pa.table(cols)
+        meta = dict(self.meta)
+        mesh = {"vertices": self.gravity.shape.vertices.tolist(), "faces": self.gravity.shape.faces.tolist()}
+        table = table.replace_schema_metadata(
+            {b"hoplib": json.dumps(meta).encode(), b"hoplib_mesh": json.dumps(mesh).encode()}
+        )
+        tmp = path.with_name(path.name + ".tmp")
+        pq.write_table(table, tmp, compression="zstd")
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path, model: PolyhedralGravity | Shape | None = None) -> GravityGrid:
+        """Read a grid written by :meth:`save`.
+
+        model: the exact :class:`PolyhedralGravity` (or the :class:`Shape`) the grid must belong to;
+        it is used
+        for the fall-back region.  Raises :class:`GridMismatchError` if its mesh sha256 (or density) differs
+        from the grid's.  Without it, the mesh and density embedded in the file are used.
+        """
+        import pyarrow.parquet as pq
+
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"gravity grid file not found: {path}")
+        t = pq.read_table(path)
+        md = t.schema.metadata or {}
+        if b"hoplib" not in md:
+            raise ValueError(f"{path}: not a hoplib gravity grid (no 'hoplib' schema metadata)")
+        meta = json.loads(md[b"hoplib"])
+        if meta.get("format") != FORMAT:
+            raise ValueError(f"{path}: unsupported grid format {meta.get('format')!r}, expected {FORMAT}")
+        if model is None:
+            mesh = json.loads(md[b"hoplib_mesh"])
+            shape = Shape(
+                np.array(mesh["vertices"], np.float64),
+                np.array(mesh["faces"], np.int64),
+                meta["mesh_sha256"],
+                f"{path} (embedded mesh)",
+            )
+            gravity = PolyhedralGravity(shape, meta["density_kg_m3"])
+        elif isinstance(model, Shape):
+            gravity = PolyhedralGravity(model, meta["density_kg_m3"])
+        else:
+            gravity = model
+        if meta["mesh_sha256"] != gravity.shape.sha256:
+            raise GridMismatchError(
+                f"{path}: grid was built for mesh sha256 {meta['mesh_sha256'][:16]}..., "
+                f"the shape given has sha256 {gravity.shape.sha256[:16] or '(none)'}..."
+            )
+        if not math.isclose(meta["density_kg_m3"], gravity.density_kg_m3, rel_tol=1e-12):
+            raise GridMismatchError(
+                f"{path}: grid density {meta['density_kg_m3']} kg/m^3 != "
+                f"model density {gravity.density_kg_m3}"
+            )
+        lv = t.column("level").to_numpy()
+        ijk = np.stack([t.column(n).to_numpy() for n in "ijk"], 1).astype(np.int32)
+        ins = t.column("inside").to_numpy().astype(bool)
+        names = ["g_x", "g_y", "g_z"] + [f"J_{a}{b}" for a in "xyz" for b in "xyz"]
+        gj = np.stack([t.column(n).to_numpy() for n in names], 1)
+        ncell = np.array(meta["ncell"], np.int64)
+        m = int(meta["coarse_factor"])
+        hc = float(meta["coarse_spacing_km"])
+        cd = tuple(int(n + 1) for n in ncell)
+        fd = tuple(int(n * m + 1) for n in ncell)
+        c = lv == 0
+        f = ~c
+        coarse = _Level(hc, ijk[c], np.ascontiguousarray(gj[c]), ins[c], cd)
+        fine = _Level(float(meta["fine_spacing_km"]), ijk[f], np.ascontiguousarray(gj[f]), ins[f], fd)
+        return cls(gravity, meta["bounds_lo_km"], hc, ncell, m, coarse, fine, meta)
