@@ -137,3 +137,16 @@ def test_small_hop_end_to_end(tmp_path, data_dir, shape, monkeypatch, capsys):
     np.testing.assert_allclose(r[-1], snap_site(shape, "b", [8.3, -2.5, 5.9]).position, atol=1e-6)
     np.testing.assert_allclose(df["clearance"], signed_clearance(shape, r), atol=1e-12)
     assert df["t"].iloc[-1] == pytest.approx(1.5 * 3600) and len(md["log"]) == md["iterations"]
+
+
+def test_bench_dispatch(monkeypatch):
+    """`hoplib bench TOPIC ARGS...` calls hoplib.bench.TOPIC.main(ARGS); a stand-in module records it."""
+    import sys
+    import types
+
+    calls = []
+    fake = types.ModuleType("hoplib.bench.geometry")
+    fake.main = lambda argv=None: calls.append(argv)
+    monkeypatch.setitem(sys.modules, "hoplib.bench.geometry", fake)
+    assert main(["bench", "geometry", "--quick"]) == 0
+    assert calls == [["--quick"]]

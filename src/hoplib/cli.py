@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import logging
 import sys
 from collections.abc import Sequence
@@ -110,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="benchmarks (hoplib.bench.<topic>.main)")
     b.add_argument("topic", choices=BENCH_TOPICS)
+    b.add_argument("args", nargs=argparse.REMAINDER, help="passed on to the benchmark's main()")
     return p
 
 
@@ -227,8 +229,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command == "bench":
-        mod = importlib.import_module(f"hoplib.bench.{args.topic}")
-        res = mod.main()
+        try:
+            mod = importlib.import_module(f"hoplib.bench.{args.topic}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"hoplib.bench.{args.topic}":
+                raise
+            parser.exit(
+                2, f"hoplib bench: error: no benchmark module hoplib.bench.{args.topic} in this install\n"
+            )
+        sys.argv = [f"hoplib bench {args.topic}", *args.args]
+        takes_argv = bool(inspect.signature(mod.main).parameters)
+        res = mod.main(list(args.args)) if takes_argv else mod.main()
         return int(res) if isinstance(res, int) else 0
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     for noisy in ("numba", "optuna", "matplotlib"):
