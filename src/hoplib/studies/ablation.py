@@ -1,0 +1,62 @@
+"""Warm-start ablation (paper Sec. IV-B): every mission at its selected t_f (seed 0), solved by SCP
+from the straight chord and from the physics-informed BO warm start; converged or not, iterations,
+fuel, and each reference's worst surface penetration (the straight chord's, and the BO reference's
+clearing rate and worst penetration over the transfers).  Units: km, h, kg.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ablate_mission", "summarize_ablation", "ABLATION_UNITS"]
+
+ABLATION_UNITS = {
+    "mission": "", "seed": "", "tf_h": "h",
+    "line_converged": "", "line_status": "", "line_iterations": "1", "line_fuel_kg": "kg",
+    "line_penetration_km": "km",
+    "bo_converged": "", "bo_status": "", "bo_iterations": "1", "bo_fuel_kg": "kg",
+    "bo_penetration_km": "km", "bo_clears": "", "dfuel_line_minus_bo_kg": "kg",
+}
+
+
+def ablate_mission(shape, gravity, mission, ws_bo, tf_h: float, seed: int, scp_cfg: dict, spacecraft: dict,
+                   body: dict, warmstart_cfg: dict) -> dict:
+    """Solve ``mission`` (:class:`hoplib.body.Mission`) at ``tf_h`` hours from the straight line and from
+    the BO warm start ``ws_bo`` (:class:`hoplib.warmstart.WarmStart`).  Returns one row
+    (:data:`ABLATION_UNITS`); penetrations are max(0, -min signed clearance) of the reference, km."""
+    from hoplib.campaign import compute_warmstart, solve_single
+
+    ws_line = compute_warmstart(shape, gravity, mission, seed, "line", tf_h, warmstart_cfg, spacecraft, body)
+    line = solve_single(shape, gravity, mission, ws_line, tf_h, scp_cfg, spacecraft, body, seed)
+    bo = solve_single(shape, gravity, mission, ws_bo, tf_h, scp_cfg, spacecraft, body, seed)
+    return {
+        "mission": mission.id, "seed": int(seed), "tf_h": float(tf_h),
+        "line_converged": bool(line.converged), "line_status": str(line.status),
+        "line_iterations": int(line.iterations), "line_fuel_kg": float(line.fuel_kg),
+        "line_penetration_km": float(ws_line.max_penetration_km),
+        "bo_converged": bool(bo.converged), "bo_status": str(bo.status), "bo_iterations": int(bo.iterations),
+        "bo_fuel_kg": float(bo.fuel_kg), "bo_penetration_km": float(ws_bo.max_penetration_km),
+        "bo_clears": bool(ws_bo.clears),
+        "dfuel_line_minus_bo_kg": float(line.fuel_kg - bo.fuel_kg),
+    }
+
+
+def summarize_ablation(df) -> dict[str, Any]:
+    """Sec. IV-B figures: failures of each init, mean iterations where both converge, missions where BO
+    is faster or equal, mean fuels, BO clearing count and worst penetrations (km)."""
+    both = df[df["line_converged"] & df["bo_converged"]]
+    return {
+        "missions": int(len(df)),
+        "line_failures": [str(m) for m in df.loc[~df["line_converged"], "mission"]],
+        "bo_failures": [str(m) for m in df.loc[~df["bo_converged"], "mission"]],
+        "line_iterations_mean": float(both["line_iterations"].mean()) if len(both) else float("nan"),
+        "bo_iterations_mean": float(both["bo_iterations"].mean()) if len(both) else float("nan"),
+        "bo_faster_or_equal_missions": int((df["bo_iterations"] <= df["line_iterations"]).sum()),
+        "line_fuel_mean_kg": float(both["line_fuel_kg"].mean()) if len(both) else float("nan"),
+        "bo_fuel_mean_kg": float(both["bo_fuel_kg"].mean()) if len(both) else float("nan"),
+        "clears_missions": int(df["bo_clears"].sum()),
+        "line_max_penetration_km": float(np.max(df["line_penetration_km"])),
+        "bo_max_penetration_km": float(np.max(df["bo_penetration_km"])),
+    }

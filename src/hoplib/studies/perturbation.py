@@ -1,0 +1,120 @@
+"""Target perturbation (paper Sec. IV-D): the arrival target displaced in its tangent plane,
+
+    r_f' = r_f + dr (b1 cos(theta) + b2 sin(theta)),  theta ~ U(0, 2 pi),
+
+with {b1, b2} the target site's tangent basis, each re-optimized by a mini-SCP from the nominal
+solution with the trust region held at ``trust_km`` (initial and maximum).  Reports convergence, the
+fuel deviation from the nominal and whether the perturbed solution left the nominal corridor
+(mid-arc distance above the basin threshold of :mod:`hoplib.studies.seeds`).
+
+Randomness: theta for (mission, seed) from ``Generator(PCG64(SeedSequence(seed,
+spawn_key=(mission_number, 1_000_003))))`` (a stream distinct from the Monte Carlo runs).
+Units: km, s, kg; fuel deviations reported in g.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from hoplib.studies.montecarlo import mission_number
+from hoplib.studies.seeds import DEFAULT_BASIN_KM, mid_arc
+
+__all__ = ["tangent_offsets", "perturbation_angles", "perturb_solution", "summarize_perturbations",
+           "PERTURB_UNITS", "SUMMARY_UNITS"]
+
+_STREAM = 1_000_003
+
+
+def perturbation_angles(mission_id: str, seed: int, n: int) -> np.ndarray:
+    """(n,) angles theta ~ U(0, 2 pi), rad, reproducible from (mission, seed)."""
+    if int(n) < 1:
+        raise ValueError(f"n_targets must be >= 1, got {n}")
+    ss = np.random.SeedSequence(int(seed), spawn_key=(mission_number(mission_id), _STREAM))
+    return np.random.Generator(np.random.PCG64(ss)).uniform(0.0, 2.0 * math.pi, int(n))
+
+
+def tangent_offsets(basis: np.ndarray, theta: np.ndarray, offset_km: float) -> np.ndarray:
+    """(n,3) km offsets offset_km (b1 cos theta + b2 sin theta); basis (2,3) orthonormal rows."""
+    B = np.asarray(basis, float)
+    if B.shape != (2, 3):
+        raise ValueError(f"basis must be (2, 3), got {B.shape}")
+    if not np.allclose(B @ B.T, np.eye(2), atol=1e-9):
+        raise ValueError("basis rows must be orthonormal")
+    if not (np.isfinite(offset_km) and offset_km > 0):
+        raise ValueError(f"offset_km must be > 0 (km), got {offset_km}")
+    th = np.asarray(theta, float).reshape(-1)
+    return offset_km * (np.cos(th)[:, None] * B[0] + np.sin(th)[:, None] * B[1])
+
+
+def perturb_solution(traj, mission, gravity, shape, spacecraft: dict, scp_cfg: dict, omega: float,
+                     n_targets: int, offset_km: float, trust_km: float,
+                     basin_km: float = DEFAULT_BASIN_KM) -> list[dict]:
+    """Re-optimize ``traj`` (a :class:`hoplib.studies.Trajectory`, its meta giving mission/seed) for
+    ``n_targets`` displaced arrival targets of ``mission`` (:class:`hoplib.body.Mission`).
+
+    spacecraft / scp_cfg: config sections; omega rad/s; offset_km, trust_km, basin_km in km.
+    Returns one dict per target: k, theta_rad, offset_km (realized), converged, status, iterations,
+    fuel_kg, dfuel_g (perturbed - nominal), corridor_shift_km (mid-arc distance), corridor_change,
+    min_clearance_m (cruise nodes, exact).
+    """
+    from hoplib.scp import solve_hop
+
+    mid = traj.mission_id
+    seed = traj.seed
+    theta = perturbation_angles(mid, seed, n_targets)
+    offs = tangent_offsets(mission.target.basis, theta, offset_km)
+    cfg = dict(scp_cfg)
+    cfg["trust_max_km"] = float(trust_km)
+    cfg["trust_min_km"] = min(float(cfg.get("trust_min_km", trust_km)), float(trust_km))
+    nominal_mid = mid_arc(traj.r)
+    rows = []
+    for k, (th, d) in enumerate(zip(theta, offs, strict=True)):
+        rf = mission.target.position + d
+        sol = solve_hop(mission.origin.position, rf, mission.origin.normal, mission.target.normal,
+                        traj.tf_s, traj.r, np.log(traj.m), gravity, shape, dict(spacecraft), cfg, omega,
+                        trust_init_km=float(trust_km), mission_id=mid, seed=seed, init="perturbation",
+                        replay=False)
+        shift = float(np.linalg.norm(mid_arc(sol.r) - nominal_mid))
+        rows.append({
+            "mission": mid, "seed": int(seed), "k": k, "theta_rad": float(th),
+            "offset_km": float(np.linalg.norm(d)), "converged": bool(sol.converged),
+            "status": str(sol.status),
+            "iterations": int(sol.iterations), "fuel_kg": float(sol.fuel_kg),
+            "dfuel_g": (float(sol.fuel_kg) - traj.fuel_kg) * 1e3,
+            "corridor_shift_km": shift, "corridor_change": bool(shift > basin_km),
+            "min_clearance_m": float(sol.min_clearance_cruise_km) * 1e3,
+        })
+    return rows
+
+
+PERTURB_UNITS = {"mission": "", "seed": "", "k": "1", "theta_rad": "rad", "offset_km": "km", "converged": "",
+                 "status": "", "iterations": "1", "fuel_kg": "kg", "dfuel_g": "g", "corridor_shift_km": "km",
+                 "corridor_change": "", "min_clearance_m": "m"}
+
+SUMMARY_UNITS = {"mission": "", "seed": "", "targets": "1", "converged": "1", "iterations_mean": "1",
+                 "dfuel_max_g": "g", "dfuel_mean_g": "g", "corridor_changes": "1",
+                 "corridor_shift_max_km": "km", "min_clearance_m": "m"}
+
+
+def summarize_perturbations(df) -> Any:
+    """One row per (mission, seed): targets, converged count, mean iterations, max and mean |dfuel|
+    (g, over converged targets), corridor changes, largest mid-arc shift (km), min clearance (m)."""
+    import pandas as pd
+
+    out = []
+    for (m, s), g in df.groupby(["mission", "seed"], sort=True):
+        ok = g[g["converged"]]
+        a = ok["dfuel_g"].abs()
+        out.append({
+            "mission": m, "seed": int(s), "targets": len(g), "converged": int(g["converged"].sum()),
+            "iterations_mean": float(g["iterations"].mean()),
+            "dfuel_max_g": float(a.max()) if len(a) else float("nan"),
+            "dfuel_mean_g": float(a.mean()) if len(a) else float("nan"),
+            "corridor_changes": int(g["corridor_change"].sum()),
+            "corridor_shift_max_km": float(g["corridor_shift_km"].max()),
+            "min_clearance_m": float(g["min_clearance_m"].min()),
+        })
+    return pd.DataFrame(out, columns=list(SUMMARY_UNITS))

@@ -1,0 +1,88 @@
+"""Re-projection pass (paper Sec. IV-A, the M06 26 m dip): one more SCP pass from each selected
+solution, so that the nearest-facet half-spaces are recomputed from the final geometry, and the
+exact minimum clearance of the trajectory before and after -- on the cruise nodes, and densely
+between nodes along the Hermite interpolant the transcription implies (``samples`` points per
+interval) -- on the optimization mesh and on a finer audit mesh of the same body.
+
+A violation is a cruise clearance below d_safe - tol_slack_km (the SCP's own slack tolerance).
+Units: km, s, kg in; clearances reported in m, fuel change in g.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hoplib.studies.montecarlo import reference_at, reference_from_solution
+
+__all__ = ["clearance_profile", "reproject", "REPROJ_UNITS"]
+
+
+def _cruise(P: np.ndarray, r0: np.ndarray, rf: np.ndarray, glide_km: float) -> np.ndarray:
+    return (np.linalg.norm(P - r0, axis=1) > glide_km) & (np.linalg.norm(P - rf, axis=1) > glide_km)
+
+
+def clearance_profile(sol, shape, r0: np.ndarray, rf: np.ndarray, glide_radius_km: float,
+                      samples: int = 10) -> dict:
+    """Exact cruise clearance of ``sol`` (fields t, r, v, u, m) on ``shape``: node minimum and dense
+    minimum (``samples`` Hermite points per interval), km; both over points farther than the glide
+    radius (km) from r0 and rf (km)."""
+    from hoplib.geometry import signed_clearance
+
+    r = np.asarray(sol.r, float)
+    cr = _cruise(r, r0, rf, glide_radius_km)
+    node = signed_clearance(shape, r[cr]).min() if cr.any() else np.nan
+    ref = reference_from_solution(sol)
+    T = np.linspace(ref.t0_s, ref.tf_s, ref.n_intervals * int(samples) + 1)
+    P = reference_at(ref, T)[:, :3]
+    cp = _cruise(P, r0, rf, glide_radius_km)
+    dense = signed_clearance(shape, P[cp]).min() if cp.any() else np.nan
+    return {"node_km": float(node), "dense_km": float(dense)}
+
+
+REPROJ_UNITS = {
+    "mission": "", "seed": "", "tf_h": "h",
+    "before_node_m": "m", "before_dense_m": "m", "before_audit_node_m": "m", "before_audit_dense_m": "m",
+    "after_node_m": "m", "after_dense_m": "m", "after_audit_node_m": "m", "after_audit_dense_m": "m",
+    "before_violation": "", "after_violation": "", "before_audit_violation": "", "after_audit_violation": "",
+    "converged": "", "iterations": "1", "fuel_before_kg": "kg", "fuel_after_kg": "kg", "dfuel_g": "g",
+    "max_shift_km": "km",
+}
+
+
+def reproject(traj, mission, gravity, shape, audit_shape, spacecraft: dict, scp_cfg: dict, omega: float,
+              trust_km: float, samples: int = 10) -> tuple[dict, object]:
+    """One re-projection pass of ``traj`` (:class:`hoplib.studies.Trajectory`) for ``mission``
+    (:class:`hoplib.body.Mission`): SCP from the converged trajectory with trust radius ``trust_km`` (km,
+    initial and maximum).  Returns (row with :data:`REPROJ_UNITS` columns, the new HopSolution)."""
+    from hoplib.scp import solve_hop
+
+    r0, rf = mission.origin.position, mission.target.position
+    glide = float(scp_cfg["glide_radius_km"])
+    d_safe = float(scp_cfg["d_safe_km"])
+    tol = float(scp_cfg["tol_slack_km"])
+    cfg = dict(scp_cfg)
+    cfg["trust_max_km"] = float(trust_km)
+    cfg["trust_min_km"] = min(float(cfg["trust_min_km"]), float(trust_km))
+    sol = solve_hop(r0, rf, mission.origin.normal, mission.target.normal, traj.tf_s, traj.r, np.log(traj.m),
+                    gravity, shape, dict(spacecraft), cfg, omega, trust_init_km=float(trust_km),
+                    mission_id=traj.mission_id, seed=traj.seed, init="reprojection", replay=False)
+    b = clearance_profile(traj, shape, r0, rf, glide, samples)
+    ba = clearance_profile(traj, audit_shape, r0, rf, glide, samples)
+    a = clearance_profile(sol, shape, r0, rf, glide, samples)
+    aa = clearance_profile(sol, audit_shape, r0, rf, glide, samples)
+    lim = d_safe - tol
+    row = {
+        "mission": traj.mission_id, "seed": traj.seed, "tf_h": traj.tf_s / 3600.0,
+        "before_node_m": b["node_km"] * 1e3, "before_dense_m": b["dense_km"] * 1e3,
+        "before_audit_node_m": ba["node_km"] * 1e3, "before_audit_dense_m": ba["dense_km"] * 1e3,
+        "after_node_m": a["node_km"] * 1e3, "after_dense_m": a["dense_km"] * 1e3,
+        "after_audit_node_m": aa["node_km"] * 1e3, "after_audit_dense_m": aa["dense_km"] * 1e3,
+        "before_violation": bool(b["node_km"] < lim), "after_violation": bool(a["node_km"] < lim),
+        "before_audit_violation": bool(ba["node_km"] < lim),
+        "after_audit_violation": bool(aa["node_km"] < lim),
+        "converged": bool(sol.converged), "iterations": int(sol.iterations),
+        "fuel_before_kg": traj.fuel_kg, "fuel_after_kg": float(sol.fuel_kg),
+        "dfuel_g": (float(sol.fuel_kg) - traj.fuel_kg) * 1e3,
+        "max_shift_km": float(np.linalg.norm(np.asarray(sol.r) - traj.r, axis=1).max()),
+    }
+    return row, sol

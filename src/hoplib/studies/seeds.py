@@ -1,0 +1,131 @@
+"""Seed sensitivity (paper Sec. IV-C): per mission, the spread of t_f and fuel across seeds, which
+missions are deterministic, and the distinct corridors (basins) found, detected from the
+trajectories themselves: the mid-arc points (half the path length) of the selected trajectories are
+grouped by single-linkage clustering at ``threshold_km`` (two trajectories share a basin when a chain
+of mid-arc points no farther apart than the threshold joins them).  Also the multi-start catalog: the
+cheapest converged seed per mission and its total against the per-seed totals.
+
+Units: km, h, kg.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["DEFAULT_BASIN_KM", "mid_arc", "cluster_basins", "seed_study", "SEEDS_UNITS", "TOTALS_UNITS"]
+
+#: corridor threshold, km: mid-arc points closer than this are the same basin
+DEFAULT_BASIN_KM = 1.5
+
+
+def mid_arc(r: np.ndarray) -> np.ndarray:
+    """(3,) km point at half the polyline length of r (N+1,3) km (independent of the timing)."""
+    r = np.asarray(r, float)
+    if r.ndim != 2 or r.shape[1] != 3 or len(r) < 2:
+        raise ValueError(f"r must be (N+1, 3) km with N >= 1, got {r.shape}")
+    seg = np.linalg.norm(np.diff(r, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] == 0:
+        return r[0].copy()
+    half = 0.5 * s[-1]
+    k = int(np.clip(np.searchsorted(s, half) - 1, 0, len(seg) - 1))
+    f = (half - s[k]) / seg[k] if seg[k] > 0 else 0.0
+    return r[k] + f * (r[k + 1] - r[k])
+
+
+def cluster_basins(points: np.ndarray, threshold_km: float = DEFAULT_BASIN_KM) -> np.ndarray:
+    """(n,) basin labels 0, 1, ... (in order of first appearance) of the points (n,3) km by
+    single-linkage clustering at threshold_km (connected components of the 'closer than' graph)."""
+    P = np.asarray(points, float)
+    if P.ndim != 2 or P.shape[1] != 3:
+        raise ValueError(f"points must be (n, 3) km, got {P.shape}")
+    if not (threshold_km > 0):
+        raise ValueError(f"threshold_km must be > 0, got {threshold_km}")
+    n = len(P)
+    parent = list(range(n))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    D = np.linalg.norm(P[:, None, :] - P[None, :, :], axis=2)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if D[i, j] <= threshold_km:
+                parent[find(j)] = find(i)
+    roots = [find(i) for i in range(n)]
+    order: dict[int, int] = {}
+    return np.array([order.setdefault(r, len(order)) for r in roots], dtype=np.int64)
+
+
+SEEDS_UNITS = {
+    "mission": "", "seeds": "1", "converged": "1", "tf_mean_h": "h", "tf_std_h": "h", "tf_min_h": "h",
+    "tf_max_h": "h", "fuel_mean_kg": "kg", "fuel_std_kg": "kg", "fuel_spread_kg": "kg",
+    "deterministic": "", "n_basins": "1", "basin_seeds": "", "basin_fuel_kg": "", "basin_mid_km": "",
+    "best_seed": "", "best_fuel_kg": "kg",
+}
+TOTALS_UNITS = {"seed": "", "total_fuel_kg": "kg", "missions": "1", "all_converged": ""}
+
+
+def seed_study(rows: list[dict], threshold_km: float = DEFAULT_BASIN_KM, fuel_tol_kg: float = 0.01):
+    """rows: one dict per (mission, seed) with mission, seed, tf_h, fuel_kg, converged, r (N+1,3) km.
+
+    Returns (per-mission DataFrame, per-seed totals DataFrame, summary dict).  Deterministic: identical
+    t_f on every seed and fuel spread (max - min) below fuel_tol_kg.  Basins: :func:`cluster_basins` of
+    the mid-arc points; basin_seeds / basin_fuel_kg / basin_mid_km are '|'-separated per basin.
+    The multi-start total sums, per mission, the cheapest converged seed.
+    """
+    import pandas as pd
+
+    by: dict[str, list[dict]] = {}
+    for r in rows:
+        by.setdefault(str(r["mission"]), []).append(r)
+    out = []
+    for m in sorted(by):
+        rs = sorted(by[m], key=lambda r: int(r["seed"]))
+        tf = np.array([float(r["tf_h"]) for r in rs])
+        fuel = np.array([float(r["fuel_kg"]) for r in rs])
+        conv = np.array([bool(r["converged"]) for r in rs])
+        seeds = np.array([int(r["seed"]) for r in rs])
+        mids = np.array([mid_arc(r["r"]) for r in rs])
+        lab = cluster_basins(mids, threshold_km)
+        nb = int(lab.max()) + 1
+        bs, bf, bm = [], [], []
+        for b in range(nb):
+            sel = lab == b
+            bs.append(",".join(str(s) for s in seeds[sel]))
+            bf.append(f"{fuel[sel].mean():.3f}")
+            c = mids[sel].mean(axis=0)
+            bm.append(f"({c[0]:.2f},{c[1]:.2f},{c[2]:.2f})")
+        okf = np.where(conv, fuel, np.inf)
+        kbest = int(np.argmin(okf)) if np.isfinite(okf).any() else int(np.argmin(fuel))
+        out.append({
+            "mission": m, "seeds": len(rs), "converged": int(conv.sum()),
+            "tf_mean_h": float(tf.mean()), "tf_std_h": float(tf.std(ddof=1)) if len(tf) > 1 else 0.0,
+            "tf_min_h": float(tf.min()), "tf_max_h": float(tf.max()),
+            "fuel_mean_kg": float(fuel.mean()),
+            "fuel_std_kg": float(fuel.std(ddof=1)) if len(fuel) > 1 else 0.0,
+            "fuel_spread_kg": float(np.ptp(fuel)),
+            "deterministic": bool(np.ptp(tf) < 1e-9 and np.ptp(fuel) < fuel_tol_kg),
+            "n_basins": nb, "basin_seeds": "|".join(bs), "basin_fuel_kg": "|".join(bf),
+            "basin_mid_km": "|".join(bm), "best_seed": int(seeds[kbest]), "best_fuel_kg": float(fuel[kbest]),
+        })
+    per = pd.DataFrame(out, columns=list(SEEDS_UNITS))
+    allr = pd.DataFrame([{k: r[k] for k in ("mission", "seed", "fuel_kg", "converged")} for r in rows])
+    tot = (allr.groupby("seed").agg(total_fuel_kg=("fuel_kg", "sum"), missions=("mission", "count"),
+                                    all_converged=("converged", "all")).reset_index())
+    tot = tot[list(TOTALS_UNITS)]
+    t = tot["total_fuel_kg"].to_numpy()
+    summary: dict[str, Any] = {
+        "deterministic_missions": int(per["deterministic"].sum()),
+        "multi_basin_missions": [str(m) for m in per.loc[per["n_basins"] > 1, "mission"]],
+        "per_seed_total_min_kg": float(t.min()), "per_seed_total_max_kg": float(t.max()),
+        "per_seed_spread_pct": float(np.ptp(t) / t.mean() * 100.0),
+        "multistart_total_kg": float(per["best_fuel_kg"].sum()),
+        "basin_threshold_km": float(threshold_km), "fuel_tol_kg": float(fuel_tol_kg),
+    }
+    return per, tot, summary
