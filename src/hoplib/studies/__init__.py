@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Trajectory", "read_trajectory", "write_table"]
+__all__ = ["Trajectory", "read_trajectory", "write_table", "comparison_table"]
 
 
 @dataclass
@@ -106,3 +106,51 @@ def _markdown(df) -> str:
     for row in df.itertuples(index=False):
         out.append("| " + " | ".join(_fmt(v) for v in row) + " |")
     return "\n".join(out)
+
+
+def comparison_table(measured: dict, paper: dict):
+    """DataFrame (quantity, measured, paper) of every measured scalar beside the paper's value of the
+    same key (empty when the paper does not state it)."""
+    import pandas as pd
+
+    rows = []
+    for k, v in measured.items():
+        p = paper.get(k, "")
+        rows.append({"quantity": k, "measured": _fmt(v) if not isinstance(v, list) else ",".join(map(str, v)),
+                     "paper": _fmt(p) if not isinstance(p, list) else ",".join(map(str, p))})
+    return pd.DataFrame(rows, columns=["quantity", "measured", "paper"])
+
+
+def load_inputs(shape_path, grid_path, density_kg_m3: float, gravity_source: str = "grid"):
+    """(shape, gravity, exact gravity) for a study job: the grid when ``gravity_source`` is 'grid' and
+    ``grid_path`` is given, else the exact polyhedron (km, km/s^2)."""
+    from hoplib.body import load_shape
+    from hoplib.campaign import load_gravity
+
+    shape = load_shape(shape_path)
+    src = gravity_source if (gravity_source == "exact" or grid_path) else "exact"
+    grav, _ = load_gravity(src, shape, float(density_kg_m3), grid_path)
+    exact = grav if src == "exact" else grav.gravity
+    return shape, grav, exact
+
+
+def mission_of(shape, mission_slice: dict, body: dict):
+    """:class:`hoplib.body.Mission` of a workflow mission slice {id, origin, target, sites_km}."""
+    from hoplib.campaign import mission_from_sites
+
+    return mission_from_sites(shape, mission_slice, body)
+
+
+def concat_tables(files) -> tuple:
+    """Concatenate hoplib Parquet tables: (DataFrame, metadata of the first file)."""
+    import pandas as pd
+
+    from hoplib.io import read_parquet
+
+    parts, md0 = [], {}
+    for i, f in enumerate(files):
+        df, md = read_parquet(f)
+        parts.append(df)
+        if i == 0:
+            md0 = md
+    return (pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()), md0

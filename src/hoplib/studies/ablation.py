@@ -60,3 +60,46 @@ def summarize_ablation(df) -> dict[str, Any]:
         "line_max_penetration_km": float(np.max(df["line_penetration_km"])),
         "bo_max_penetration_km": float(np.max(df["bo_penetration_km"])),
     }
+
+
+def run_files(mission_slice: dict, selected_file, warmstart_file, shape_path, grid_path, body: dict,
+              spacecraft: dict, scp_cfg: dict, warmstart_cfg: dict, out) -> dict:
+    """Workflow step: ablation of one mission at the t_f selected for the ablation seed (the seed of
+    ``selected_file``), the BO warm start read from ``warmstart_file``; writes a one-row table."""
+    import pandas as pd
+
+    from hoplib.campaign import read_warmstart
+    from hoplib.io import write_parquet
+    from hoplib.studies import load_inputs, mission_of, read_trajectory
+
+    shape, grav, _ = load_inputs(shape_path, grid_path, body["density_kg_m3"], scp_cfg["gravity_source"])
+    ms = mission_of(shape, mission_slice, body)
+    tr = read_trajectory(selected_file)
+    ws = read_warmstart(warmstart_file)
+    row = ablate_mission(shape, grav, ms, ws, tr.tf_s / 3600.0, tr.seed, dict(scp_cfg), dict(spacecraft),
+                         dict(body), dict(warmstart_cfg))
+    write_parquet(pd.DataFrame([row], columns=list(ABLATION_UNITS)), out, {"mission": ms.id}, ABLATION_UNITS)
+    return row
+
+
+def aggregate_files(files, out, tables_dir, paper: dict | None = None) -> dict:
+    """Workflow step: results/ablation.parquet and tables ablation{,_summary}.{csv,md}.  The paper's
+    warm-start characterization (clears_missions, penetrations) is compared too."""
+    from pathlib import Path
+
+    from hoplib.io import write_parquet
+    from hoplib.studies import comparison_table, concat_tables, write_table
+
+    df, _ = concat_tables(files)
+    df = df.sort_values("mission").reset_index(drop=True)
+    summ = summarize_ablation(df)
+    ref = dict((paper or {}).get("ablation", {}))
+    ref.update({k: v for k, v in (paper or {}).get("warmstart", {}).items() if k != "wall_s"})
+    ref["line_fuel_mean_kg"] = ref.get("fuel_mean_kg", "")
+    ref["bo_fuel_mean_kg"] = ref.get("fuel_mean_kg", "")
+    write_parquet(df, out, {"summary": summ}, ABLATION_UNITS)
+    td = Path(tables_dir)
+    write_table(df, td / "ablation", title="Warm-start ablation, seed 0, selected t_f (Sec. IV-B)")
+    write_table(comparison_table(summ, ref), td / "ablation_summary",
+                title="Warm-start ablation beside the paper")
+    return summ

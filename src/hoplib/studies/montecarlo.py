@@ -47,7 +47,9 @@ __all__ = [
     "summarize",
     "run_trajectory",
     "run_study",
+    "aggregate",
     "MC_UNITS",
+    "RUN_UNITS",
 ]
 
 
@@ -383,18 +385,25 @@ def summarize(out: dict, prefix: str = "") -> dict:
 
 def run_trajectory(sol, mission_id: str, seed: int, gravity, omega_rad_s: float, thrust_max_kN: float,
                    settings: TrackerSettings, surface=None, exact_gravity=None,
-                   glide_radius_km: float = 0.8) -> dict:
+                   glide_radius_km: float = 0.8, runs_out: list | None = None) -> dict:
     """Full Monte Carlo of one selected trajectory: ``settings.runs`` runs on ``gravity`` and, if
     ``exact_gravity`` is given, the first ``settings.exact_gravity_runs`` runs re-flown on it with
     the identical draws.  Returns one row (dict) of statistics (m, mm/s), see :func:`summarize`;
     exact-subset columns are prefixed ``exact_`` and include the paired miss difference
-    ``exact_dmiss_max_m`` = max_i |miss_exact_i - miss_grid_i|."""
+    ``exact_dmiss_max_m`` = max_i |miss_exact_i - miss_grid_i|.  If ``runs_out`` is a list, one dict
+    per run (mission, seed, run, miss_m, vterm_mms, min_clearance_m, sat_frac) is appended to it."""
     ref = reference_from_solution(sol)
     n = ref.n_intervals * settings.substeps
     dr0, xi = draw_dispersions(mission_id, seed, settings.runs, n, settings)
     out = simulate(ref, gravity, omega_rad_s, thrust_max_kN, settings, dr0, xi, surface, glide_radius_km)
     row = {"mission": str(mission_id), "seed": int(seed), "tf_s": ref.tf_s}
     row.update(summarize(out))
+    if runs_out is not None:
+        for i in range(settings.runs):
+            runs_out.append({"mission": str(mission_id), "seed": int(seed), "run": i,
+                             "miss_m": float(out["miss_m"][i]), "vterm_mms": float(out["vterm_mms"][i]),
+                             "min_clearance_m": float(out["min_clearance_m"][i]),
+                             "sat_frac": float(out["sat_frac"][i])})
     k = min(settings.exact_gravity_runs, settings.runs)
     if exact_gravity is not None and k > 0:
         ex = simulate(ref, exact_gravity, omega_rad_s, thrust_max_kN, settings, dr0[:k], xi[:k], surface,
@@ -422,19 +431,20 @@ def run_study(trajectories, gravity, exact_gravity, surface, omega_rad_s: float,
     """Monte Carlo of every trajectory (``hoplib.studies.Trajectory`` records with meta mission/seed).
 
     The first ``settings.exact_gravity_runs`` runs of trajectories whose seed is in ``exact_seeds``
-    are re-flown on ``exact_gravity``.  Returns a DataFrame, one row per (mission, seed), columns
-    :data:`MC_UNITS`.
+    are re-flown on ``exact_gravity``.  Returns (DataFrame one row per (mission, seed), columns
+    :data:`MC_UNITS`; DataFrame one row per run, columns :data:`RUN_UNITS`).
     """
     import time
 
     import pandas as pd
 
-    rows = []
+    rows: list[dict] = []
+    runs: list[dict] = []
     for tr in trajectories:
         t0 = time.perf_counter()
         ex = exact_gravity if (exact_gravity is not None and tr.seed in set(exact_seeds)) else None
         row = run_trajectory(tr, tr.mission_id, tr.seed, gravity, omega_rad_s, thrust_max_kN, settings,
-                             surface, ex, glide_radius_km)
+                             surface, ex, glide_radius_km, runs_out=runs)
         cl = np.asarray(tr.clearance)[np.asarray(tr.cruise, bool)]
         row["nominal_min_clearance_m"] = float(cl.min() * 1e3) if cl.size else float("nan")
         row["wall_s"] = time.perf_counter() - t0
@@ -448,4 +458,80 @@ def run_study(trajectories, gravity, exact_gravity, surface, omega_rad_s: float,
     for c in MC_UNITS:
         if c not in df.columns:
             df[c] = np.nan
-    return df[list(MC_UNITS)]
+    return df[list(MC_UNITS)], pd.DataFrame(runs, columns=list(RUN_UNITS))
+
+
+RUN_UNITS = {"mission": "", "seed": "", "run": "1", "miss_m": "m", "vterm_mms": "mm/s",
+             "min_clearance_m": "m", "sat_frac": "1"}
+
+
+def aggregate(per_traj, runs, paper: dict | None = None) -> tuple[dict, object]:
+    """Campaign-level figures of Sec. IV-D from the per-trajectory and per-run tables: total runs,
+    99.7th-percentile and worst miss (m) over all runs, range of per-mission mean misses (m), terminal
+    velocity error 99.7th percentile and max (mm/s), minimum audited clearance over all pairs except
+    M06 and for M06 (m).  Returns (summary dict, comparison DataFrame beside ``paper``)."""
+    from hoplib.studies import comparison_table
+
+    pm = per_traj.groupby("mission")["miss_mean_m"].mean()
+    not06 = runs[runs["mission"] != "M06"]
+    m06 = runs[runs["mission"] == "M06"]
+    summ = {
+        "runs_total": int(len(runs)),
+        "miss_p997_m": float(np.percentile(runs["miss_m"], 99.7)),
+        "miss_max_m": float(runs["miss_m"].max()),
+        "mission_mean_miss_min_m": float(pm.min()),
+        "mission_mean_miss_max_m": float(pm.max()),
+        "audit_min_clearance_m": float(not06["min_clearance_m"].min()) if len(not06) else float("nan"),
+        "m06_min_clearance_m": float(m06["min_clearance_m"].min()) if len(m06) else float("nan"),
+        "terminal_velocity_p997_mm_s": float(np.percentile(runs["vterm_mms"], 99.7)),
+        "terminal_velocity_max_mm_s": float(runs["vterm_mms"].max()),
+        "exact_subset_runs": int(np.nansum(per_traj["exact_runs"])),
+        "exact_vs_grid_dmiss_max_m": float(np.nanmax(per_traj["exact_dmiss_max_m"]))
+        if per_traj["exact_dmiss_max_m"].notna().any() else float("nan"),
+    }
+    return summ, comparison_table(summ, paper or {})
+
+
+def run_files(selected_files, shape_path, grid_path, body: dict, spacecraft: dict, mc_cfg: dict,
+              scp_cfg: dict, out_summary, out_runs, exact_seeds=(0,), log=None) -> object:
+    """Workflow step: Monte Carlo of the selected trajectories in ``selected_files`` (one mission),
+    on the gravity grid (exact polyhedron when no grid), exact-gravity subset for ``exact_seeds``;
+    writes the per-trajectory table ``out_summary`` and the per-run table ``out_runs``."""
+    from hoplib.geometry import surface_index
+    from hoplib.io import write_parquet
+    from hoplib.studies import load_inputs, read_trajectory
+
+    shape, grav, exact = load_inputs(shape_path, grid_path, body["density_kg_m3"],
+                                     "grid" if grid_path else "exact")
+    st = TrackerSettings.from_config(dict(mc_cfg))
+    trs = [read_trajectory(f) for f in selected_files]
+    df, runs = run_study(trs, grav, exact if grav is not exact else None, surface_index(shape),
+                         float(body["omega_rad_s"]), float(spacecraft["thrust_max_kN"]), st,
+                         float(scp_cfg["glide_radius_km"]), exact_seeds, log)
+    meta = {"settings": dict(mc_cfg), "gravity": "grid" if grav is not exact else "exact",
+            "exact_seeds": list(exact_seeds)}
+    write_parquet(df, out_summary, meta, MC_UNITS)
+    write_parquet(runs, out_runs, meta, RUN_UNITS)
+    return df
+
+
+def aggregate_files(summary_files, run_files_, out, tables_dir, paper: dict | None = None) -> dict:
+    """Workflow step: results/montecarlo.parquet (one row per (mission, seed)) and the tables
+    montecarlo.{csv,md} and montecarlo_summary.{csv,md} beside the paper's values."""
+    from pathlib import Path
+
+    from hoplib.io import write_parquet
+    from hoplib.studies import concat_tables, write_table
+
+    per, md = concat_tables(summary_files)
+    runs, _ = concat_tables(run_files_)
+    per = per.sort_values(["mission", "seed"]).reset_index(drop=True)
+    summ, comp = aggregate(per, runs, paper)
+    write_parquet(per, out, {**md, "summary": summ}, MC_UNITS)
+    td = Path(tables_dir)
+    cols = ["mission", "seed", "runs", "miss_mean_m", "miss_p997_m", "miss_max_m", "vterm_p997_mms",
+            "min_clearance_m", "nominal_min_clearance_m", "exact_runs", "exact_miss_mean_m",
+            "exact_dmiss_max_m"]
+    write_table(per[cols], td / "montecarlo", title="Closed-loop Monte Carlo per (mission, seed) (Sec. IV-D)")
+    write_table(comp, td / "montecarlo_summary", title="Closed-loop Monte Carlo beside the paper (Sec. IV-D)")
+    return summ

@@ -118,3 +118,50 @@ def summarize_perturbations(df) -> Any:
             "min_clearance_m": float(g["min_clearance_m"].min()),
         })
     return pd.DataFrame(out, columns=list(SUMMARY_UNITS))
+
+
+def run_file(mission_slice: dict, selected_file, shape_path, grid_path, body: dict, spacecraft: dict,
+             scp_cfg: dict, pert_cfg: dict, out) -> object:
+    """Workflow step: the perturbation study of one selected (mission, seed) trajectory; writes the
+    per-target table ``out``."""
+    import pandas as pd
+
+    from hoplib.io import write_parquet
+    from hoplib.studies import load_inputs, mission_of, read_trajectory
+
+    shape, grav, _ = load_inputs(shape_path, grid_path, body["density_kg_m3"], scp_cfg["gravity_source"])
+    ms = mission_of(shape, mission_slice, body)
+    tr = read_trajectory(selected_file)
+    rows = perturb_solution(tr, ms, grav, shape, dict(spacecraft), dict(scp_cfg), float(body["omega_rad_s"]),
+                            int(pert_cfg["n_targets"]), float(pert_cfg["offset_km"]),
+                            float(pert_cfg["trust_km"]))
+    df = pd.DataFrame(rows, columns=list(PERTURB_UNITS))
+    write_parquet(df, out, {"settings": dict(pert_cfg), "nominal_fuel_kg": tr.fuel_kg}, PERTURB_UNITS)
+    return df
+
+
+def aggregate_files(files, out, out_runs, tables_dir, paper: dict | None = None) -> dict:
+    """Workflow step: results/perturbation.parquet (one row per (mission, seed)), every re-optimization in
+    ``out_runs``, tables perturbation{,_summary}.{csv,md} beside the paper."""
+    from pathlib import Path
+
+    from hoplib.io import write_parquet
+    from hoplib.studies import comparison_table, concat_tables, write_table
+
+    runs, _ = concat_tables(files)
+    per = summarize_perturbations(runs)
+    pm = per.groupby("mission")["dfuel_max_g"].max()
+    summ = {
+        "reoptimizations": int(len(runs)), "all_converge": bool(runs["converged"].all()),
+        "converged": int(runs["converged"].sum()),
+        "mean_max_fuel_dev_g": float(pm.mean()), "worst_fuel_dev_g": float(pm.max()),
+        "corridor_changes": int(runs["corridor_change"].sum()),
+        "min_clearance_m": float(runs["min_clearance_m"].min()),
+    }
+    write_parquet(per, out, {"summary": summ}, SUMMARY_UNITS)
+    write_parquet(runs, out_runs, {"summary": summ}, PERTURB_UNITS)
+    td = Path(tables_dir)
+    write_table(per, td / "perturbation", title="Target perturbation per (mission, seed) (Sec. IV-D)")
+    write_table(comparison_table(summ, (paper or {}).get("perturbation", {})), td / "perturbation_summary",
+                title="Target perturbation beside the paper")
+    return summ

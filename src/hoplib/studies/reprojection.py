@@ -86,3 +86,59 @@ def reproject(traj, mission, gravity, shape, audit_shape, spacecraft: dict, scp_
         "max_shift_km": float(np.linalg.norm(np.asarray(sol.r) - traj.r, axis=1).max()),
     }
     return row, sol
+
+
+def run_files(mission_slice: dict, selected_files, shape_path, audit_path, grid_path, body: dict,
+              spacecraft: dict, scp_cfg: dict, trust_km: float, out) -> object:
+    """Workflow step: re-projection pass of every selected trajectory of one mission; writes ``out``."""
+    import pandas as pd
+
+    from hoplib.body import load_shape
+    from hoplib.io import write_parquet
+    from hoplib.studies import load_inputs, mission_of, read_trajectory
+
+    shape, grav, _ = load_inputs(shape_path, grid_path, body["density_kg_m3"], scp_cfg["gravity_source"])
+    audit = load_shape(audit_path)
+    ms = mission_of(shape, mission_slice, body)
+    rows = []
+    for f in selected_files:
+        row, _ = reproject(read_trajectory(f), ms, grav, shape, audit, dict(spacecraft), dict(scp_cfg),
+                           float(body["omega_rad_s"]), float(trust_km))
+        rows.append(row)
+    df = pd.DataFrame(rows, columns=list(REPROJ_UNITS))
+    write_parquet(df, out, {"trust_km": float(trust_km), "audit_shape": str(audit_path)}, REPROJ_UNITS)
+    return df
+
+
+def aggregate_files(files, out, tables_dir, paper: dict | None = None) -> dict:
+    """Workflow step: results/reprojection.parquet and tables reprojection{,_summary}.{csv,md}."""
+    from pathlib import Path
+
+    from hoplib.io import write_parquet
+    from hoplib.studies import comparison_table, concat_tables, write_table
+
+    df, md = concat_tables(files)
+    df = df.sort_values(["mission", "seed"]).reset_index(drop=True)
+    summ = {
+        "trajectories": int(len(df)),
+        "violations_before": int(df["before_violation"].sum()),
+        "violations_after": int(df["after_violation"].sum()),
+        "min_node_before_m": float(df["before_node_m"].min()),
+        "min_node_after_m": float(df["after_node_m"].min()),
+        "min_dense_before_m": float(df["before_dense_m"].min()),
+        "min_dense_after_m": float(df["after_dense_m"].min()),
+        "audit_violations_before": int(df["before_audit_violation"].sum()),
+        "audit_violations_after": int(df["after_audit_violation"].sum()),
+        "audit_min_node_after_m": float(df["after_audit_node_m"].min()),
+        "iterations_max": int(df["iterations"].max()), "dfuel_max_g": float(df["dfuel_g"].abs().max()),
+        "all_converged": bool(df["converged"].all()),
+    }
+    write_parquet(df, out, {**md, "summary": summ}, REPROJ_UNITS)
+    td = Path(tables_dir)
+    write_table(df, td / "reprojection", title="Re-projection pass: exact clearance before/after (Sec. IV-A)")
+    ref = dict((paper or {}).get("reprojection", {}))
+    ref["min_node_before_m"] = ref.get("m06_dip_m", "")
+    ref["iterations_max"] = ref.get("restore_iterations", "")
+    write_table(comparison_table(summ, ref), td / "reprojection_summary",
+                title="Re-projection beside the paper")
+    return summ

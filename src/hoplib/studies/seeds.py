@@ -129,3 +129,28 @@ def seed_study(rows: list[dict], threshold_km: float = DEFAULT_BASIN_KM, fuel_to
         "basin_threshold_km": float(threshold_km), "fuel_tol_kg": float(fuel_tol_kg),
     }
     return per, tot, summary
+
+
+def run_files(selected_files, out, out_totals, tables_dir, paper: dict | None = None,
+              threshold_km: float = DEFAULT_BASIN_KM) -> dict:
+    """Workflow step: seed study over every selected (mission, seed) trajectory; writes
+    results/seeds.parquet (per mission), the per-seed totals and tables seeds{,_totals,_summary}."""
+    from pathlib import Path
+
+    from hoplib.io import write_parquet
+    from hoplib.studies import comparison_table, read_trajectory, write_table
+
+    rows = []
+    for f in selected_files:
+        tr = read_trajectory(f)
+        rows.append({"mission": tr.mission_id, "seed": tr.seed, "tf_h": tr.tf_s / 3600.0,
+                     "fuel_kg": tr.fuel_kg, "converged": bool(tr.meta.get("converged", True)), "r": tr.r})
+    per, tot, summ = seed_study(rows, threshold_km)
+    write_parquet(per, out, {"summary": summ}, SEEDS_UNITS)
+    write_parquet(tot, out_totals, {"summary": summ}, TOTALS_UNITS)
+    td = Path(tables_dir)
+    write_table(per, td / "seeds", title="Seed sensitivity per mission (Sec. IV-C)")
+    write_table(tot, td / "seeds_totals", title="Per-seed catalog totals (Sec. IV-C)")
+    write_table(comparison_table(summ, (paper or {}).get("seeds", {})), td / "seeds_summary",
+                title="Seed sensitivity beside the paper")
+    return summ
