@@ -74,10 +74,11 @@ def test_replay_with_dop853_on_exact_polyhedron(m03, setup):
     """Reference: scipy DOP853 (rtol 1e-10) of the optimized FOH thrust acceleration on the exact
     polyhedral gravity, open loop from the departure site.
 
-    Tolerance: the transcription is exact for the gravity linearized at each interval midpoint;
-    what remains is the second-order gravity variation inside the 90 s intervals of this N = 60
-    test, which the unstable near-surface dynamics amplify over 1.5 h.  Measured 44 m / 3.7 cm/s;
-    asserted 100 m and 0.1 m/s, against ~9.8 km travelled and the ~15 m/s Delta-V of this hop.
+    Tolerance: the transcription is exact for its gravity model (midpoint Jacobian plus the
+    reference's gravity along each interval) under FOH thrust; what remains is the model error at
+    the last iterate, which moved by up to the 10 m convergence tolerance from its reference, and
+    the unstable near-surface dynamics amplify over 1.5 h.  Measured 3.6 m / 3.2 mm/s; asserted
+    20 m and 1 cm/s, against ~9.8 km travelled and the ~15 m/s Delta-V of this hop.
     """
     _, sol = m03
     grav = setup["grav"]
@@ -92,8 +93,8 @@ def test_replay_with_dop853_on_exact_polyhedron(m03, setup):
     x = np.concatenate([sol.r[0], sol.v[0]])
     for k in range(len(sol.t) - 1):
         x = solve_ivp(f, (sol.t[k], sol.t[k + 1]), x, method="DOP853", rtol=1e-10, atol=1e-13).y[:, -1]
-    assert np.linalg.norm(x[:3] - sol.r[-1]) < 0.100
-    assert np.linalg.norm(x[3:]) < 1e-4
+    assert np.linalg.norm(x[:3] - sol.r[-1]) < 0.020
+    assert np.linalg.norm(x[3:]) < 1e-5
 
 
 def test_constraints_hold(m03, setup):
@@ -172,13 +173,15 @@ def test_clarabel_assembly_matches_cvxpy_model(setup):
 
 
 def test_foh_discretization_against_expm_and_ode():
-    """Reference: scipy.linalg.expm for Phi; DOP853 of x' = A x + B u(t) + c with linear u(t)."""
+    """Reference: scipy.linalg.expm for Phi; DOP853 of x' = A x + B (u(t) + f(s)) with linear u(t)
+    and quadratic forcing f(s) = off + a1 s + a2 s^2."""
     rng = np.random.default_rng(3)
     Jh = rng.normal(size=(2, 3, 3)) * 0.01
     Jh = 0.5 * (Jh + Jh.transpose(0, 2, 1))
     off = rng.normal(size=(2, 3)) * 0.1
+    a1, a2 = rng.normal(size=(2, 3)) * 0.2, rng.normal(size=(2, 3)) * 0.5
     w, h = 0.05, 0.3
-    Phi, Gm, Gp, c = foh_discretize(Jh, off, w, h)
+    Phi, Gm, Gp, c = foh_discretize(Jh, off, w, h, a1, a2)
     for k in range(2):
         A = np.zeros((6, 6))
         A[0:3, 3:6] = np.eye(3)
@@ -189,7 +192,7 @@ def test_foh_discretization_against_expm_and_ode():
 
         def f(t, x, A=A, u0=u0, u1=u1, k=k):
             u = u0 + (u1 - u0) * t / h
-            return A @ x + np.concatenate([np.zeros(3), u + off[k]])
+            return A @ x + np.concatenate([np.zeros(3), u + off[k] + a1[k] * t + a2[k] * t * t])
 
         ref = solve_ivp(f, (0, h), x0, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
         assert np.allclose(Phi[k] @ x0 + Gm[k] @ u0 + Gp[k] @ u1 + c[k], ref, atol=1e-11)

@@ -1,17 +1,23 @@
 """Sequential convex programming for one powered hop (paper Sec. II-B, III-B).
 
-Convex subproblem (one SOCP per iteration, built once per problem shape and re-solved with new
-``cp.Parameter`` values, DPP):
+Convex subproblem: one SOCP per iteration, assembled directly as Clarabel's conic form
+(:class:`ClarabelSubproblem`; index structures cached per process and N, values filled in
+vectorized).  The same model as a cvxpy DPP problem (:class:`CvxpySubproblem`, checked
+``is_dcp(dpp=True)``) is the test oracle: cvxpy's compile of that model costs O(variables x
+parameters), about 30 s at N = 300, against ~0.1 s per solve.
 
 * variables r_k, v_k, u_k (thrust acceleration), sigma_k, z_k = ln(m_k / m_wet), k = 0..N;
   virtual control nu_k in R^6 per interval; clearance slack s_k >= 0 per node;
 * dynamics: rotating frame (Coriolis and centrifugal exact, omega about +z), gravity linearized at
-  each interval's reference midpoint, g(r) ~ g(rbar_mid) + J (r - rbar_mid) with J = dg/dr from
-  ``gravity.field``;
+  each interval's reference midpoint (cubic-Hermite midpoint of the previous iterate) with
+  J_k = dg/dr there from ``gravity.field``: g(r) ~ f_k(s) + J_k r, where f_k is the quadratic in
+  time through g(p) - J_k p at the interval's reference node, midpoint and node (Simpson points),
+  i.e. the midpoint linearization plus the reference's own gravity variation along the interval
+  (one ``field`` call at 2N+1 points per iteration);
 * discretization: first-order hold (FOH) on u, exact for the linearized model.  On interval k the
-  dynamics x' = A_k x + B u + c_k (x = (r, v); A_k holds the rotation terms and J_k; c_k the
-  gravity offset g_k - J_k rbar_mid,k) with u linear between u_k and u_{k+1} are integrated exactly
-  by one matrix exponential per interval (:func:`foh_discretize`):
+  dynamics x' = A_k x + B (u + f_k(s)) (x = (r, v); A_k holds the rotation terms and J_k) with u
+  linear between u_k and u_{k+1} are integrated exactly by one matrix exponential per interval
+  (:func:`foh_discretize`):
 
       x_{k+1} = Phi_k x_k + Gm_k u_k + Gp_k u_{k+1} + c_k + nu_k
       z_{k+1} = z_k - dt (sigma_k + sigma_{k+1}) / (2 v_ex)          (sigma with the same hold)
@@ -19,15 +25,17 @@ Convex subproblem (one SOCP per iteration, built once per problem shape and re-s
   The paper writes the trapezoid rule; its velocity row is exact for linear-in-time acceleration,
   but the Coriolis term makes the acceleration non-linear within a thrust arc, and that O(dt^3)
   local error, amplified by the unstable near-surface dynamics, gave ~200 m open-loop replay misses
-  at N = 300.  With the exact FOH transition the only residual is the gravity linearization within
-  an interval.  The mass row integrates sigma with the same hold as u; the paper's
+  at N = 300.  With the exact FOH transition and the Simpson gravity forcing, the replay miss at
+  convergence is a few metres (what is left is the last iterate's move within the 10 m convergence
+  tolerance).  The mass row integrates sigma with the same hold as u; the paper's
   z_{k+1} = z_k - dt sigma_k / v_ex would leave u_N free of mass cost.
 * log-mass thrust bound ||u_k|| <= sigma_k <= T_max e^{-zbar_k} (1 - (z_k - zbar_k));
 * boundary conditions r_0 = r0, v_0 = 0, z_0 = 0 (m_wet), r_N = rf, v_N = 0, z_N >= ln(m_dry/m_wet);
 * pointing n0' u_0 >= c ||u_0||, nf' u_N >= c ||u_N||;
 * glide-slope cones ||r_k - r_s|| cos(alpha) <= n_s'(r_k - r_s) on nodes whose reference lies within
-  the glide radius of site s, nearest-facet half-spaces n_k'(r_k - c_k) >= d_safe - s_k on the others
-  (node sets enter through 0/1 selector parameters, so the compiled structure never changes);
+  the glide radius of site s, nearest-facet half-spaces n_k'(r_k - c_k) >= d_safe - s_k (facet
+  nearest to rbar_k) on the others (the Clarabel assembly emits only the rows of each set; the cvxpy
+  oracle keeps a fixed structure with 0/1 selector parameters);
 * trust region ||r_k - rbar_k|| <= delta;
 * objective -z_N + W_v sum ||nu_k||_1 + W_p sum s_k.
 
@@ -39,7 +47,7 @@ velocity rows).
 Trust-region rule: delta is multiplied by ``trust_shrink`` when the nonlinear dynamics defect did not
 decrease, by ``trust_grow`` otherwise, and clipped to [trust_min, trust_max].  The defect
 (:func:`dynamics_defect`) is the largest per-interval residual the true gravity leaves in the
-transcription: the gravity linearization error at the solution's midpoints mapped through the
+transcription: the gravity-model error at the solution's nodes and midpoints mapped through the
 interval's input response, in the nu norm (the virtual control the true dynamics would need).
 (The virtual control of the subproblem sits at solver noise, ~1e-12, on every run, so it carries
 no information for the rule.)
@@ -63,7 +71,7 @@ from hoplib.body import Shape
 
 __all__ = [
     "HopSolution", "ClarabelSubproblem", "CvxpySubproblem", "get_subproblem", "clear_cache", "solve_hop",
-    "scales", "subproblem_data", "foh_discretize", "dynamics_defect",
+    "scales", "subproblem_data", "foh_discretize", "dynamics_defect", "hermite_midpoints",
 ]
 
 
@@ -522,17 +530,19 @@ def expm_batch(M: np.ndarray, terms: int = 16) -> np.ndarray:
     return E
 
 
-def foh_discretize(J_hat: np.ndarray, off_hat: np.ndarray, omega_hat: float, h: float):
+def foh_discretize(J_hat: np.ndarray, off_hat: np.ndarray, omega_hat: float, h: float,
+                   a1_hat: np.ndarray | None = None, a2_hat: np.ndarray | None = None):
     """Exact first-order-hold discretization of the linearized rotating-frame dynamics.
 
-    Per interval k (scaled units):  x' = A_k x + B u(t) + c_k,  x = (r, v),
-    A_k = [[0, I], [Omega^2-term + J_k, Coriolis]],  B = [0; I],  c_k = [0; g_k - J_k rbar_mid,k],
-    u(t) linear between u_k and u_{k+1}.  Returns Phi (N,6,6), Gm (N,6,3), Gp (N,6,3), c (N,6) with
-    x_{k+1} = Phi x_k + Gm u_k + Gp u_{k+1} + c  (exact for the linearized model).
+    Per interval k (scaled units):  x' = A_k x + B (u(t) + f_k(s)),  x = (r, v),
+    A_k = [[0, I], [Omega^2-term + J_k, Coriolis]],  B = [0; I], u(t) linear between u_k and u_{k+1},
+    known gravity forcing f_k(s) = off_k + a1_k s + a2_k s^2 (s time in the interval; a1 = a2 = 0
+    when not given).  Returns Phi (N,6,6), Gm (N,6,3), Gp (N,6,3), c (N,6) with
+    x_{k+1} = Phi x_k + Gm u_k + Gp u_{k+1} + c  (exact for this model).
     """
     N = len(J_hat)
     w = omega_hat
-    M = np.zeros((N, 16, 16))
+    M = np.zeros((N, 18, 18))
     M[:, 0:3, 3:6] = np.eye(3)
     M[:, 3:6, 0:3] = J_hat
     M[:, 3, 0] += w * w
@@ -542,7 +552,13 @@ def foh_discretize(J_hat: np.ndarray, off_hat: np.ndarray, omega_hat: float, h: 
     M[:, 3:6, 6:9] = np.eye(3)  # B w   (w = du * s)
     M[:, 3:6, 9:12] = np.eye(3)  # B u0
     M[:, 6:9, 12:15] = np.eye(3)  # w' = du
-    M[:, 3:6, 15] = off_hat  # c
+    M[:, 3:6, 15] = off_hat  # constant forcing (state 15 = 1)
+    M[:, 16, 15] = 1.0  # state 16 = s
+    M[:, 17, 16] = 1.0  # state 17 = s^2 / 2
+    if a1_hat is not None:
+        M[:, 3:6, 16] = a1_hat
+    if a2_hat is not None:
+        M[:, 3:6, 17] = 2.0 * np.asarray(a2_hat)
     E = expm_batch(M * h)
     Phi = E[:, 0:6, 0:6]
     Edu = E[:, 0:6, 12:15] / h
@@ -552,29 +568,56 @@ def foh_discretize(J_hat: np.ndarray, off_hat: np.ndarray, omega_hat: float, h: 
     return Phi, Gm, Gp, c
 
 
+def hermite_midpoints(r: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:
+    """(N,3) km: cubic-Hermite midpoints of the intervals of nodes r (N+1,3) km, v (N+1,3) km/s,
+    step dt s: (r_k + r_{k+1})/2 + (v_k - v_{k+1}) dt/8."""
+    return 0.5 * (r[:-1] + r[1:]) + (v[:-1] - v[1:]) * (dt / 8.0)
+
+
 def subproblem_data(
     rbar: np.ndarray, zbar: np.ndarray, g_mid: np.ndarray, J_mid: np.ndarray, r0: np.ndarray,
     rf: np.ndarray, n0: np.ndarray, nf: np.ndarray, fn: np.ndarray, fc: np.ndarray, h: float, t0: float,
     a0: float, v_ex: float, zdry: float, d_safe: float, glide_r: float, delta: float, omega_hat: float,
+    mid: np.ndarray | None = None, g_nodes: np.ndarray | None = None,
 ) -> dict:
-    """Scaled data of one subproblem from the reference (rbar (N+1,3) km, zbar (N+1,) ln(m/m_wet)),
-    gravity at the reference interval midpoints (g km/s^2, J 1/s^2), sites, nearest facets (fn normals,
-    fc centroids km) of the reference nodes, h = dt/T0, T0 s, a0 = u_max km/s^2, v_ex km/s,
-    zdry = ln(m_dry/m_wet), d_safe km, glide radius km, trust radius km."""
-    mid = 0.5 * (rbar[:-1] + rbar[1:])
+    """Scaled data of one subproblem.
+
+    Reference: rbar (N+1,3) km, zbar (N+1,) ln(m/m_wet); gravity g_mid (N,3) km/s^2 and J_mid (N,3,3)
+    1/s^2 at the interval midpoints ``mid`` (N,3) km (default: the chord midpoints of rbar); sites
+    r0, rf km and unit normals n0, nf; nearest facets of the reference nodes (fn normals, fc
+    centroids km); h = dt/T0; T0 s; a0 = u_max km/s^2; v_ex km/s; zdry = ln(m_dry/m_wet); d_safe,
+    glide radius and trust radius km; omega_hat = omega T0.
+
+    Gravity model on interval k: g(r) ~ f_k(s) + J_k r with J_k = J_mid,k and f_k the quadratic in
+    time through g(p) - J_k p at p = rbar_k, mid_k, rbar_{k+1} when ``g_nodes`` (N+1,3) km/s^2
+    (gravity at the reference nodes) is given: the linearization at the midpoint plus the
+    reference's own gravity variation along the interval (Simpson points).  Without it, f_k is
+    constant (g_mid - J mid), the plain midpoint linearization.
+    """
+    if mid is None:
+        mid = 0.5 * (rbar[:-1] + rbar[1:])
     g_hat = np.asarray(g_mid, float) / a0
     J_hat = np.asarray(J_mid, float) * t0 * t0
-    off = g_hat - np.einsum("kij,kj->ki", J_hat, mid)
+    fm = g_hat - np.einsum("kij,kj->ki", J_hat, mid)
+    if g_nodes is None:
+        f0 = f1 = fm
+        a1 = a2 = None
+    else:
+        gn = np.asarray(g_nodes, float) / a0
+        f0 = gn[:-1] - np.einsum("kij,kj->ki", J_hat, rbar[:-1])
+        f1 = gn[1:] - np.einsum("kij,kj->ki", J_hat, rbar[1:])
+        a1 = (-3.0 * f0 + 4.0 * fm - f1) / h
+        a2 = (2.0 * f0 - 4.0 * fm + 2.0 * f1) / (h * h)
     glide0 = np.linalg.norm(rbar - r0, axis=1) <= glide_r
     glidef = np.linalg.norm(rbar - rf, axis=1) <= glide_r
     glide0[0] = True
     glidef[-1] = True
     ea = np.exp(-zbar)
-    Phi, Gm, Gp, c = foh_discretize(J_hat, off, omega_hat, h)
+    Phi, Gm, Gp, c = foh_discretize(J_hat, f0, omega_hat, h, a1, a2)
     return {
         "h": h, "cm": h * t0 * a0 / (2.0 * v_ex), "zdry": zdry,
         "r0": r0, "rf": rf, "n0": n0, "nf": nf,
-        "Phi": Phi, "Gm": Gm, "Gp": Gp, "c": c, "g_hat": g_hat, "J_hat": J_hat, "mid": mid,
+        "Phi": Phi, "Gm": Gm, "Gp": Gp, "c": c, "J_hat": J_hat, "f0": f0, "fm": fm, "f1": f1,
         "ta": ea, "tb": ea * (1.0 + zbar),
         "glide0": glide0, "glidef": glidef, "cruise": ~(glide0 | glidef),
         "fn": fn, "fcc": np.einsum("ij,ij->i", fn, fc) + d_safe,
@@ -582,15 +625,20 @@ def subproblem_data(
     }
 
 
-def dynamics_defect(d: dict, mid_new: np.ndarray, g_new_hat: np.ndarray) -> float:
+def dynamics_defect(d: dict, r_new: np.ndarray, mid_new: np.ndarray, g_nodes_hat: np.ndarray,
+                    g_mid_hat: np.ndarray) -> float:
     """Nonlinear dynamics defect of a subproblem solution (scaled units, the nu norm).
 
-    The transcription is exact for the linearized gravity g_k + J_k (r - rbar_mid,k) under FOH u, so
-    the residual the true dynamics leave is the linearization error at the solution's midpoints,
-    dg_k = g(r_mid,k) - g_lin,k(r_mid,k), mapped through the interval's constant-input response
-    (Gm + Gp): defect = max_k |(Gm_k + Gp_k) dg_k|."""
-    g_lin = d["g_hat"] + np.einsum("kij,kj->ki", d["J_hat"], mid_new - d["mid"])
-    dg = g_new_hat - g_lin
+    The transcription is exact for the gravity model f_k(s) + J_k r under FOH u, so the residual
+    the true dynamics leave is the model error at the solution: dg = g(p) - f_k - J_k p at the
+    solution's nodes and midpoints p (r_new (N+1,3), mid_new (N,3) km; true gravity there g_nodes_hat,
+    g_mid_hat in u_max units), Simpson-averaged over the interval and mapped through the interval's
+    constant-input response (Gm + Gp): defect = max_k |(Gm_k + Gp_k) dg_k|."""
+    J = d["J_hat"]
+    d0 = g_nodes_hat[:-1] - d["f0"] - np.einsum("kij,kj->ki", J, r_new[:-1])
+    dm = g_mid_hat - d["fm"] - np.einsum("kij,kj->ki", J, mid_new)
+    d1 = g_nodes_hat[1:] - d["f1"] - np.einsum("kij,kj->ki", J, r_new[1:])
+    dg = (d0 + 4.0 * dm + d1) / 6.0
     dx = np.einsum("kij,kj->ki", d["Gm"] + d["Gp"], dg)
     return float(np.linalg.norm(dx, axis=1).max())
 
@@ -624,8 +672,9 @@ def solve_hop(
     r0, rf: (3,) km departure / arrival sites; n0, nf: (3,) outward unit site normals.
     tf_s: time of flight, s.  r_ref: (N+1,3) km position reference (N = len(r_ref) - 1, the paper's
     N = 300 is ``settings.n_intervals``; the reference decides N).  z_ref: (N+1,) log-mass
-    reference ln(m/kg), or None for the straight line ln m_wet -> ln m_dry.  v_ref: accepted for
-    symmetry with warm starts, km/s; the convexification needs only positions and log-mass.
+    reference ln(m/kg), or None for the straight line ln m_wet -> ln m_dry.  v_ref: (N+1,3) km/s
+    reference velocities, used only to place the first iteration's interval midpoints (cubic
+    Hermite); default: finite differences of r_ref.
     gravity: any object with ``field(P) -> (g km/s^2, J 1/s^2)``; shape: the polyhedron (km) used for
     the nearest-facet half-spaces and the exact clearance.  spacecraft: ``Spacecraft`` (m_wet_kg,
     m_dry_kg, thrust_max_kN, isp_s, g0_m_s2) or an equivalent dict; settings: ``SCPSettings`` or the
@@ -687,9 +736,22 @@ def solve_hop(
             raise ValueError(f"z_ref must have N+1 = {N + 1} entries, got {len(z_ref)}")
         zbar = z_ref - math.log(m_wet)
     rbar = r_ref.copy()
+    dt = tf_s / N
+    t_nodes = np.linspace(0.0, tf_s, N + 1)
+    if v_ref is not None:
+        vbar = np.asarray(v_ref, float)
+        if vbar.shape != rbar.shape:
+            raise ValueError(f"v_ref must be (N+1,3) = {rbar.shape} km/s, got {vbar.shape}")
+    else:
+        vbar = np.gradient(rbar, t_nodes, axis=0)
 
-    mid = 0.5 * (rbar[:-1] + rbar[1:])
-    g_mid, J_mid = gravity.field(mid)
+    def sample(rr: np.ndarray, vv: np.ndarray):
+        """Gravity at the nodes and the Hermite midpoints of (rr, vv): one field call."""
+        mm = hermite_midpoints(rr, vv, dt)
+        g_all, J_all = gravity.field(np.vstack([rr, mm]))
+        return mm, np.asarray(g_all[: N + 1]), np.asarray(g_all[N + 1 :]), np.asarray(J_all[N + 1 :])
+
+    mid, g_nodes, g_mid, J_mid = sample(rbar, vbar)
     log: list[dict] = []
     status = "max_iterations"
     converged = False
@@ -700,7 +762,7 @@ def solve_hop(
         t_it = time.perf_counter()
         _, fn, fc, _ = nearest_facet(shape, rbar)
         d = subproblem_data(rbar, zbar, g_mid, J_mid, r0, rf, n0, nf, fn, fc, h, t0, a0, v_ex, zdry,
-                            d_safe, glide_r, delta, omega_hat)
+                            d_safe, glide_r, delta, omega_hat, mid=mid, g_nodes=g_nodes)
         solver_status, solve_s, x = sub.solve(d, **solver_opts)
         rec: dict[str, Any] = {"iteration": it, "trust_km": delta, "solver_status": solver_status,
                                "solve_s": solve_s, "n_glide": int((~d["cruise"]).sum())}
@@ -720,9 +782,8 @@ def solve_hop(
         dr_mean = float(np.linalg.norm(R - rbar) / N)
         max_nu = float(np.linalg.norm(NU, axis=1).max())
         max_s = float(np.max(SL))
-        mid = 0.5 * (R[:-1] + R[1:])
-        g_mid, J_mid = gravity.field(mid)
-        defect = dynamics_defect(d, mid, np.asarray(g_mid) / a0)
+        mid, g_nodes, g_mid, J_mid = sample(R, V * vs)
+        defect = dynamics_defect(d, R, mid, g_nodes / a0, g_mid / a0)
         virt = float(np.abs(NU).sum())
         slk = float(SL.sum())
         rec.update(
@@ -749,7 +810,7 @@ def solve_hop(
     if best is None:
         status = "solver_failed"
 
-    t = np.linspace(0.0, tf_s, N + 1)
+    t = t_nodes
     if best is None:
         nanv = np.full((N + 1, 3), np.nan)
         return HopSolution(t, r_ref.copy(), nanv, np.full(N + 1, np.nan), nanv, nanv,
