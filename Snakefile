@@ -1,10 +1,11 @@
 # hoplib campaign: shape model -> gravity grid -> warm starts -> t_f sweeps -> Pareto selection -> catalog -> tables.
 #
-#   snakemake                                   full paper campaign (config/config.yaml; profile workflow/profiles/default)
-#   snakemake --configfile config/smoke.yaml    the CI smoke campaign (replaces config/config.yaml entirely)
-#   snakemake --config missions_only='[M02]' --forcerun warmstart        rerun one mission, all seeds
-#   snakemake --config missions_only='[M02]' seeds_only='[3]' --forcerun warmstart   one mission and seed
-#   (then a plain `snakemake` refreshes the catalog and tables from the new files)
+#   P="--profile workflow/profiles/default"     (local runs; or --profile workflow/profiles/slurm)
+#   snakemake $P                                full paper campaign (config/config.yaml)
+#   snakemake $P --configfile config/smoke.yaml the CI smoke campaign (replaces config/config.yaml entirely)
+#   snakemake $P --config missions_only='[M02]' --forcerun warmstart                 one mission, all seeds
+#   snakemake $P --config missions_only='[M02]' seeds_only='[3]' --forcerun warmstart one mission and seed
+#   (then a plain `snakemake $P` refreshes the catalog and tables from the new files; see workflow/README.md)
 from snakemake.utils import min_version, validate
 
 min_version("9.0")

@@ -138,7 +138,7 @@ def build_gravity_grid(
     t0 = time.perf_counter()
     grid = GravityGrid.build(grav, float(grid_cfg["spacing_km"]), list(grid_cfg["half_extent_km"]), **extra)
     build_s = time.perf_counter() - t0
-    log.info("gravity grid built in %.1f s", build_s)
+    log.info("gravity grid built in %.1f s (%s)", build_s, grid.meta.get("build_s"))
     grid.save(out)
     return {"build_s": build_s}
 
@@ -551,6 +551,10 @@ def run_sweep(
 
     if len(outputs) != len(tf_grid_h):
         raise ValueError(f"{len(outputs)} output files for {len(tf_grid_h)} flight times")
+    t_imp = time.perf_counter()
+    import hoplib.sweep  # noqa: F401  (cvxpy: timed apart from the sweep itself)
+
+    import_s = time.perf_counter() - t_imp
     t_load = time.perf_counter()
     shape = load_shape(shape_path)
     gravity, gdesc = load_gravity(
@@ -566,9 +570,14 @@ def run_sweep(
     sweep_s = time.perf_counter() - t_sweep
     solve_s = float(sum(rec.get("solve_s", 0.0) or 0.0 for s in sols for rec in (s.log or [])))
     iter_s = float(sum(rec.get("total_s", 0.0) or 0.0 for s in sols for rec in (s.log or [])))
+    # first SCP iteration of the job beyond the median iteration: DPP compile and JIT/cache loads
+    first = [float(r.get("total_s", 0.0) or 0.0) for r in (sols[0].log or [])] if sols else []
+    first_extra_s = first[0] - float(np.median(first[1:])) if len(first) > 1 else float("nan")
     job = {
         "startup_s": float((timing or {}).get("startup_s", float("nan"))),
+        "import_s": import_s,
         "load_s": load_s,
+        "first_iteration_extra_s": first_extra_s,
         "sweep_s": sweep_s,
         "solver_s": solve_s,
         "iter_s": iter_s,

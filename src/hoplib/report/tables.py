@@ -581,11 +581,13 @@ def overhead_table(bench_dir: str | os.PathLike, sweep_files: Sequence[str | os.
     """Per sweep job: benchmark wall time vs the library's own timing in the outputs' metadata.
 
     Columns (s): ``bench_s`` (Snakemake, whole job), ``startup_s`` (process start to script body:
-    interpreter, preamble, imports), ``load_s`` (shape, gravity, warm start), ``sweep_s`` (the library's
-    t_f sweep, including the first DPP compile and numba JIT/cache loads), ``iter_s`` (sum of the SCP
+    interpreter, preamble, hoplib imports), ``import_s`` (the solver stack: cvxpy), ``load_s`` (shape,
+    gravity, warm start), ``sweep_s`` (the library's t_f sweep, including the first DPP compile and numba
+    JIT/cache loads, estimated by ``first_iteration_extra_s``), ``iter_s`` (sum of the SCP
     iterations' own timing), ``solver_s`` (sum of the conic solves); ``overhead_s = bench_s - sweep_s``
     (start-up, imports, loading, writing, exit) and its share of ``bench_s``.
     """
+    KEYS = ("startup_s", "import_s", "load_s", "sweep_s", "first_iteration_extra_s", "iter_s", "solver_s")  # noqa: N806
     jobs: dict[tuple[str, int], dict] = {}
     for f in sweep_files:
         _, md = read_parquet(f)
@@ -599,14 +601,11 @@ def overhead_table(bench_dir: str | os.PathLike, sweep_files: Sequence[str | os.
             "mission": key[0],
             "seed": key[1],
             "bench_s": bench,
-            **{
-                k: float(jt.get(k, float("nan")))
-                for k in ("startup_s", "load_s", "sweep_s", "iter_s", "solver_s")
-            },
+            **{k: float(jt.get(k, float("nan"))) for k in KEYS},
         }
     df = pd.DataFrame(
         list(jobs.values()),
-        columns=["mission", "seed", "bench_s", "startup_s", "load_s", "sweep_s", "iter_s", "solver_s"],
+        columns=["mission", "seed", "bench_s", *KEYS],
     )
     df["overhead_s"] = df["bench_s"] - df["sweep_s"]
     df["overhead_pct"] = df["overhead_s"] / df["bench_s"] * 100
@@ -625,7 +624,19 @@ def write_benchmark_report(
     ov = overhead_table(bench_dir, sweep_files)
     _atomic_text(csv_out, bt.to_csv(index=False, float_format="%.6g"))
     _atomic_text(overhead_out, ov.to_csv(index=False, float_format="%.6g"))
-    tot = ov[["bench_s", "startup_s", "load_s", "sweep_s", "iter_s", "solver_s", "overhead_s"]].sum()
+    tot = ov[
+        [
+            "bench_s",
+            "startup_s",
+            "import_s",
+            "load_s",
+            "sweep_s",
+            "first_iteration_extra_s",
+            "iter_s",
+            "solver_s",
+            "overhead_s",
+        ]
+    ].sum()
     share = tot["overhead_s"] / tot["bench_s"] * 100 if tot["bench_s"] > 0 else float("nan")
     text = (
         "# Where the campaign's time goes\n\nPer rule, from the Snakemake benchmark files:\n\n"
@@ -634,8 +645,9 @@ def write_benchmark_report(
     text += (
         f"\nSweep jobs ({len(ov)}): benchmark wall {tot['bench_s']:.1f} s, of which the library's sweep "
         f"{tot['sweep_s']:.1f} s (SCP iterations {tot['iter_s']:.1f} s, conic solves "
-        f"{tot['solver_s']:.1f} s); process start-up and imports "
-        f"{tot['startup_s']:.1f} s, loading inputs {tot['load_s']:.1f} s. Outside the library's sweep: "
+        f"{tot['solver_s']:.1f} s; first iteration beyond the median, i.e. DPP compile and JIT loads, "
+        f"{tot['first_iteration_extra_s']:.1f} s); process start-up {tot['startup_s']:.1f} s, solver imports "
+        f"{tot['import_s']:.1f} s, loading inputs {tot['load_s']:.1f} s. Outside the library's sweep: "
         f"{tot['overhead_s']:.1f} s = {share:.1f}% of the sweep jobs' wall time (per job: overhead.csv).\n"
     )
     _atomic_text(md_out, text)

@@ -1,4 +1,5 @@
-# Local runs (picked up automatically: Snakemake uses workflow/profiles/default when no --profile is given).
+# Local runs: snakemake --profile workflow/profiles/default (the Makefile passes it; with the Snakefile at the
+# repository root Snakemake does not pick this folder up by itself).
 cores: 2
 scheduler: greedy              # the ILP scheduler costs seconds per decision on 600+ jobs; greedy is enough here
 rerun-incomplete: true
