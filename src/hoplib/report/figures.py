@@ -1,0 +1,261 @@
+"""Result figures of the paper (Sec. IV), matplotlib Agg PNG.
+
+- catalog on the Eros mesh (one seed, 3-D trisurf);  - the four P2 departures;
+- M02's basins in x-z (seeds coloured by the basin found by :func:`hoplib.studies.seeds.cluster_basins`);
+- M02's Pareto fronts for two seeds (one per basin when there are two), selections starred;
+- M13's clearance profile against d_safe;  - straight line vs Bezier warm start for M02.
+
+A figure whose mission is not part of the campaign is drawn as a panel saying so.
+Lengths in km, times in h, clearances in m, fuel in kg.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["render_all", "write_results_readme"]
+
+
+def _missing(path, what: str) -> None:
+    fig, ax = plt.subplots(figsize=(5, 3))
+    ax.axis("off")
+    ax.text(0.5, 0.5, f"{what}\nis not part of this campaign", ha="center", va="center")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _body3d(ax, shape, alpha=0.25):
+    v, f = shape.vertices, shape.faces
+    ax.plot_trisurf(v[:, 0], v[:, 1], v[:, 2], triangles=f, color="0.75", alpha=alpha, linewidth=0.0,
+                    shade=True)
+    ax.set_xlabel("x (km)")
+    ax.set_ylabel("y (km)")
+    ax.set_zlabel("z (km)")
+    ext = np.max(np.abs(v)) * 1.05
+    ax.set_xlim(-ext, ext)
+    ax.set_ylim(-ext, ext)
+    ax.set_zlim(-ext / 2, ext / 2)
+
+
+def _traj3d(ax, tr, color, label=None):
+    r = tr.r
+    ax.plot(r[:, 0], r[:, 1], r[:, 2], color=color, lw=1.4, label=label)
+    ax.scatter(*r[0], color="green", s=18, depthshade=False)
+    ax.scatter(*r[-1], color="red", s=18, depthshade=False)
+
+
+def catalog_figure(path, shape, trajs, seed: int) -> None:
+    """All missions of one seed on the mesh."""
+    fig = plt.figure(figsize=(8, 6))
+    ax = fig.add_subplot(projection="3d")
+    _body3d(ax, shape)
+    cmap = plt.get_cmap("tab10")
+    for i, tr in enumerate(sorted(trajs, key=lambda t: t.mission_id)):
+        _traj3d(ax, tr, cmap(i % 10))
+    ax.set_title(f"Hop catalog on 433 Eros, seed {seed} ({len(trajs)} missions)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def p2_figure(path, shape, trajs) -> None:
+    dep = [t for t in trajs if str(t.meta.get("origin", "")) == "P2"]
+    if not dep:
+        _missing(path, "No mission departing P2")
+        return
+    fig = plt.figure(figsize=(8, 6))
+    ax = fig.add_subplot(projection="3d")
+    _body3d(ax, shape)
+    cols = {"P3": "tab:orange", "P4": "tab:purple", "P5": "tab:green", "P1": "tab:blue"}
+    for tr in sorted(dep, key=lambda t: t.mission_id):
+        tgt = str(tr.meta.get("target", ""))
+        _traj3d(ax, tr, cols.get(tgt, "k"), f"{tr.mission_id} P2->{tgt}")
+    ax.scatter(*dep[0].r[0], s=80, color="k", depthshade=False)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title("Transfers departing P2 (-x long-axis tip)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def basins_figure(path, shape, trajs, mission="M02") -> None:
+    from hoplib.studies.seeds import cluster_basins, mid_arc
+
+    ts = sorted([t for t in trajs if t.mission_id == mission], key=lambda t: t.seed)
+    if not ts:
+        _missing(path, mission)
+        return
+    lab = cluster_basins(np.array([mid_arc(t.r) for t in ts]))
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    v = shape.vertices
+    ax.scatter(v[:, 0], v[:, 2], s=1, color="0.8", zorder=0)
+    cmap = plt.get_cmap("tab10")
+    for t, b in zip(ts, lab, strict=True):
+        ax.plot(t.r[:, 0], t.r[:, 2], color=cmap(int(b)), lw=1.2,
+                label=f"seed {t.seed}: basin {b}, {t.fuel_kg:.2f} kg")
+        m = mid_arc(t.r)
+        ax.plot(m[0], m[2], "o", color=cmap(int(b)), ms=4)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (km)")
+    ax.set_ylabel("z (km)")
+    ax.set_title(f"{mission}: converged trajectories of all seeds (x-z), {int(lab.max()) + 1} basin(s)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def pareto_figure(path, fronts, trajs, mission="M02") -> None:
+    from hoplib.studies.seeds import cluster_basins, mid_arc
+
+    fr = {int(df["seed"].iloc[0]): df for df in fronts if len(df) and str(df["mission"].iloc[0]) == mission}
+    if not fr:
+        _missing(path, mission)
+        return
+    ts = sorted([t for t in trajs if t.mission_id == mission], key=lambda t: t.seed)
+    seeds = sorted(fr)
+    pick = seeds[:2]
+    if len(ts) > 1:
+        lab = cluster_basins(np.array([mid_arc(t.r) for t in ts]))
+        if lab.max() > 0:  # one seed of each of the two first basins
+            pick = [ts[int(np.flatnonzero(lab == 0)[0])].seed, ts[int(np.flatnonzero(lab == 1)[0])].seed]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for s, c in zip(pick, ("tab:red", "tab:blue"), strict=False):
+        df = fr[s].sort_values("tf_h")
+        ok = df["converged"].astype(bool)
+        ax.plot(df["tf_h"][ok], df["fuel_kg"][ok], "o-", color=c, label=f"seed {s}")
+        sel = df[df["selected"].astype(bool)]
+        ax.plot(sel["tf_h"], sel["fuel_kg"], "*", color=c, ms=16, mec="k")
+    ax.set_xlabel("time of flight $t_f$ (h)")
+    ax.set_ylabel("fuel (kg)")
+    ax.set_title(f"{mission} Pareto fronts (stars: utopia selection)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def clearance_figure(path, shape, trajs, seed: int, d_safe_km: float, mission="M13") -> None:
+    from hoplib.geometry import signed_clearance
+    from hoplib.studies.montecarlo import reference_at, reference_from_solution
+
+    ts = [t for t in trajs if t.mission_id == mission and t.seed == seed]
+    if not ts:
+        _missing(path, f"{mission} seed {seed}")
+        return
+    tr = ts[0]
+    ref = reference_from_solution(tr)
+    T = np.linspace(ref.t0_s, ref.tf_s, ref.n_intervals * 10 + 1)
+    dense = signed_clearance(shape, reference_at(ref, T)[:, :3]) * 1e3
+    node = signed_clearance(shape, tr.r) * 1e3
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    ax.plot(T / 3600, dense, color="tab:blue", lw=1, label="between nodes (Hermite)")
+    ax.plot(tr.t / 3600, node, ".", color="tab:blue", ms=2, label="SCP nodes")
+    ax.axhline(d_safe_km * 1e3, color="tab:red", ls="--", label=f"$d_{{safe}}$ = {d_safe_km * 1e3:.0f} m")
+    ax.set_yscale("symlog", linthresh=100)
+    ax.set_xlabel("t (h)")
+    ax.set_ylabel("clearance (m)")
+    cr = np.asarray(tr.cruise, bool)
+    ax.set_title(f"{mission} seed {seed}: clearance profile (min cruise node {node[cr].min():.1f} m)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def ablation_figure(path, shape, warmstarts, mission="M02") -> None:
+    from hoplib.geometry import signed_clearance
+
+    ws = [w for w in warmstarts if w[1].get("mission") == mission]
+    if not ws:
+        _missing(path, mission)
+        return
+    df, md = ws[0]
+    rb = df[["x", "y", "z"]].to_numpy()
+    r0, rf = rb[0], rb[-1]
+    line = r0 + (rf - r0) * np.linspace(0, 1, len(rb))[:, None]
+    pen_l = max(0.0, -float(signed_clearance(shape, line).min()))
+    pen_b = max(0.0, -float(signed_clearance(shape, rb).min()))
+    fig = plt.figure(figsize=(8, 6))
+    ax = fig.add_subplot(projection="3d")
+    _body3d(ax, shape, alpha=0.3)
+    ax.plot(*line.T, color="tab:red", lw=2, label=f"straight line (max penetration {pen_l:.2f} km)")
+    ax.plot(*rb.T, color="tab:green", lw=2, label=f"BO Bezier (max penetration {pen_b:.2f} km)")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(f"{mission}: straight-line vs physics-informed BO initialization (seed {md.get('seed')})")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def render_all(selected_files, front_files, warmstart_files, shape_path, outputs: dict, seed: int,
+               scp_cfg: dict) -> None:
+    """Render every figure; ``outputs`` maps catalog, p2, basins, pareto, clearance, ablation to PNG paths."""
+    from hoplib.body import load_shape
+    from hoplib.io import read_parquet
+    from hoplib.studies import read_trajectory
+
+    shape = load_shape(shape_path)
+    trajs = [read_trajectory(f) for f in selected_files]
+    seed_trajs = [t for t in trajs if t.seed == seed]
+    fronts = [read_parquet(f)[0] for f in front_files]
+    wss = [read_parquet(f) for f in warmstart_files]
+    for p in outputs.values():
+        Path(p).parent.mkdir(parents=True, exist_ok=True)
+    catalog_figure(outputs["catalog"], shape, seed_trajs, seed)
+    p2_figure(outputs["p2"], shape, seed_trajs)
+    basins_figure(outputs["basins"], shape, trajs)
+    pareto_figure(outputs["pareto"], fronts, trajs)
+    clearance_figure(outputs["clearance"], shape, trajs, seed, float(scp_cfg["d_safe_km"]))
+    ablation_figure(outputs["ablation"], shape, wss)
+
+
+_DESCR = {
+    "table3": "Table III: per-mission results across seeds",
+    "summary": "Sec. IV-A catalog figures beside the paper",
+    "benchmarks": "wall time per rule",
+    "overhead": "sweep start-up overhead",
+    "montecarlo": "closed-loop Monte Carlo per (mission, seed)",
+    "montecarlo_summary": "closed-loop Monte Carlo beside the paper (Sec. IV-D)",
+    "ablation": "warm-start ablation per mission (Sec. IV-B)",
+    "ablation_summary": "warm-start ablation beside the paper",
+    "seeds": "seed sensitivity and basins per mission (Sec. IV-C)",
+    "seeds_totals": "per-seed catalog totals",
+    "seeds_summary": "seed sensitivity beside the paper",
+    "perturbation": "target perturbation per (mission, seed) (Sec. IV-D)",
+    "perturbation_summary": "target perturbation beside the paper",
+    "reprojection": "re-projection pass: clearance before/after, audit mesh",
+    "reprojection_summary": "re-projection beside the paper",
+    "catalog_seed0": "the catalog on the Eros mesh",
+    "p2_departures": "the four P2 departures",
+    "m02_basins_xz": "M02 basins in x-z",
+    "m02_pareto": "M02 Pareto fronts for two seeds",
+    "m13_clearance": "M13 clearance profile against d_safe",
+    "m02_line_vs_bezier": "straight line vs Bezier warm start, M02",
+}
+
+
+def write_results_readme(path) -> None:
+    """results/README.md indexing the tables (results/tables/*.md|csv) and figures (results/figures/*.png)
+    present next to it, and the study Parquet files."""
+    root = Path(path).parent
+    lines = ["# Results", "", "Generated by the workflow; units are in each Parquet schema and table header.",
+             ""]
+    lines += ["## Tables", ""]
+    for f in sorted((root / "tables").glob("*.csv")):
+        md = f.with_suffix(".md")
+        link = f"[{md.name}](tables/{md.name})" if md.exists() else ""
+        lines.append(f"- `tables/{f.name}` {link} -- {_DESCR.get(f.stem, '')}")
+    lines += ["", "## Figures", ""]
+    for f in sorted((root / "figures").glob("*.png")):
+        lines.append(f"- [{f.name}](figures/{f.name}) -- {_DESCR.get(f.stem, '')}")
+    lines += ["", "## Study tables (Parquet)", ""]
+    for f in sorted(root.glob("*.parquet")):
+        lines.append(f"- `{f.name}`")
+    Path(path).write_text("\n".join(lines) + "\n")

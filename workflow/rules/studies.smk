@@ -1,0 +1,335 @@
+# Validation studies (paper Sec. IV-B to IV-D) on the selected trajectories: closed-loop Monte Carlo, warm-start
+# ablation, seed sensitivity, target perturbation, re-projection pass; figures and the results index.
+# Per-mission (or per-(mission, seed)) jobs write partial tables; one aggregation job per study writes
+# results/<study>.parquet and results/tables/<study>{,_summary}.{csv,md} beside the paper's values (config paper:).
+
+AUDIT_SHAPE = f"resources/{config['data']['audit_shape']}"
+ABLATION_SEED = int(config["ablation"]["seed"])
+STUDY_MISSIONS = MISSIONS
+STUDY_SEEDS = SEEDS
+
+
+wildcard_constraints:
+    study_mission=r"M[0-9]{2}",
+
+
+def selected_of(mission):
+    return [f"results/selected/{mission}/seed{s}.parquet" for s in STUDY_SEEDS]
+
+
+def all_selected():
+    return [f for m in STUDY_MISSIONS for f in selected_of(m)]
+
+
+STUDY_TARGETS.extend(
+    [
+        "results/montecarlo.parquet",
+        "results/ablation.parquet",
+        "results/seeds.parquet",
+        "results/perturbation.parquet",
+        "results/reprojection.parquet",
+        "results/figures/catalog_seed0.png",
+        "results/README.md",
+    ]
+)
+
+
+rule montecarlo_mission:
+    """Closed-loop Monte Carlo (Sec. IV-D) of every seed's selected trajectory of one mission, on the grid;
+    the first montecarlo.exact_gravity_runs runs of the ablation seed re-flown on exact polyhedral gravity."""
+    input:
+        selected=lambda w: selected_of(w.mission),
+        shape=SHAPE,
+        grid=GRID,
+    output:
+        summary="results/montecarlo/{mission}.parquet",
+        runs="results/montecarlo/{mission}_runs.parquet",
+    params:
+        body=config["body"],
+        spacecraft=config["spacecraft"],
+        montecarlo=config["montecarlo"],
+        scp=config["scp"],
+        exact_seeds=[ABLATION_SEED],
+    log:
+        "logs/montecarlo/{mission}.log",
+    benchmark:
+        "benchmarks/montecarlo/{mission}.tsv"
+    threads: 2
+    resources:
+        mem_mb=grid_mem_mb(),
+        runtime=60,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_montecarlo.py"
+
+
+rule montecarlo:
+    """All Monte Carlo rows, campaign statistics and tables beside the paper."""
+    input:
+        summaries=expand("results/montecarlo/{mission}.parquet", mission=STUDY_MISSIONS),
+        runs=expand("results/montecarlo/{mission}_runs.parquet", mission=STUDY_MISSIONS),
+    output:
+        "results/montecarlo.parquet",
+        "results/tables/montecarlo.csv",
+        "results/tables/montecarlo_summary.csv",
+    params:
+        paper=PAPER.get("montecarlo", {}),
+        tables="results/tables",
+    log:
+        "logs/montecarlo.log",
+    benchmark:
+        "benchmarks/montecarlo.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_aggregate.py"
+
+
+rule ablation_mission:
+    """Warm-start ablation (Sec. IV-B) of one mission at the ablation seed's selected t_f."""
+    input:
+        selected=f"results/selected/{{mission}}/seed{ABLATION_SEED}.parquet",
+        warmstart=f"results/warmstart/{{mission}}/seed{ABLATION_SEED}.parquet",
+        shape=SHAPE,
+        grid=grid_input(),
+    output:
+        "results/ablation/{mission}.parquet",
+    params:
+        mission=mission_slice,
+        body=config["body"],
+        spacecraft=config["spacecraft"],
+        scp=config["scp"],
+        warmstart=config["warmstart"],
+    log:
+        "logs/ablation/{mission}.log",
+    benchmark:
+        "benchmarks/ablation/{mission}.tsv"
+    threads: 1
+    resources:
+        mem_mb=grid_mem_mb(),
+        runtime=60,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_ablation.py"
+
+
+rule ablation:
+    input:
+        expand("results/ablation/{mission}.parquet", mission=STUDY_MISSIONS),
+    output:
+        "results/ablation.parquet",
+        "results/tables/ablation.csv",
+        "results/tables/ablation_summary.csv",
+    params:
+        paper={k: PAPER.get(k, {}) for k in ("ablation", "warmstart")},
+        tables="results/tables",
+    log:
+        "logs/ablation.log",
+    benchmark:
+        "benchmarks/ablation.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_aggregate.py"
+
+
+rule seeds:
+    """Seed sensitivity (Sec. IV-C): spreads, deterministic missions, basins from the trajectories,
+    per-seed totals and the multi-start catalog."""
+    input:
+        all_selected(),
+    output:
+        "results/seeds.parquet",
+        "results/seeds_totals.parquet",
+        "results/tables/seeds.csv",
+        "results/tables/seeds_summary.csv",
+    params:
+        paper={"seeds": PAPER.get("seeds", {})},
+        tables="results/tables",
+    log:
+        "logs/seeds.log",
+    benchmark:
+        "benchmarks/seeds.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_seeds.py"
+
+
+rule perturbation_run:
+    """Target perturbation (Sec. IV-D) of one (mission, seed): perturbation.n_targets mini-SCPs."""
+    input:
+        selected="results/selected/{mission}/seed{seed}.parquet",
+        shape=SHAPE,
+        grid=grid_input(),
+    output:
+        "results/perturbation/{mission}/seed{seed}.parquet",
+    params:
+        mission=mission_slice,
+        body=config["body"],
+        spacecraft=config["spacecraft"],
+        scp=config["scp"],
+        perturbation=config["perturbation"],
+    log:
+        "logs/perturbation/{mission}/seed{seed}.log",
+    benchmark:
+        "benchmarks/perturbation/{mission}/seed{seed}.tsv"
+    threads: 1
+    resources:
+        mem_mb=grid_mem_mb(),
+        runtime=60,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_perturbation.py"
+
+
+rule perturbation:
+    input:
+        expand("results/perturbation/{mission}/seed{seed}.parquet", mission=STUDY_MISSIONS, seed=STUDY_SEEDS),
+    output:
+        "results/perturbation.parquet",
+        "results/perturbation_runs.parquet",
+        "results/tables/perturbation.csv",
+        "results/tables/perturbation_summary.csv",
+    params:
+        paper={"perturbation": PAPER.get("perturbation", {})},
+        tables="results/tables",
+    log:
+        "logs/perturbation.log",
+    benchmark:
+        "benchmarks/perturbation.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_aggregate.py"
+
+
+rule reprojection_mission:
+    """One more SCP pass (facets recomputed from the final geometry) of every seed's selected trajectory of
+    one mission; exact clearance before/after on the optimization mesh and the finer audit mesh."""
+    input:
+        selected=lambda w: selected_of(w.mission),
+        shape=SHAPE,
+        audit=AUDIT_SHAPE,
+        grid=grid_input(),
+    output:
+        "results/reprojection/{mission}.parquet",
+    params:
+        mission=mission_slice,
+        body=config["body"],
+        spacecraft=config["spacecraft"],
+        scp=config["scp"],
+        trust_km=config["perturbation"]["trust_km"],
+    log:
+        "logs/reprojection/{mission}.log",
+    benchmark:
+        "benchmarks/reprojection/{mission}.tsv"
+    threads: 1
+    resources:
+        mem_mb=grid_mem_mb() + 1000,
+        runtime=60,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_reprojection.py"
+
+
+rule reprojection:
+    input:
+        expand("results/reprojection/{mission}.parquet", mission=STUDY_MISSIONS),
+    output:
+        "results/reprojection.parquet",
+        "results/tables/reprojection.csv",
+        "results/tables/reprojection_summary.csv",
+    params:
+        paper={"reprojection": PAPER.get("reprojection", {})},
+        tables="results/tables",
+    log:
+        "logs/reprojection.log",
+    benchmark:
+        "benchmarks/reprojection.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_aggregate.py"
+
+
+rule study_figures:
+    """The paper's result figures (matplotlib Agg PNG) from the selected trajectories and fronts."""
+    input:
+        selected=all_selected(),
+        fronts=expand("results/pareto/{mission}/seed{seed}.parquet", mission=STUDY_MISSIONS, seed=STUDY_SEEDS),
+        warmstart=[f"results/warmstart/{m}/seed{ABLATION_SEED}.parquet" for m in STUDY_MISSIONS],
+        shape=SHAPE,
+    output:
+        catalog="results/figures/catalog_seed0.png",
+        p2="results/figures/p2_departures.png",
+        basins="results/figures/m02_basins_xz.png",
+        pareto="results/figures/m02_pareto.png",
+        clearance="results/figures/m13_clearance.png",
+        ablation="results/figures/m02_line_vs_bezier.png",
+    params:
+        seed=ABLATION_SEED,
+        scp=config["scp"],
+        sites_km=config["sites_km"],
+        missions=config["missions"],
+    log:
+        "logs/study_figures.log",
+    benchmark:
+        "benchmarks/study_figures.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_figures.py"
+
+
+rule results_readme:
+    """results/README.md: index of the tables and figures."""
+    input:
+        "results/montecarlo.parquet",
+        "results/ablation.parquet",
+        "results/seeds.parquet",
+        "results/perturbation.parquet",
+        "results/reprojection.parquet",
+        rules.study_figures.output,
+    output:
+        "results/README.md",
+    log:
+        "logs/results_readme.log",
+    benchmark:
+        "benchmarks/results_readme.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/study_readme.py"

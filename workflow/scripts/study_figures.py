@@ -1,0 +1,9 @@
+"""Rule study_figures: the paper's result figures."""
+
+from hoplib.campaign import script_session
+from hoplib.report.figures import render_all
+
+sm = snakemake  # noqa: F821  (injected by Snakemake)
+with script_session(sm.log[0], "study figures"):
+    render_all(list(sm.input.selected), list(sm.input.fronts), list(sm.input.warmstart), sm.input.shape,
+               dict(sm.output), int(sm.params.seed), sm.params.scp)
