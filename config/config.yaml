@@ -77,6 +77,9 @@ warmstart:                          # paper Sec. III-A
   phi_buf_km: 0.5
   n_trials: 50                      # GP-BO evaluations
   n_startup_trials: 10              # random trials before the GP takes over
+  accel_unit: m/s^2                 # unit of u_req inside J_BO (the paper leaves it unstated): km/s^2 | m/s^2 | mm/s^2
+  objective_transform: log          # the GP models ln J_BO (same minimizer; J spans 1e6..1e40): log | none
+  clear_tol_km: 1.0e-9              # a reference "clears" when min node clearance >= -tol (endpoints sit on the surface)
 
 scp:                                # paper Sec. III-B
   n_intervals: 300

@@ -173,3 +173,6 @@ class WarmStartSettings(_FromConfig):
     phi_buf_km: float = 0.5
     n_trials: int = 50
     n_startup_trials: int = 10
+    accel_unit: str = "m/s^2"
+    objective_transform: str = "log"
+    clear_tol_km: float = 1e-9

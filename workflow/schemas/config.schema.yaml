@@ -96,6 +96,9 @@ properties:
       phi_buf_km: {type: number, minimum: 0, default: 0.5}
       n_trials: {type: integer, minimum: 1, default: 50}
       n_startup_trials: {type: integer, minimum: 1, default: 10}
+      accel_unit: {type: string, enum: ["km/s^2", "m/s^2", "mm/s^2"], default: "m/s^2", description: "unit of u_req inside J_BO"}
+      objective_transform: {type: string, enum: [log, none], default: log, description: "GP models ln J_BO (log) or J_BO (none)"}
+      clear_tol_km: {type: number, minimum: 0, default: 1.0e-9, description: "tolerance of the 'clears the body' test, km"}
   scp:
     type: object
     additionalProperties: true
