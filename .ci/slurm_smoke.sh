@@ -140,8 +140,8 @@ trap 'exit 130' INT
 trap 'exit 143' TERM
 
 # ------------------------------------------------------------ slurm.conf ---
-NODE=$(hostname -s)
-NCPU=$(nproc)
+NODE=$(hostname -s 2>/dev/null || hostname)
+NCPU=$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc)   # nproc obeys OMP_NUM_THREADS
 MEM_TOTAL=$(free -m | awk '/^Mem:/{print $2}')
 REAL_MEM=$((MEM_TOTAL * 9 / 10))     # must stay below what slurmd detects
 DEF_MEM=$((REAL_MEM / NCPU))

@@ -2,10 +2,10 @@
 
 The project's SLURM profile asks for what a production cluster offers (e.g. 16 CPUs
 for the gravity grid).  On the single CI node such jobs would never be scheduled,
-so this writes ``<out>/config.yaml`` holding the profile's ``default-resources``,
-``set-resources`` and ``set-threads`` with CPU counts capped at the node's CPUs and
-memory at its RealMemory.  Passed as ``--workflow-profile``, it overrides only those
-three keys of the project profile (everything else, executor settings, groups,
+so this writes ``<out>/config.yaml`` holding the profile's ``cores``,
+``default-resources``, ``set-resources`` and ``set-threads`` with CPU counts capped at
+the node's CPUs and memory at its RealMemory.  Passed as ``--workflow-profile``, it
+overrides only those keys of the project profile (everything else, executor settings, groups,
 retries, comes from the project profile unchanged).  Prints each capped value.
 """
 
@@ -55,6 +55,10 @@ def _cap(res: dict, ncpu: int, mem_mb: int, where: str, notes: list[str]) -> dic
 def node_profile(profile: dict, ncpu: int, mem_mb: int) -> tuple[dict, list[str]]:
     notes: list[str] = []
     out: dict = {}
+    cores = profile.get("cores")
+    if isinstance(cores, int) and cores > ncpu:
+        out["cores"] = ncpu
+        notes.append(f"cores: {cores} -> {ncpu}")
     dres = _as_mapping(profile.get("default-resources"), "default-resources")
     if dres:
         out["default-resources"] = _cap(dres, ncpu, mem_mb, "default-resources", notes)

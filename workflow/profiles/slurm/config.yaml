@@ -3,7 +3,8 @@
 # outputs atomically), so jobs may run on any node.  HOPLIB_DATA_DIR must be visible on the compute nodes
 # (sbatch exports the submitting environment by default), or the shape model is downloaded from the PDS.
 executor: slurm
-jobs: 100
+jobs: 100              # SLURM jobs in flight at once
+cores: 16              # only sizes rules declared with `threads: workflow.cores` (gravity_grid); not a cluster limit
 # Job status through squeue: sacct needs slurmdbd accounting (and hangs on clusters without it); squeue sees a
 # finished job for MinJobAge seconds (300 by default).  First status check 5 s after submission (default 40).
 slurm-status-command: squeue
