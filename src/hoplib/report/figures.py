@@ -41,6 +41,7 @@ def _body3d(ax, shape, alpha=0.25):
     ax.set_xlim(-ext, ext)
     ax.set_ylim(-ext, ext)
     ax.set_zlim(-ext / 2, ext / 2)
+    ax.set_box_aspect((2, 2, 1))  # equal scale on the three axes
 
 
 def _traj3d(ax, tr, color, label=None):
