@@ -55,15 +55,19 @@ def test_converges_with_complete_log(m03):
     """Reference: the convergence rule of Sec. III-B applied to the recorded iterations."""
     _, sol = m03
     assert sol.status == "converged" and sol.converged
-    assert sol.iterations == len(sol.log) <= 25
-    last = sol.log[-1]
+    main = [rec for rec in sol.log if not rec["polish"]]
+    assert sol.iterations == len(main) <= 25
+    assert len(sol.log) == len(main) + 1 and sol.log[-1]["polish"]  # one polish pass by default
+    last = main[-1]
     assert last["dr_mean_km"] < 1e-2 and last["max_nu"] < 1e-3 and last["max_s"] < 1e-3
+    # the polish pass re-linearizes at the converged trajectory and barely moves it
+    assert sol.log[-1]["solver_status"] == "optimal" and sol.log[-1]["dr_mean_km"] < 1e-2
     keys = {"fuel", "virtual", "slack", "max_nu", "max_s", "trust_km", "dr_mean_km", "defect",
             "solver_status", "solve_s", "total_s"}
     assert all(keys <= set(rec) for rec in sol.log)
     # trust rule: 20 km first, then x0.7 when the defect did not decrease, x1.2 otherwise, in [0.5, 15]
-    tr = [rec["trust_km"] for rec in sol.log]
-    de = [rec["defect"] for rec in sol.log]
+    tr = [rec["trust_km"] for rec in main]
+    de = [rec["defect"] for rec in main]
     assert tr[0] == 20.0 and (len(tr) < 2 or tr[1] == 15.0)
     for i in range(1, len(tr) - 1):
         f = 0.7 if de[i] >= de[i - 1] else 1.2
@@ -75,10 +79,10 @@ def test_replay_with_dop853_on_exact_polyhedron(m03, setup):
     polyhedral gravity, open loop from the departure site.
 
     Tolerance: the transcription is exact for its gravity model (midpoint Jacobian plus the
-    reference's gravity along each interval) under FOH thrust; what remains is the model error at
-    the last iterate, which moved by up to the 10 m convergence tolerance from its reference, and
-    the unstable near-surface dynamics amplify over 1.5 h.  Measured 3.6 m / 3.2 mm/s; asserted
-    20 m and 1 cm/s, against ~9.8 km travelled and the ~15 m/s Delta-V of this hop.
+    reference's gravity along each interval) under FOH thrust; what remains is the model error of
+    the final (polish) iterate relative to its reference, which the unstable near-surface dynamics
+    amplify over 1.5 h.  Measured below 4 m / 4 mm/s; asserted 20 m and 1 cm/s, against ~9.8 km
+    travelled and the ~15 m/s Delta-V of this hop.
     """
     _, sol = m03
     grav = setup["grav"]

@@ -666,6 +666,7 @@ def solve_hop(
     init: str = "",
     replay: bool = True,
     solver_opts: dict | None = None,
+    polish: int = 1,
 ) -> HopSolution:
     """Fuel-optimal hop from r0 to rf in tf_s seconds by SCP around the reference r_ref.
 
@@ -680,7 +681,13 @@ def solve_hop(
     m_dry_kg, thrust_max_kN, isp_s, g0_m_s2) or an equivalent dict; settings: ``SCPSettings`` or the
     config ``scp`` dict.  omega: rotation rate about +z, rad/s.  trust_init_km: first trust radius
     (default settings.trust_init_km).  replay: also replay the thrust open-loop (RK4, FOH u) on
-    ``gravity`` and store the terminal miss.
+    ``gravity`` and store the terminal miss.  polish: after convergence, this many extra
+    subproblems re-linearized at the converged trajectory (gravity model and nearest facets from the
+    final geometry; recorded in the log with ``polish=True``, not counted in ``iterations``; a failed
+    polish keeps the converged iterate).  The convergence test allows the last iterate to move ~10 m
+    from its reference, and the unstable near-surface dynamics amplify that model error into
+    tens of metres of open-loop replay miss; one polish pass cuts it to about a metre.
+    solver_opts: Clarabel settings (e.g. ``tol_gap_abs``), plus ``backend`` ("clarabel" | "cvxpy").
     """
     from hoplib.geometry import nearest_facet, signed_clearance
 
@@ -755,66 +762,85 @@ def solve_hop(
     log: list[dict] = []
     status = "max_iterations"
     converged = False
-    best: dict | None = None
-    prev_defect = math.inf
-    fails = 0
-    for it in range(1, max_it + 1):
+    state: dict[str, Any] = {"rbar": rbar, "zbar": zbar, "mid": mid, "g_nodes": g_nodes, "g_mid": g_mid,
+                             "J_mid": J_mid, "delta": delta, "prev_defect": math.inf, "best": None}
+
+    def iterate(it: int, polish_pass: bool) -> tuple[dict, bool | None]:
+        """One SCP iteration from the current reference; returns (record, converged?) with None for
+        a failed solve.  Updates the reference, the trust radius and the best iterate."""
         t_it = time.perf_counter()
-        _, fn, fc, _ = nearest_facet(shape, rbar)
-        d = subproblem_data(rbar, zbar, g_mid, J_mid, r0, rf, n0, nf, fn, fc, h, t0, a0, v_ex, zdry,
-                            d_safe, glide_r, delta, omega_hat, mid=mid, g_nodes=g_nodes)
+        rb, zb, dl = state["rbar"], state["zbar"], state["delta"]
+        _, fn, fc, _ = nearest_facet(shape, rb)
+        d = subproblem_data(rb, zb, state["g_mid"], state["J_mid"], r0, rf, n0, nf, fn, fc, h, t0, a0, v_ex,
+                            zdry, d_safe, glide_r, dl, omega_hat, mid=state["mid"], g_nodes=state["g_nodes"])
         solver_status, solve_s, x = sub.solve(d, **solver_opts)
-        rec: dict[str, Any] = {"iteration": it, "trust_km": delta, "solver_status": solver_status,
-                               "solve_s": solve_s, "n_glide": int((~d["cruise"]).sum())}
+        rec: dict[str, Any] = {"iteration": it, "trust_km": dl, "solver_status": solver_status,
+                               "solve_s": solve_s, "n_glide": int((~d["cruise"]).sum()),
+                               "polish": polish_pass}
         if solver_status not in _OK or x is None:
-            fails += 1
             rec.update(fuel=math.nan, virtual=math.nan, slack=math.nan, objective=math.nan,
                        max_nu=math.nan, max_s=math.nan, dr_mean_km=math.nan, defect=math.nan,
                        fuel_kg=math.nan, total_s=time.perf_counter() - t_it)
-            log.append(rec)
-            delta = max(t_min, delta * shrink)
-            if fails >= 3 and best is None:
+            state["delta"] = max(t_min, dl * shrink)
+            return rec, None
+        R, V, U, Sg, Zv, NU, SL = (x[k] for k in ("r", "v", "u", "sigma", "z", "nu", "s"))
+        dr_mean = float(np.linalg.norm(R - rb) / N)
+        max_nu = float(np.linalg.norm(NU, axis=1).max())
+        max_s = float(np.max(SL))
+        mid_n, gn_n, gm_n, Jm_n = sample(R, V * vs)
+        defect = dynamics_defect(d, R, mid_n, gn_n / a0, gm_n / a0)
+        rec.update(
+            fuel=float(-Zv[-1]), virtual=float(np.abs(NU).sum()), slack=float(SL.sum()),
+            objective=float(x["objective"]), max_nu=max_nu, max_s=max_s, dr_mean_km=dr_mean, defect=defect,
+            fuel_kg=float(m_wet * (1.0 - math.exp(Zv[-1]))),
+        )
+        state.update(best={"R": R.copy(), "V": V.copy(), "U": U.copy(), "S": Sg.copy(), "Z": Zv.copy()},
+                     rbar=R.copy(), zbar=Zv.copy(), mid=mid_n, g_nodes=gn_n, g_mid=gm_n, J_mid=Jm_n)
+        # trust-region update keyed on the nonlinear defect
+        if it > 1 or trust_init_km is not None:
+            dl = dl * (shrink if defect >= state["prev_defect"] else grow)
+        state["delta"] = min(max(dl, t_min), t_maxr)
+        state["prev_defect"] = defect
+        rec["total_s"] = time.perf_counter() - t_it
+        ok = dr_mean < tol_r and max_nu < tol_nu and max_s < tol_s and solver_status == "optimal"
+        return rec, ok
+
+    fails = 0
+    n_iter = 0
+    for it in range(1, max_it + 1):
+        rec, ok = iterate(it, False)
+        log.append(rec)
+        n_iter = it
+        if ok is None:
+            fails += 1
+            if fails >= 3 and state["best"] is None:
                 status = "solver_failed"
                 break
             continue
         fails = 0
-        R, V, U, Sg, Zv, NU, SL = (x[k] for k in ("r", "v", "u", "sigma", "z", "nu", "s"))
-        dr_mean = float(np.linalg.norm(R - rbar) / N)
-        max_nu = float(np.linalg.norm(NU, axis=1).max())
-        max_s = float(np.max(SL))
-        mid, g_nodes, g_mid, J_mid = sample(R, V * vs)
-        defect = dynamics_defect(d, R, mid, g_nodes / a0, g_mid / a0)
-        virt = float(np.abs(NU).sum())
-        slk = float(SL.sum())
-        rec.update(
-            fuel=float(-Zv[-1]), virtual=virt, slack=slk, objective=float(x["objective"]),
-            max_nu=max_nu, max_s=max_s, dr_mean_km=dr_mean, defect=defect,
-            fuel_kg=float(m_wet * (1.0 - math.exp(Zv[-1]))),
-        )
-        best = {"R": R.copy(), "V": V.copy(), "U": U.copy(), "S": Sg.copy(), "Z": Zv.copy()}
-        rbar, zbar = R.copy(), Zv.copy()
-        ok = dr_mean < tol_r and max_nu < tol_nu and max_s < tol_s
-        # trust-region update keyed on the nonlinear defect
-        if it > 1 or trust_init_km is not None:
-            delta = delta * (shrink if defect >= prev_defect else grow)
-        delta = min(max(delta, t_min), t_maxr)
-        prev_defect = defect
-        rec["total_s"] = time.perf_counter() - t_it
-        log.append(rec)
-        if ok and solver_status == "optimal":
+        if ok:
             status = "converged"
             converged = True
             break
     else:
-        status = "max_iterations" if best is not None else "solver_failed"
-    if best is None:
+        status = "max_iterations" if state["best"] is not None else "solver_failed"
+    if state["best"] is None:
         status = "solver_failed"
+    if converged:
+        for j in range(int(polish)):
+            keep = state["best"]
+            rec, ok = iterate(n_iter + 1 + j, True)
+            log.append(rec)
+            if ok is None:  # a failed polish keeps the converged iterate
+                state["best"] = keep
+                break
+    best = state["best"]
 
     t = t_nodes
     if best is None:
         nanv = np.full((N + 1, 3), np.nan)
         return HopSolution(t, r_ref.copy(), nanv, np.full(N + 1, np.nan), nanv, nanv,
-                           np.full(N + 1, np.nan), math.nan, len(log), False, status, log, tf_s,
+                           np.full(N + 1, np.nan), math.nan, n_iter, False, status, log, tf_s,
                            mission_id, seed, init, omega_rad_s=omega, v_ex_kms=v_ex)
     R, V, U, Sg, Zv = best["R"], best["V"] * vs, best["U"] * a0, best["S"] * a0, best["Z"]
     m = m_wet * np.exp(Zv)
@@ -822,7 +848,7 @@ def solve_hop(
     cruise = (np.linalg.norm(R - r0, axis=1) > glide_r) & (np.linalg.norm(R - rf, axis=1) > glide_r)
     sol = HopSolution(
         t=t, r=R, v=V, m=m, T=m[:, None] * U, u=U, sigma=Sg, fuel_kg=float(m_wet - m[-1]),
-        iterations=len(log), converged=converged, status=status, log=log, tf_s=float(tf_s),
+        iterations=n_iter, converged=converged, status=status, log=log, tf_s=float(tf_s),
         mission_id=mission_id, seed=seed, init=init,
         min_clearance_km=float(np.min(clear)),
         min_clearance_cruise_km=float(np.min(clear[cruise])) if cruise.any() else math.nan,
