@@ -135,75 +135,62 @@ def _basis(t, corner):
 
 @njit(cache=True)
 def _level_eval(data, index, ci, cj, ck, tx, ty, tz, h, g, J):
-    """Accumulate the Hermite interpolant of cell (ci,cj,ck) at local coordinates t into g (3,), J (3,3).
-    Returns False if a corner node is missing."""
-    for c in range(3):
-        g[c] = 0.0
-        for d in range(3):
-            J[c, d] = 0.0
-    inv_h = 1.0 / h
+    """Hermite interpolant of cell (ci,cj,ck) at local coordinates t in [0,1]^3: writes g (3,) and J (3,3).
+
+    Sum factorisation (z, then y, then x).  Returns False if a corner node is missing."""
     for a in range(2):
-        bx0, bx1, dx0, dx1 = _basis(tx, a)
         for b in range(2):
-            by0, by1, dy0, dy1 = _basis(ty, b)
-            for cc in range(2):
-                bz0, bz1, dz0, dz1 = _basis(tz, cc)
-                nd = index[ci + a, cj + b, ck + cc]
-                if nd < 0:
+            for c in range(2):
+                if index[ci + a, cj + b, ck + c] < 0:
                     return False
-                # weights of [f, fx, fy, fz, fxy, fxz, fyz, fxyz] and their x, y, z derivatives
-                w0 = bx0 * by0 * bz0
-                w1 = bx1 * by0 * bz0
-                w2 = bx0 * by1 * bz0
-                w3 = bx0 * by0 * bz1
-                w4 = bx1 * by1 * bz0
-                w5 = bx1 * by0 * bz1
-                w6 = bx0 * by1 * bz1
-                w7 = bx1 * by1 * bz1
-                x0 = dx0 * by0 * bz0
-                x1 = dx1 * by0 * bz0
-                x2 = dx0 * by1 * bz0
-                x3 = dx0 * by0 * bz1
-                x4 = dx1 * by1 * bz0
-                x5 = dx1 * by0 * bz1
-                x6 = dx0 * by1 * bz1
-                x7 = dx1 * by1 * bz1
-                y0 = bx0 * dy0 * bz0
-                y1 = bx1 * dy0 * bz0
-                y2 = bx0 * dy1 * bz0
-                y3 = bx0 * dy0 * bz1
-                y4 = bx1 * dy1 * bz0
-                y5 = bx1 * dy0 * bz1
-                y6 = bx0 * dy1 * bz1
-                y7 = bx1 * dy1 * bz1
-                z0 = bx0 * by0 * dz0
-                z1 = bx1 * by0 * dz0
-                z2 = bx0 * by1 * dz0
-                z3 = bx0 * by0 * dz1
-                z4 = bx1 * by1 * dz0
-                z5 = bx1 * by0 * dz1
-                z6 = bx0 * by1 * dz1
-                z7 = bx1 * by1 * dz1
-                for c in range(3):
-                    o = 8 * c
-                    f0 = data[nd, o]
-                    f1 = data[nd, o + 1]
-                    f2 = data[nd, o + 2]
-                    f3 = data[nd, o + 3]
-                    f4 = data[nd, o + 4]
-                    f5 = data[nd, o + 5]
-                    f6 = data[nd, o + 6]
-                    f7 = data[nd, o + 7]
-                    g[c] += f0 * w0 + f1 * w1 + f2 * w2 + f3 * w3 + f4 * w4 + f5 * w5 + f6 * w6 + f7 * w7
-                    J[c, 0] += (
-                        f0 * x0 + f1 * x1 + f2 * x2 + f3 * x3 + f4 * x4 + f5 * x5 + f6 * x6 + f7 * x7
-                    ) * inv_h
-                    J[c, 1] += (
-                        f0 * y0 + f1 * y1 + f2 * y2 + f3 * y3 + f4 * y4 + f5 * y5 + f6 * y6 + f7 * y7
-                    ) * inv_h
-                    J[c, 2] += (
-                        f0 * z0 + f1 * z1 + f2 * z2 + f3 * z3 + f4 * z4 + f5 * z5 + f6 * z6 + f7 * z7
-                    ) * inv_h
+    x00, x01, dx00, dx01 = _basis(tx, 0)
+    x10, x11, dx10, dx11 = _basis(tx, 1)
+    y00, y01, dy00, dy01 = _basis(ty, 0)
+    y10, y11, dy10, dy11 = _basis(ty, 1)
+    z00, z01, dz00, dz01 = _basis(tz, 0)
+    z10, z11, dz10, dz11 = _basis(tz, 1)
+    inv_h = 1.0 / h
+    S = np.empty((2, 2, 4))
+    Sz = np.empty((2, 2, 4))
+    for comp in range(3):
+        o = 8 * comp
+        for a in range(2):
+            for b in range(2):
+                n0 = index[ci + a, cj + b, ck]
+                n1 = index[ci + a, cj + b, ck + 1]
+                for pq in range(4):
+                    # slots of (p, q, r=0) and (p, q, r=1), pq = p + 2 q
+                    s0 = 0 if pq == 0 else (1 if pq == 1 else (2 if pq == 2 else 4))
+                    s1 = 3 if pq == 0 else (5 if pq == 1 else (6 if pq == 2 else 7))
+                    v00 = data[n0, o + s0]
+                    v01 = data[n0, o + s1]
+                    v10 = data[n1, o + s0]
+                    v11 = data[n1, o + s1]
+                    S[a, b, pq] = v00 * z00 + v01 * z01 + v10 * z10 + v11 * z11
+                    Sz[a, b, pq] = v00 * dz00 + v01 * dz01 + v10 * dz10 + v11 * dz11
+        gv = 0.0
+        jx = 0.0
+        jy = 0.0
+        jz = 0.0
+        for a in range(2):
+            xa0 = x00 if a == 0 else x10
+            xa1 = x01 if a == 0 else x11
+            dxa0 = dx00 if a == 0 else dx10
+            dxa1 = dx01 if a == 0 else dx11
+            for p in range(2):
+                t = S[a, 0, p] * y00 + S[a, 0, p + 2] * y01 + S[a, 1, p] * y10 + S[a, 1, p + 2] * y11
+                ty_ = S[a, 0, p] * dy00 + S[a, 0, p + 2] * dy01 + S[a, 1, p] * dy10 + S[a, 1, p + 2] * dy11
+                tz_ = Sz[a, 0, p] * y00 + Sz[a, 0, p + 2] * y01 + Sz[a, 1, p] * y10 + Sz[a, 1, p + 2] * y11
+                xb = xa0 if p == 0 else xa1
+                dxb = dxa0 if p == 0 else dxa1
+                gv += t * xb
+                jx += t * dxb
+                jy += ty_ * xb
+                jz += tz_ * xb
+        g[comp] = gv
+        J[comp, 0] = jx * inv_h
+        J[comp, 1] = jy * inv_h
+        J[comp, 2] = jz * inv_h
     return True
 
 

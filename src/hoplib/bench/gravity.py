@@ -153,20 +153,25 @@ def bench_grid(
     )
     # errors by altitude
     P = np.vstack(
-        [surface_points(shape, n, 0.05, 1.0, seed=1), surface_points(shape, n // 2, 1.0, 30.0, seed=2)]
+        [
+            surface_points(shape, n // 4, 0.001, 0.05, seed=0),
+            surface_points(shape, n, 0.05, 1.0, seed=1),
+            surface_points(shape, n // 2, 1.0, 30.0, seed=2),
+        ]
     )
     P = P[np.all((P > grid.lo) & (P < np.asarray(grid.meta["bounds_hi_km"])), axis=1)]
     alt = signed_clearance(shape, P)
-    P, alt = P[alt >= 0.05], alt[alt >= 0.05]
+    P, alt = P[alt >= 0.0], alt[alt >= 0.0]
     ge, Je = grav.field(P)
     gg, Jg, fb = grid.field_info(P)
     eg = np.linalg.norm(gg - ge, axis=1) / np.linalg.norm(ge, axis=1)
     eJ = np.linalg.norm(Jg - Je, axis=(1, 2)) / np.linalg.norm(Je, axis=(1, 2))
     print(
-        f"error vs direct evaluation ({len(P)} points, clearance >= 50 m; {int(fb.sum())} fell back to exact)"
+        f"error vs direct evaluation ({len(P)} points, clearance >= 0; {int(fb.sum())} fell back to exact)"
     )
     print(f"{'clearance':>12s} {'n':>7s} {'g p99':>10s} {'g max':>10s} {'J p99':>10s} {'J max':>10s}")
     for a, b, lab in [
+        (0.0, 0.05, "0-50 m"),
         (0.05, 0.1, "50-100 m"),
         (0.1, 1.0, "0.1-1 km"),
         (1.0, 5.0, "1-5 km"),
