@@ -834,6 +834,8 @@ def solve_hop(
             if ok is None:  # a failed polish keeps the converged iterate
                 state["best"] = keep
                 break
+            if rec["dr_mean_km"] < 0.1 * tol_r:  # settled: further passes change nothing
+                break
     best = state["best"]
 
     t = t_nodes
