@@ -86,3 +86,16 @@ def test_sweep_outputs_one_file_per_tf():
 def test_lint_clean():
     out = _snakemake("--lint")
     assert "Congratulations, your workflow is in a good condition!" in out, out[-3000:]
+
+
+def test_every_rule_has_log_benchmark_and_resources():
+    """Text check of workflow/rules/*.smk: each rule block declares log, benchmark, threads and resources."""
+    missing = []
+    for smk in sorted((REPO / "workflow" / "rules").glob("*.smk")):
+        blocks = re.split(r"^rule ", smk.read_text(), flags=re.M)[1:]
+        for b in blocks:
+            name = b.split(":", 1)[0].strip()
+            for key in ("log:", "benchmark:", "threads:", "resources:", "mem_mb=", "runtime="):
+                if key not in b:
+                    missing.append(f"{smk.name}:{name} lacks {key}")
+    assert not missing, missing
