@@ -87,6 +87,7 @@ def main(argv: list[str] | None = None) -> None:
     print(f"{'  surface index (first nearest-facet query)':44s} {time.perf_counter() - t:9.3f}")
     t = time.perf_counter()
     mid = 0.5 * (rbar[:-1] + rbar[1:])
+    pts = np.vstack([rbar, mid])  # what one SCP iteration evaluates: nodes and interval midpoints
     g, J = grav.field(mid)
     print(f"{'  first gravity evaluation (300 points)':44s} {time.perf_counter() - t:9.3f}")
 
@@ -108,7 +109,7 @@ def main(argv: list[str] | None = None) -> None:
     print()
     print(f"{'one iteration, parts (median of 7)':44s} {'s':>9s}")
     parts = {
-        "gravity field at 300 midpoints": lambda: grav.field(mid),
+        "gravity field at 601 nodes + midpoints": lambda: grav.field(pts),
         "nearest facets of 301 nodes": lambda: nearest_facet(shape, rbar),
         "FOH discretization + data": data,
         "assembly (A, b, cones)": lambda: sub.assemble(d),
