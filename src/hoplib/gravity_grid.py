@@ -150,39 +150,46 @@ def _level_eval(data, index, ci, cj, ck, tx, ty, tz, h, g, J):
     z00, z01, dz00, dz01 = _basis(tz, 0)
     z10, z11, dz10, dz11 = _basis(tz, 1)
     inv_h = 1.0 / h
-    S = np.empty((2, 2, 4))
-    Sz = np.empty((2, 2, 4))
     for comp in range(3):
         o = 8 * comp
-        for a in range(2):
-            for b in range(2):
-                n0 = index[ci + a, cj + b, ck]
-                n1 = index[ci + a, cj + b, ck + 1]
-                for pq in range(4):
-                    # slots of (p, q, r=0) and (p, q, r=1), pq = p + 2 q
-                    s0 = 0 if pq == 0 else (1 if pq == 1 else (2 if pq == 2 else 4))
-                    s1 = 3 if pq == 0 else (5 if pq == 1 else (6 if pq == 2 else 7))
-                    v00 = data[n0, o + s0]
-                    v01 = data[n0, o + s1]
-                    v10 = data[n1, o + s0]
-                    v11 = data[n1, o + s1]
-                    S[a, b, pq] = v00 * z00 + v01 * z01 + v10 * z10 + v11 * z11
-                    Sz[a, b, pq] = v00 * dz00 + v01 * dz01 + v10 * dz10 + v11 * dz11
         gv = 0.0
         jx = 0.0
         jy = 0.0
         jz = 0.0
         for a in range(2):
-            xa0 = x00 if a == 0 else x10
-            xa1 = x01 if a == 0 else x11
-            dxa0 = dx00 if a == 0 else dx10
-            dxa1 = dx01 if a == 0 else dx11
             for p in range(2):
-                t = S[a, 0, p] * y00 + S[a, 0, p + 2] * y01 + S[a, 1, p] * y10 + S[a, 1, p + 2] * y11
-                ty_ = S[a, 0, p] * dy00 + S[a, 0, p + 2] * dy01 + S[a, 1, p] * dy10 + S[a, 1, p + 2] * dy11
-                tz_ = Sz[a, 0, p] * y00 + Sz[a, 0, p + 2] * y01 + Sz[a, 1, p] * y10 + Sz[a, 1, p + 2] * y11
-                xb = xa0 if p == 0 else xa1
-                dxb = dxa0 if p == 0 else dxa1
+                t = 0.0
+                ty_ = 0.0
+                tz_ = 0.0
+                for b in range(2):
+                    n0 = index[ci + a, cj + b, ck]
+                    n1 = index[ci + a, cj + b, ck + 1]
+                    for q in range(2):
+                        # data slots of (p, q, r=0) and (p, q, r=1)
+                        pq = p + 2 * q
+                        s0 = 0 if pq == 0 else (1 if pq == 1 else (2 if pq == 2 else 4))
+                        s1 = 3 if pq == 0 else (5 if pq == 1 else (6 if pq == 2 else 7))
+                        v00 = data[n0, o + s0]
+                        v01 = data[n0, o + s1]
+                        v10 = data[n1, o + s0]
+                        v11 = data[n1, o + s1]
+                        sv = v00 * z00 + v01 * z01 + v10 * z10 + v11 * z11
+                        sz = v00 * dz00 + v01 * dz01 + v10 * dz10 + v11 * dz11
+                        if b == 0:
+                            yb = y00 if q == 0 else y01
+                            dyb = dy00 if q == 0 else dy01
+                        else:
+                            yb = y10 if q == 0 else y11
+                            dyb = dy10 if q == 0 else dy11
+                        t += sv * yb
+                        ty_ += sv * dyb
+                        tz_ += sz * yb
+                if a == 0:
+                    xb = x00 if p == 0 else x01
+                    dxb = dx00 if p == 0 else dx01
+                else:
+                    xb = x10 if p == 0 else x11
+                    dxb = dx10 if p == 0 else dx11
                 gv += t * xb
                 jx += t * dxb
                 jy += ty_ * xb
@@ -264,15 +271,8 @@ def grid_point(
                     dw0 += wn * dax * ay * az
                     dw1 += wn * ax * day * az
                     dw2 += wn * ax * ay * daz
-    gc = np.empty(3)
-    Jc = np.empty((3, 3))
-    if w < 1.0:
-        _level_eval(cdata, cindex, ci, cj, ck, tx, ty, tz, hc, gc, Jc)
     if w <= 0.0:
-        for i in range(3):
-            g_out[i] = gc[i]
-            for j in range(3):
-                J_out[i, j] = Jc[i, j]
+        _level_eval(cdata, cindex, ci, cj, ck, tx, ty, tz, hc, g_out, J_out)
         return 0
     hf = hc / m
     vx = min(ux * m, ncell[0] * m - 1e-9)
@@ -284,6 +284,9 @@ def grid_point(
     _level_eval(fdata, findex, fi, fj, fk, vx - fi, vy - fj, vz - fk, hf, g_out, J_out)
     if w >= 1.0:
         return 0
+    gc = np.empty(3)
+    Jc = np.empty((3, 3))
+    _level_eval(cdata, cindex, ci, cj, ck, tx, ty, tz, hc, gc, Jc)
     inv = 1.0 / hc
     dw = (dw0 * inv, dw1 * inv, dw2 * inv)
     for i in range(3):

@@ -82,6 +82,15 @@ def bench_exact(shape: Shape, density: float, n: int = 20_000) -> None:
     g, J = grav.field(P)
     eg = np.linalg.norm(g - gr, axis=1) / np.linalg.norm(gr, axis=1)
     eJ = np.linalg.norm(J - Jr, axis=(1, 2)) / np.linalg.norm(Jr, axis=(1, 2))
+    # one thread each (robust against other load on the machine)
+    import numba
+
+    nthr = numba.get_num_threads()
+    numba.set_num_threads(1)
+    Q = P[:4000]
+    t_h1 = _best(lambda: grav.field(Q), 2)
+    numba.set_num_threads(nthr)
+    t_p1 = _best(lambda: ev(Q, parallel=False), 2)
     P300 = P[:300]
     t300 = _best(lambda: grav.field(P300), 5)
     threads = os.environ.get("NUMBA_NUM_THREADS", "default")
@@ -93,6 +102,9 @@ def bench_exact(shape: Shape, density: float, n: int = 20_000) -> None:
     print(f"{'hoplib PolyhedralGravity.field (g + J)':58s} {n / t_h:12.0f}")
     print(f"{'polyhedral_gravity GravityEvaluable (cached), parallel':58s} {n / t_p:12.0f}")
     print(f"{'ratio hoplib / polyhedral_gravity (same run)':58s} {t_p / t_h:12.2f}")
+    print(f"{'hoplib, 1 thread (4000 points)':58s} {len(Q) / t_h1:12.0f}")
+    print(f"{'polyhedral_gravity GravityEvaluable, parallel=False':58s} {len(Q) / t_p1:12.0f}")
+    print(f"{'ratio, 1 thread each':58s} {t_p1 / t_h1:12.2f}")
     print(f"max relative difference vs polyhedral_gravity: g {eg.max():.2e}, J {eJ.max():.2e}")
     print(f"exact field at 300 points: {t300 * 1e3:.2f} ms")
     print(f"volume {shape.volume:.4f} km^3, mu = G rho V = {grav.mu:.6e} km^3/s^2")
