@@ -6,7 +6,9 @@ Prints, for N = scp.n_intervals (300) on straight-line references:
 - median time per SCP iteration: Clarabel solve, and total (gravity at the midpoints, nearest
   facets, FOH discretization, assembly, solve, defect), per mission,
 - the split of one iteration into its parts (medians of repeated calls, same run),
-- Clarabel tolerance variants (solve time ratio to the defaults and the change in fuel).
+- Clarabel tolerance variants (solve time ratio to the defaults and the change in the objective),
+- with ``--quality``: fuel, iterations (+ polish passes), exact cruise clearance and the open-loop
+  RK4 replay miss on the exact polyhedron, from the straight line and from bo_warmstart seed 0.
 Gravity: the exact polyhedron unless a saved grid is given (``--grid``).  The shape and the
 config are found through HOPLIB_DATA_DIR and ``config/config.yaml``.
 """
@@ -48,6 +50,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--config", default=str(Path(__file__).resolve().parents[3] / "config" / "config.yaml"))
     ap.add_argument("--grid", default=None, help="saved GravityGrid (else exact polyhedral gravity)")
     ap.add_argument("--missions", default="M01,M03")
+    ap.add_argument("--quality", action="store_true",
+                    help="also tabulate fuel, iterations, exact clearance and open-loop RK4 replay miss "
+                         "on the exact polyhedron, from the straight line and from bo_warmstart seed 0")
+    ap.add_argument("--polish", type=int, default=1, help="polish passes after convergence (solve_hop)")
     args = ap.parse_args(argv)
 
     t_import = time.perf_counter()
@@ -134,6 +140,33 @@ def main(argv: list[str] | None = None) -> None:
         mt = float(np.median([r["total_s"] for r in sol.log]))
         print(f"{mid_:8s} {tf:5.2f} {sol.status:>10s} {sol.iterations:5d} {sol.fuel_kg:8.4f} {ms:8.4f} "
               f"{mt:8.4f} {wall:7.2f}")
+
+    if args.quality:
+        from hoplib.dynamics import replay
+        from hoplib.warmstart import bo_warmstart, straight_line
+
+        print()
+        print(f"quality (gravity {gname} in the SCP, replay: RK4 FOH, 2 substeps, exact polyhedron)")
+        print(f"{'mission':8s} {'init':5s} {'tf h':>5s} {'status':>10s} {'iters':>7s} {'fuel kg':>8s} "
+              f"{'clr m':>7s} {'miss m':>7s} {'vmiss mm/s':>10s}")
+        for mid_ in args.missions.split(","):
+            m = cat[mid_]
+            tf_s = TF_H.get(mid_, 2.0) * 3600.0
+            r0, rf = m.origin.position, m.target.position
+            for init in ("line", "bo"):
+                if init == "line":
+                    ref, vref = straight_line(r0, rf, tf_s, N + 1)
+                else:
+                    ws = bo_warmstart(r0, rf, tf_s, grav, shape, dict(cfg["warmstart"]), sc,
+                                      bp.omega_rad_s, 0)
+                    ref, vref = ws.reference(N + 1)
+                sol = solve_hop(r0, rf, m.origin.normal, m.target.normal, tf_s, ref, None, grav, shape, sc,
+                                st, bp.omega_rad_s, v_ref=vref, replay=False, polish=args.polish)
+                miss, vmiss, _, _ = replay(sol, exact, substeps=2)
+                its = f"{sol.iterations}+{len(sol.log) - sol.iterations}"
+                print(f"{mid_:8s} {init:5s} {tf_s / 3600:5.2f} {sol.status:>10s} {its:>7s} "
+                      f"{sol.fuel_kg:8.4f} {sol.min_clearance_cruise_km * 1e3:7.1f} {miss * 1e3:7.2f} "
+                      f"{vmiss * 1e6:10.2f}")
 
     print()
     print("Clarabel tolerance variants on the M01 first subproblem (ratio to defaults, same run)")
