@@ -333,7 +333,8 @@ def simulate(ref: Reference, gravity, omega_rad_s: float, thrust_max_kN: float, 
     thrust_max_kN kN, dr0 (n,3) km, xi (n, N*substeps).
 
     Returns arrays: r_end (n,3) km, v_end (n,3) km/s, miss_m (n,) m, vterm_mms (n,) mm/s,
-    min_clearance_m (n,) m (inf without audit), sat_frac (n,).
+    min_clearance_m (n,) m (inf without audit; exact below ``audit_threshold_km``, otherwise a
+    certified lower bound >= the threshold), sat_frac (n,).
     """
     n = ref.n_intervals * settings.substeps
     dr0 = np.ascontiguousarray(dr0, np.float64)
@@ -398,6 +399,8 @@ def run_trajectory(sol, mission_id: str, seed: int, gravity, omega_rad_s: float,
     out = simulate(ref, gravity, omega_rad_s, thrust_max_kN, settings, dr0, xi, surface, glide_radius_km)
     row = {"mission": str(mission_id), "seed": int(seed), "tf_s": ref.tf_s}
     row.update(summarize(out))
+    # the audit is exact below the threshold; above it the kernel returns a certified lower bound
+    row["min_clearance_is_lower_bound"] = bool(row["min_clearance_m"] >= settings.audit_threshold_km * 1e3)
     if runs_out is not None:
         for i in range(settings.runs):
             runs_out.append({"mission": str(mission_id), "seed": int(seed), "run": i,
@@ -418,7 +421,8 @@ MC_UNITS = {
     "mission": "", "seed": "", "tf_s": "s", "runs": "1",
     "miss_mean_m": "m", "miss_p997_m": "m", "miss_max_m": "m",
     "vterm_mean_mms": "mm/s", "vterm_p997_mms": "mm/s", "vterm_max_mms": "mm/s",
-    "min_clearance_m": "m (cruise, every integration step, every run)", "sat_frac_mean": "1",
+    "min_clearance_m": "m (cruise, every integration step, every run)",
+    "min_clearance_is_lower_bound": "", "sat_frac_mean": "1",
     "exact_runs": "1", "exact_miss_mean_m": "m", "exact_miss_p997_m": "m", "exact_miss_max_m": "m",
     "exact_vterm_mean_mms": "mm/s", "exact_vterm_p997_mms": "mm/s", "exact_vterm_max_mms": "mm/s",
     "exact_min_clearance_m": "m", "exact_sat_frac_mean": "1", "exact_dmiss_max_m": "m",
@@ -530,8 +534,8 @@ def aggregate_files(summary_files, run_files_, out, tables_dir, paper: dict | No
     write_parquet(per, out, {**md, "summary": summ}, MC_UNITS)
     td = Path(tables_dir)
     cols = ["mission", "seed", "runs", "miss_mean_m", "miss_p997_m", "miss_max_m", "vterm_p997_mms",
-            "min_clearance_m", "nominal_min_clearance_m", "exact_runs", "exact_miss_mean_m",
-            "exact_dmiss_max_m"]
+            "min_clearance_m", "min_clearance_is_lower_bound", "nominal_min_clearance_m", "exact_runs",
+            "exact_miss_mean_m", "exact_dmiss_max_m"]
     write_table(per[cols], td / "montecarlo", title="Closed-loop Monte Carlo per (mission, seed) (Sec. IV-D)")
     write_table(comp, td / "montecarlo_summary", title="Closed-loop Monte Carlo beside the paper (Sec. IV-D)")
     return summ
