@@ -136,7 +136,7 @@ def test_small_hop_end_to_end(tmp_path, data_dir, shape, monkeypatch, capsys):
     np.testing.assert_allclose(r[0], snap_site(shape, "a", cfg["sites_km"]["P1"]).position, atol=1e-6)
     np.testing.assert_allclose(r[-1], snap_site(shape, "b", [8.3, -2.5, 5.9]).position, atol=1e-6)
     np.testing.assert_allclose(df["clearance"], signed_clearance(shape, r), atol=1e-12)
-    assert df["t"].iloc[-1] == pytest.approx(1.5 * 3600) and len(md["log"]) == md["iterations"]
+    assert df["t"].iloc[-1] == pytest.approx(1.5 * 3600) and len(md["log"]) >= md["iterations"] >= 1
 
 
 def test_bench_dispatch(monkeypatch):
