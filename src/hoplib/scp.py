@@ -63,7 +63,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import clarabel
-import cvxpy as cp
 import numpy as np
 import scipy.sparse as sp
 
@@ -144,6 +143,8 @@ class CvxpySubproblem:
 
     def __init__(self, n: int, omega_hat: float, cos_alpha: float, pointing_cos: float,
                  w_virtual: float, w_slack: float) -> None:
+        import cvxpy as cp  # the oracle only: keep cvxpy's import cost out of the SCP loop
+
         if n < 2:
             raise ValueError(f"need at least 2 intervals, got N={n}")
         self.n = n
@@ -222,8 +223,10 @@ class CvxpySubproblem:
         self.w_slack = w_slack
 
     def solve(self, d: dict, **solver_opts: Any) -> tuple[str, float, dict | None]:
-        """Solve for the scaled data ``d`` (see :func:`_subproblem_data`). Returns
+        """Solve for the scaled data ``d`` (see :func:`subproblem_data`). Returns
         (status, solver seconds, solution dict or None)."""
+        import cvxpy as cp
+
         N = self.n
         dyn = np.empty((N, 78))
         for j in range(6):
