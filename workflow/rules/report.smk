@@ -32,11 +32,13 @@ rule tables:
 
 
 rule benchmark_report:
-    """Where the campaign's time goes: the benchmark files of every finished job, per rule, and the
+    """Where the campaign's time goes: the benchmark files of every other job, per rule, and the
     start-up overhead share of the sweep jobs (benchmark wall time vs the library's own timing)."""
     input:
         catalog="results/catalog.parquet",
         sweeps=lambda w: [f for m in MISSIONS for s in SEEDS for f in sweep_files(m, s)],
+        # run last, so that every other job's benchmark file exists
+        after=lambda w: ["results/tables/table3.csv"] + STUDY_TARGETS,
     output:
         csv="results/tables/benchmarks.csv",
         md="results/tables/benchmarks.md",
