@@ -1,7 +1,7 @@
 # Local runs: snakemake --profile workflow/profiles/default (the Makefile passes it; with the Snakefile at the
 # repository root Snakemake does not pick this folder up by itself).
 cores: 2
-scheduler: greedy              # the ILP scheduler costs seconds per decision on 600+ jobs; greedy is enough here
+scheduler: greedy              # jobs are independent per (mission, seed): the ILP scheduler buys nothing here
 rerun-incomplete: true
 printshellcmds: true
 show-failed-logs: true
