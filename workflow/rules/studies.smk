@@ -13,12 +13,7 @@ wildcard_constraints:
     study_mission=r"M[0-9]{2}",
 
 
-def selected_of(mission):
-    return [f"results/selected/{mission}/seed{s}.parquet" for s in STUDY_SEEDS]
-
-
-def all_selected():
-    return [f for m in STUDY_MISSIONS for f in selected_of(m)]
+ALL_SELECTED = expand("results/selected/{mission}/seed{seed}.parquet", mission=STUDY_MISSIONS, seed=STUDY_SEEDS)
 
 
 STUDY_TARGETS.extend(
@@ -38,7 +33,7 @@ rule montecarlo_mission:
     """Closed-loop Monte Carlo (Sec. IV-D) of every seed's selected trajectory of one mission, on the grid;
     the first montecarlo.exact_gravity_runs runs of the ablation seed re-flown on exact polyhedral gravity."""
     input:
-        selected=lambda w: selected_of(w.mission),
+        selected=lambda w: expand("results/selected/{m}/seed{s}.parquet", m=w.mission, s=STUDY_SEEDS),
         shape=SHAPE,
         grid=GRID,
     output:
@@ -73,9 +68,10 @@ rule montecarlo:
         "results/montecarlo.parquet",
         "results/tables/montecarlo.csv",
         "results/tables/montecarlo_summary.csv",
+        "results/tables/montecarlo.md",
+        "results/tables/montecarlo_summary.md",
     params:
         paper=PAPER.get("montecarlo", {}),
-        tables="results/tables",
     log:
         "logs/montecarlo.log",
     benchmark:
@@ -126,9 +122,10 @@ rule ablation:
         "results/ablation.parquet",
         "results/tables/ablation.csv",
         "results/tables/ablation_summary.csv",
+        "results/tables/ablation.md",
+        "results/tables/ablation_summary.md",
     params:
         paper={k: PAPER.get(k, {}) for k in ("ablation", "warmstart")},
-        tables="results/tables",
     log:
         "logs/ablation.log",
     benchmark:
@@ -147,15 +144,18 @@ rule seeds:
     """Seed sensitivity (Sec. IV-C): spreads, deterministic missions, basins from the trajectories,
     per-seed totals and the multi-start catalog."""
     input:
-        all_selected(),
+        ALL_SELECTED,
     output:
         "results/seeds.parquet",
         "results/seeds_totals.parquet",
         "results/tables/seeds.csv",
         "results/tables/seeds_summary.csv",
+        "results/tables/seeds.md",
+        "results/tables/seeds_summary.md",
+        "results/tables/seeds_totals.csv",
+        "results/tables/seeds_totals.md",
     params:
         paper={"seeds": PAPER.get("seeds", {})},
-        tables="results/tables",
     log:
         "logs/seeds.log",
     benchmark:
@@ -206,9 +206,10 @@ rule perturbation:
         "results/perturbation_runs.parquet",
         "results/tables/perturbation.csv",
         "results/tables/perturbation_summary.csv",
+        "results/tables/perturbation.md",
+        "results/tables/perturbation_summary.md",
     params:
         paper={"perturbation": PAPER.get("perturbation", {})},
-        tables="results/tables",
     log:
         "logs/perturbation.log",
     benchmark:
@@ -227,7 +228,7 @@ rule reprojection_mission:
     """One more SCP pass (facets recomputed from the final geometry) of every seed's selected trajectory of
     one mission; exact clearance before/after on the optimization mesh and the finer audit mesh."""
     input:
-        selected=lambda w: selected_of(w.mission),
+        selected=lambda w: expand("results/selected/{m}/seed{s}.parquet", m=w.mission, s=STUDY_SEEDS),
         shape=SHAPE,
         audit=AUDIT_SHAPE,
         grid=grid_input(),
@@ -260,9 +261,10 @@ rule reprojection:
         "results/reprojection.parquet",
         "results/tables/reprojection.csv",
         "results/tables/reprojection_summary.csv",
+        "results/tables/reprojection.md",
+        "results/tables/reprojection_summary.md",
     params:
         paper={"reprojection": PAPER.get("reprojection", {})},
-        tables="results/tables",
     log:
         "logs/reprojection.log",
     benchmark:
@@ -280,7 +282,7 @@ rule reprojection:
 rule study_figures:
     """The paper's result figures (matplotlib Agg PNG) from the selected trajectories and fronts."""
     input:
-        selected=all_selected(),
+        selected=ALL_SELECTED,
         fronts=expand("results/pareto/{mission}/seed{seed}.parquet", mission=STUDY_MISSIONS, seed=STUDY_SEEDS),
         warmstart=[f"results/warmstart/{m}/seed{ABLATION_SEED}.parquet" for m in STUDY_MISSIONS],
         shape=SHAPE,

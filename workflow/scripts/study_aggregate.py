@@ -1,26 +1,29 @@
 """Rules montecarlo / ablation / perturbation / reprojection: gather the per-job tables of a study."""
 
+from pathlib import Path
+
 from hoplib.campaign import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 rule = sm.rule
+tables = str(Path(next(f for f in sm.output if str(f).endswith(".csv"))).parent)
 with script_session(sm.log[0], f"aggregate {rule}"):
     if rule == "montecarlo":
         from hoplib.studies.montecarlo import aggregate_files
 
-        aggregate_files(list(sm.input.summaries), list(sm.input.runs), sm.output[0], sm.params.tables,
+        aggregate_files(list(sm.input.summaries), list(sm.input.runs), sm.output[0], tables,
                         sm.params.paper)
     elif rule == "ablation":
         from hoplib.studies.ablation import aggregate_files
 
-        aggregate_files(list(sm.input), sm.output[0], sm.params.tables, sm.params.paper)
+        aggregate_files(list(sm.input), sm.output[0], tables, sm.params.paper)
     elif rule == "perturbation":
         from hoplib.studies.perturbation import aggregate_files
 
-        aggregate_files(list(sm.input), sm.output[0], sm.output[1], sm.params.tables, sm.params.paper)
+        aggregate_files(list(sm.input), sm.output[0], sm.output[1], tables, sm.params.paper)
     elif rule == "reprojection":
         from hoplib.studies.reprojection import aggregate_files
 
-        aggregate_files(list(sm.input), sm.output[0], sm.params.tables, sm.params.paper)
+        aggregate_files(list(sm.input), sm.output[0], tables, sm.params.paper)
     else:
         raise ValueError(f"study_aggregate.py does not know rule {rule!r}")

@@ -530,6 +530,10 @@ def aggregate_files(summary_files, run_files_, out, tables_dir, paper: dict | No
     per, md = concat_tables(summary_files)
     runs, _ = concat_tables(run_files_)
     per = per.sort_values(["mission", "seed"]).reset_index(drop=True)
+    for c in MC_UNITS:  # tables from an older schema: absent columns become NaN
+        if c not in per.columns:
+            per[c] = np.nan
+    per = per[list(MC_UNITS)]
     summ, comp = aggregate(per, runs, paper)
     write_parquet(per, out, {**md, "summary": summ}, MC_UNITS)
     td = Path(tables_dir)
