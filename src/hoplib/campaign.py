@@ -552,7 +552,7 @@ def run_sweep(
     if len(outputs) != len(tf_grid_h):
         raise ValueError(f"{len(outputs)} output files for {len(tf_grid_h)} flight times")
     t_imp = time.perf_counter()
-    import hoplib.sweep  # noqa: F401  (cvxpy: timed apart from the sweep itself)
+    import hoplib.sweep  # noqa: F401  (solver stack: timed apart from the sweep itself)
 
     import_s = time.perf_counter() - t_imp
     t_load = time.perf_counter()
@@ -570,7 +570,7 @@ def run_sweep(
     sweep_s = time.perf_counter() - t_sweep
     solve_s = float(sum(rec.get("solve_s", 0.0) or 0.0 for s in sols for rec in (s.log or [])))
     iter_s = float(sum(rec.get("total_s", 0.0) or 0.0 for s in sols for rec in (s.log or [])))
-    # first SCP iteration of the job beyond the median iteration: DPP compile and JIT/cache loads
+    # first SCP iteration of the job beyond the median iteration: one-time set-up and JIT/cache loads
     first = [float(r.get("total_s", 0.0) or 0.0) for r in (sols[0].log or [])] if sols else []
     first_extra_s = first[0] - float(np.median(first[1:])) if len(first) > 1 else float("nan")
     job = {

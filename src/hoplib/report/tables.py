@@ -581,8 +581,8 @@ def overhead_table(bench_dir: str | os.PathLike, sweep_files: Sequence[str | os.
     """Per sweep job: benchmark wall time vs the library's own timing in the outputs' metadata.
 
     Columns (s): ``bench_s`` (Snakemake, whole job), ``startup_s`` (process start to script body:
-    interpreter, preamble, hoplib imports), ``import_s`` (the solver stack: cvxpy), ``load_s`` (shape,
-    gravity, warm start), ``sweep_s`` (the library's t_f sweep, including the first DPP compile and numba
+    interpreter, preamble, hoplib imports), ``import_s`` (the solver stack), ``load_s`` (shape,
+    gravity, warm start), ``sweep_s`` (the library's t_f sweep, including one-time solver set-up and numba
     JIT/cache loads, estimated by ``first_iteration_extra_s``), ``iter_s`` (sum of the SCP
     iterations' own timing), ``solver_s`` (sum of the conic solves); ``overhead_s = bench_s - sweep_s``
     (start-up, imports, loading, writing, exit) and its share of ``bench_s``.
@@ -645,7 +645,7 @@ def write_benchmark_report(
     text += (
         f"\nSweep jobs ({len(ov)}): benchmark wall {tot['bench_s']:.1f} s, of which the library's sweep "
         f"{tot['sweep_s']:.1f} s (SCP iterations {tot['iter_s']:.1f} s, conic solves "
-        f"{tot['solver_s']:.1f} s; first iteration beyond the median, i.e. DPP compile and JIT loads, "
+        f"{tot['solver_s']:.1f} s; first iteration beyond the median, one-time set-up and JIT loads, "
         f"{tot['first_iteration_extra_s']:.1f} s); process start-up {tot['startup_s']:.1f} s, solver imports "
         f"{tot['import_s']:.1f} s, loading inputs {tot['load_s']:.1f} s. Outside the library's sweep: "
         f"{tot['overhead_s']:.1f} s = {share:.1f}% of the sweep jobs' wall time (per job: overhead.csv).\n"
