@@ -144,7 +144,7 @@ class SCPSettings(_FromConfig):
     """SCP settings (paper Sec. III-B); lengths km."""
 
     n_intervals: int = 300
-    gravity_source: str = "grid"
+    gravity_source: str = "exact"
     d_safe_km: float = 0.05
     glide_slope_deg: float = 60.0
     glide_radius_km: float = 0.8

@@ -105,7 +105,7 @@ properties:
     description: Sequential convex programming (paper Sec. III-B).
     properties:
       n_intervals: {type: integer, minimum: 10, default: 300}
-      gravity_source: {type: string, enum: [grid, exact], default: grid}
+      gravity_source: {type: string, enum: [grid, exact], default: exact, description: "gravity in the SCP linearization: precomputed grid (as the paper) or exact polyhedron"}
       d_safe_km: {type: number, minimum: 0, default: 0.05}
       glide_slope_deg: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90, default: 60.0}
       glide_radius_km: {type: number, minimum: 0, default: 0.8}
