@@ -57,6 +57,7 @@ All public quantities are in km, s, kg; thrust in kN (= kg km/s^2).
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass, field
@@ -67,6 +68,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from hoplib.body import Shape
+
+_log = logging.getLogger(__name__)
 
 __all__ = [
     "HopSolution", "ClarabelSubproblem", "CvxpySubproblem", "get_subproblem", "clear_cache", "solve_hop",
@@ -814,6 +817,11 @@ def solve_hop(
         rec, ok = iterate(it, False)
         log.append(rec)
         n_iter = it
+        nan = float("nan")
+        _log.info("%s seed %s t_f %.2f h: iteration %d, %s, dr %.3g km, defect %.3g, trust %.3g km, %.2f s",
+                  mission_id or "-", seed, tf_s / 3600.0, it, rec.get("solver_status"),
+                  rec.get("dr_mean_km", nan), rec.get("defect", nan), rec.get("trust_km", nan),
+                  rec.get("total_s", nan))
         if ok is None:
             fails += 1
             if fails >= 3 and state["best"] is None:

@@ -10,12 +10,15 @@ d_k = sqrt(tbar_k^2 + w_m (1 - mbar_k)^2), w_m = m_wet / (m_wet - m_dry).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from hoplib.scp import HopSolution, _get, solve_hop
+
+_log = logging.getLogger(__name__)
 
 __all__ = ["SweepResult", "sweep", "utopia_distances", "utopia_select", "rescale_reference"]
 
@@ -115,6 +118,8 @@ def sweep(
                         trust_init_km=trust_init_km, v_ref=v_ref, mission_id=mission_id, seed=seed,
                         init=src, replay=replay)
         sols.append(sol)
+        _log.info("%s seed %s: t_f %.2f h %s after %d iterations, fuel %.4f kg (%d of %d flight times done)",
+                  mission_id or "-", seed, tfh, sol.status, sol.iterations, sol.fuel_kg, len(sols), len(grid))
         if sol.converged:
             last = sol
     ok = np.array([s.converged for s in sols])
