@@ -133,7 +133,9 @@ class Shape:
         key = d[:, 0].astype(np.int64) * len(v) + d[:, 1]
         uniq, counts = np.unique(key, return_counts=True)
         if np.any(counts != 1):
-            raise ShapeError(f"{self.source}: a directed edge is used twice (non-manifold or inconsistent orientation)")
+            raise ShapeError(
+                f"{self.source}: a directed edge is used twice (non-manifold or inconsistent orientation)"
+            )
         rkey = d[:, 1].astype(np.int64) * len(v) + d[:, 0]
         if not np.all(np.isin(rkey, uniq)):
             raise ShapeError(f"{self.source}: the mesh is not closed (an edge borders only one face)")
@@ -143,7 +145,9 @@ class Shape:
             raise ShapeError(f"{self.source}: vertex {int(np.argmin(used))} is not used by any face")
         euler = len(v) - len(self.edges) + len(f)
         if euler != 2:
-            raise ShapeError(f"{self.source}: Euler characteristic {euler}, expected 2 (genus-0 closed surface)")
+            raise ShapeError(
+                f"{self.source}: Euler characteristic {euler}, expected 2 (genus-0 closed surface)"
+            )
         if self.volume <= 0:
             raise ShapeError(f"{self.source}: negative volume: faces are inward-oriented")
 
@@ -151,6 +155,7 @@ class Shape:
 _FLOAT = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][-+]?\d+)?"
 _V_RE = re.compile(rf"^\s*v\s+({_FLOAT})\s+({_FLOAT})\s+({_FLOAT})\s*$")
 _F_RE = re.compile(r"^\s*f\s+(\d+)\s+(\d+)\s+(\d+)\s*$")
+_OBJ_V_RE = re.compile(rf"^v\s+({_FLOAT})\s+({_FLOAT})\s+({_FLOAT})(\s+{_FLOAT})*$")
 _OBJ_F_RE = re.compile(r"^\s*f\s+(\S+)\s+(\S+)\s+(\S+)\s*$")
 
 
@@ -186,7 +191,7 @@ def load_shape(path: str | Path) -> Shape:
         if is_obj:
             tag = s.split(None, 1)[0]
             if tag == "v":
-                m = _V_RE.match(s) or re.match(rf"^v\s+({_FLOAT})\s+({_FLOAT})\s+({_FLOAT})(\s+{_FLOAT})*$", s)
+                m = _V_RE.match(s) or _OBJ_V_RE.match(s)
                 if not m:
                     raise ShapeError(f"{path}:{lineno}: malformed vertex line: {line!r}")
                 verts.append(tuple(float(m.group(i).replace("D", "E").replace("d", "e")) for i in (1, 2, 3)))

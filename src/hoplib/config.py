@@ -1,6 +1,7 @@
 """Configuration: YAML loading, schema validation (defaults filled) and typed parameter sets.
 
-The schema, ``workflow/schemas/config.schema.yaml``, documents every key with its unit and the paper's default.
+The schema, ``workflow/schemas/config.schema.yaml``, documents every key with its unit and the paper's
+default.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ def _fill_defaults(schema: Mapping[str, Any], inst: Any) -> None:
 
 
 def validate_config(cfg: dict, schema_path: str | Path = SCHEMA_PATH) -> dict:
-    """Validate ``cfg`` in place against the JSON schema (filling defaults); raise ConfigError naming the key."""
+    """Validate ``cfg`` in place against the schema (defaults filled); raise ConfigError naming the key."""
     import jsonschema
 
     schema = yaml.safe_load(Path(schema_path).read_text())
@@ -131,7 +132,8 @@ class Spacecraft(_FromConfig):
 
 @dataclasses.dataclass(frozen=True)
 class BodyParams(_FromConfig):
-    """Eros: rotation rate rad/s (about +z), density kg/m^3, mu km^3/s^2 and mean radius km (ballistic baseline)."""
+    """Eros: rotation rate rad/s (about +z), density kg/m^3; mu km^3/s^2 and mean radius km
+    (ballistic baseline only)."""
 
     omega_rad_s: float = 3.312e-4
     density_kg_m3: float = 2670.0

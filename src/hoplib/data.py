@@ -37,9 +37,10 @@ def locate(
 ) -> Path:
     """Find data file ``name`` and return a verified path.
 
-    Looks in the ``search_path_env`` folders (":"-separated) first; otherwise downloads ``files_cfg[name]["url"]``
-    (with pooch) into ``dest_dir``.  The file's sha256 must equal ``files_cfg[name]["sha256"]``.  When ``dest_dir``
-    is given, the verified file is copied there (written to a temporary name, then renamed) and that copy is returned.
+    Looks in the ``search_path_env`` folders (":"-separated) first; otherwise downloads
+    ``files_cfg[name]["url"]`` (with pooch) into ``dest_dir``.  The file's sha256 must equal
+    ``files_cfg[name]["sha256"]``.  When ``dest_dir`` is given, the verified file is copied there (written to
+    a temporary name, then renamed) and that copy is returned.
     """
     if name not in files_cfg:
         raise DataError(f"data file {name!r} is not declared under data.files in the config")
