@@ -36,7 +36,7 @@ rule gravity_grid:
         "benchmarks/gravity_grid.tsv"
     threads: workflow.cores
     resources:
-        mem_mb=grid_mem_mb(),
+        mem_mb=grid_mem_mb(always=True),
         runtime=240,
     conda:
         "../envs/hoplib.yaml"

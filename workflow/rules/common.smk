@@ -70,10 +70,11 @@ def grid_input(wildcards=None):
     return [GRID] if config["scp"]["gravity_source"] == "grid" else []
 
 
-def grid_mem_mb():
+def grid_mem_mb(always=False):
     """Memory of a job holding the gravity grid, MB: a rough scale (4 GB at the paper's 0.1 km spacing,
-    growing as spacing^-3 since the fine band dominates); refine per rule with --set-resources."""
-    if config["scp"]["gravity_source"] != "grid":
+    growing as spacing^-3 since the fine band dominates); refine per rule with --set-resources.
+    Rules that load the grid only when the solvers use it pass always=False."""
+    if not always and config["scp"]["gravity_source"] != "grid":
         return 1500
     return int(1500 + 2500 * (0.1 / float(config["gravity_grid"]["spacing_km"])) ** 3)
 

@@ -51,7 +51,7 @@ rule montecarlo_mission:
         "benchmarks/montecarlo/{mission}.tsv"
     threads: 2
     resources:
-        mem_mb=grid_mem_mb(),
+        mem_mb=grid_mem_mb(always=True),
         runtime=60,
     conda:
         "../envs/hoplib.yaml"
