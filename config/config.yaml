@@ -67,7 +67,9 @@ tf_grid_h: [1.5, 1.75, 2.0, 2.25, 2.5, 3.0, 3.5, 4.0, 4.5]   # paper Sec. III-C
 
 gravity_grid:                       # precomputed g and dg/dr (paper Sec. II-A)
   spacing_km: 0.1
-  half_extent_km: [26.0, 18.0, 16.0]  # box |x|,|y|,|z| covered by the grid
+  half_extent_km: [24.0, 14.8, 12.8]  # coarse box |x|,|y|,|z| (0.4 km nodes at spacing 0.1)
+  outer_factor: 2                     # outer level: nodes every 2 x coarse spacing (0.8 km)...
+  outer_half_extent_km: [40.0, 40.0, 40.0]  # ...over this box; exact gravity beyond it
 
 warmstart:                          # paper Sec. III-A
   control_box_km: 15.0              # P1 in [-15, 15]^3

@@ -57,7 +57,9 @@ tf_grid_h: [1.5, 2.0, 4.0]         # subset of the paper's grid (Sec. III-C)
 
 gravity_grid:                       # precomputed g and dg/dr (paper Sec. II-A)
   spacing_km: 0.5                   # paper: 0.1 (reduced for CI time)
-  half_extent_km: [26.0, 18.0, 16.0]  # box |x|,|y|,|z| covered by the grid
+  half_extent_km: [24.0, 14.8, 12.8]  # coarse box |x|,|y|,|z| (2 km nodes here; rounded up to whole cells)
+  outer_factor: 2                     # outer level: nodes every 2 x coarse spacing (4 km here)...
+  outer_half_extent_km: [40.0, 40.0, 40.0]  # ...over this box; exact gravity beyond it
 
 warmstart:                          # paper Sec. III-A
   control_box_km: 15.0              # P1 in [-15, 15]^3

@@ -4,6 +4,7 @@ checked against polyhedral-gravity) at sampled points; continuity, save/load and
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -172,3 +173,125 @@ def test_save_load_roundtrip_and_mismatch(tmp_path, shape, eros_grid):
         GravityGrid.load(path, PolyhedralGravity(other, 2670.0))
     with pytest.raises(GridMismatchError, match="density"):
         GravityGrid.load(path, PolyhedralGravity(shape, 2000.0))
+
+
+@pytest.fixture(scope="module")
+def eros_outer(shape):
+    """A quick three-level grid: fine 0.4 km (only in a small box at P1), coarse 0.8 km over a box just
+    holding the body plus the blend, outer 1.6 km (the config's outer spacing) over [-34, 34]^3 km."""
+    grav = PolyhedralGravity(shape, 2670.0)
+    c = np.array([-0.116, -3.076, 0.942])
+    grid = GravityGrid.build(
+        grav,
+        0.4,
+        [20.0, 11.0, 9.0],
+        coarse_factor=2,
+        band_cells=1,
+        fine_region_km=(c - 1.6, c + 1.6),
+        outer_factor=2,
+        outer_half_extent_km=[34.0, 34.0, 34.0],
+    )
+    return grav, grid
+
+
+def test_outer_level_serves_far_points(shape, eros_outer):
+    """Reference: direct evaluation.  Points 30 km out (beyond the coarse box) are interpolated by the outer
+    level, not the fall-back, with small g error; points beyond the outer box fall back to exact gravity."""
+    from hoplib.geometry import signed_clearance
+
+    grav, grid = eros_outer
+    P = np.array([[30.0, 0.0, 0.0], [0.0, 30.0, 0.0], [0.0, 0.0, 30.0], [-21.0, 21.0, 3.0]])
+    g, J, fb = grid.field_info(P)
+    assert not fb.any()
+    ge, Je = grav.field(P)
+    assert np.all(np.linalg.norm(g - ge, axis=1) < 1e-5 * np.linalg.norm(ge, axis=1))
+    assert np.all(np.linalg.norm(J - Je, axis=(1, 2)) < 1e-3 * np.linalg.norm(Je, axis=(1, 2)))
+    rng = np.random.default_rng(7)
+    Q = rng.uniform(-33.0, 33.0, size=(3000, 3))
+    Q = Q[signed_clearance(shape, Q) >= 15.0]
+    assert len(Q) > 1000
+    gq, _, fq = grid.field_info(Q)
+    assert not fq.any()
+    geq = grav.field(Q)[0]
+    eg = np.linalg.norm(gq - geq, axis=1) / np.linalg.norm(geq, axis=1)
+    assert np.percentile(eg, 99) < 1e-5, np.percentile(eg, 99)
+    far = np.array([[0.0, 0.0, 40.0], [-50.0, 3.0, 0.0]])
+    gf, Jf, ff = grid.field_info(far)
+    assert ff.all()
+    gfe = grav.field(far)[0]
+    assert np.all(np.linalg.norm(gf - gfe, axis=1) <= 1e-12 * np.linalg.norm(gfe, axis=1))
+
+
+def test_outer_blend_continuity(eros_outer):
+    """Reference: one-sided limits agree across the coarse box faces (blend weight 0), the inner edge of
+    the blend zone (weight 1) and outer cell faces inside it; deeper than the blend the outer level is not
+    used at all (bit-identical to the same levels without it)."""
+    grav, grid = eros_outer
+    lo = grid.lo
+    hi = np.asarray(grid.meta["bounds_hi_km"])
+    b = grid.blend_km
+    rng = np.random.default_rng(8)
+    n = 1500
+    ax = rng.integers(0, 3, n)
+    side = rng.integers(0, 2, n)
+    kind = rng.integers(0, 3, n)
+    P = rng.uniform(lo, hi, size=(n, 3))
+    r = np.arange(n)
+    face = np.where(side == 0, lo[ax], hi[ax])
+    inward = np.where(side == 0, 1.0, -1.0)
+    off = np.where(kind == 0, 0.0, np.where(kind == 1, b, rng.uniform(0.0, b, n)))
+    x = face + inward * off
+    ho = grid.outer.h
+    olo = grid.outer_lo[ax]
+    x = np.where(kind == 2, olo + np.round((x - olo) / ho) * ho, x)  # outer cell faces in the blend zone
+    P[r, ax] = x
+    eps = np.zeros_like(P)
+    eps[r, ax] = 1e-9
+    ga, Ja, fa = grid.field_info(P - eps)
+    gb, Jb, fbb = grid.field_info(P + eps)
+    assert not (fa | fbb).any()
+    dg = np.linalg.norm(ga - gb, axis=1) / np.linalg.norm(ga, axis=1)
+    dJ = np.linalg.norm(Ja - Jb, axis=(1, 2)) / np.linalg.norm(Ja, axis=(1, 2))
+    assert dg.max() < 1e-9, dg.max()
+    assert dJ.max() < 1e-5, dJ.max()
+    # the blend is a real transition: on the box faces the coarse level alone differs from the outer one by
+    # far more than the continuity tolerance above
+    inner = GravityGrid(grav, grid.lo, grid.hc, grid.ncell, grid.m, grid.coarse, grid.fine, dict(grid.meta))
+    on_face = kind == 0
+    gi = inner.field(P[on_face] + inward[on_face, None] * 1e-7)[0]
+    jump = np.linalg.norm(gi - ga[on_face], axis=1) / np.linalg.norm(ga[on_face], axis=1)
+    assert jump.max() > 1e-7, jump.max()
+    core = rng.uniform(lo + b + 1e-6, hi - b - 1e-6, size=(500, 3))
+    np.testing.assert_array_equal(grid.field(core)[0], inner.field(core)[0])
+    np.testing.assert_array_equal(grid.field(core)[1], inner.field(core)[1])
+
+
+def test_outer_save_load_and_v1(tmp_path, eros_outer):
+    """Reference: a saved three-level grid reloads bit for bit (format version 2); a file of format version
+    1 (no outer level) still loads; bad outer settings are refused with errors naming the problem."""
+    import pyarrow.parquet as pq
+
+    grav, grid = eros_outer
+    path = grid.save(tmp_path / "g3.parquet")
+    g2 = GravityGrid.load(path, grav)
+    assert g2.meta["format"] == "hoplib.gravity_grid/2" and g2.n_outer_nodes == grid.n_outer_nodes > 0
+    P = np.random.default_rng(9).uniform(-33.0, 33.0, size=(300, 3))
+    np.testing.assert_array_equal(grid.field(P)[0], g2.field(P)[0])
+    np.testing.assert_array_equal(grid.field(P)[1], g2.field(P)[1])
+    # version-1 file: coarse + fine only
+    inner = GravityGrid(grav, grid.lo, grid.hc, grid.ncell, grid.m, grid.coarse, grid.fine, dict(grid.meta))
+    p1 = inner.save(tmp_path / "g1.parquet")
+    t = pq.read_table(p1)
+    md = dict(t.schema.metadata)
+    meta = json.loads(md[b"hoplib"])
+    meta = {k: v for k, v in meta.items() if not k.startswith("outer")}
+    meta["format"] = "hoplib.gravity_grid/1"
+    md[b"hoplib"] = json.dumps(meta).encode()
+    pq.write_table(t.replace_schema_metadata(md), p1)
+    old = GravityGrid.load(p1, grav)
+    assert old.outer is None
+    np.testing.assert_array_equal(old.field(P)[0], inner.field(P)[0])
+    with pytest.raises(ValueError, match="outer_blend_km"):
+        GravityGrid.build(grav, 0.4, [18.5, 9.5, 7.5], coarse_factor=2, outer_half_extent_km=[30.0] * 3)
+    with pytest.raises(ValueError, match="at least the coarse box"):
+        GravityGrid.build(grav, 0.4, [20.0, 11.0, 9.0], coarse_factor=2, outer_half_extent_km=[15.0] * 3)

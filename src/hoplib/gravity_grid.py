@@ -1,4 +1,4 @@
-"""Precomputed polyhedral gravity on a two-level grid with a local, C1 tricubic Hermite interpolant.
+"""Precomputed polyhedral gravity on a two- or three-level grid with a local, C1 tricubic Hermite interpolant.
 
 Design
 ------
@@ -16,8 +16,13 @@ Design
   (w_f -> w_f - 4 pi: g - 4 pi G rho n (n.r_f), J + 4 pi G rho n n), so cells straddling the surface
   interpolate a smooth field: above the surface the grid approximates the exterior field down to 0 m; below
   the surface (within the fine band) it returns that continuation, not the interior field.
-* Points outside the box, or in coarse cells entirely inside the body and outside the fine band, fall back
-  to the exact polyhedral gravity (same kernel signature).
+* Optional outer level: nodes every ``outer_factor * coarse spacing`` over a larger box, in the outer cells
+  not deep inside the coarse box.  Within the last ``blend_km`` of the coarse box the coarse/fine field is
+  blended into it with the C1 weight w = prod_a smoothstep(distance to the face a / blend_km)
+  (g = w g_inner + (1 - w) g_outer, J its derivative); between the coarse and the outer box the outer level
+  alone applies.  The result stays continuous everywhere inside the outer box.
+* Points outside the outermost box, or in coarse cells entirely inside the body and outside the fine band,
+  fall back to the exact polyhedral gravity (same kernel signature).
 
 Units: km, s; g km/s^2, J 1/s^2.  Parquet files hold the exact nodal g and J (continuation inside);
 the difference data are recomputed on load.
@@ -39,7 +44,8 @@ from hoplib.gravity import PolyhedralGravity, point_field
 
 __all__ = ["GravityGrid", "GridMismatchError"]
 
-FORMAT = "hoplib.gravity_grid/1"
+FORMAT = "hoplib.gravity_grid/2"  # /2 adds the optional outer level (node level 2); /1 files still load
+FORMAT_V1 = "hoplib.gravity_grid/1"
 
 
 class GridMismatchError(ValueError):
@@ -207,7 +213,7 @@ def _smooth(t):
 
 
 @njit(cache=True)
-def grid_point(
+def _inner_point(
     lo,
     hc,
     ncell,
@@ -230,7 +236,7 @@ def grid_point(
     g_out,
     J_out,
 ):
-    """Single-point grid kernel: fills g_out (3,) km/s^2 and J_out (3,3) 1/s^2 at (x, y, z) km.
+    """Coarse + fine levels at (x, y, z) km: fills g_out (3,) km/s^2 and J_out (3,3) 1/s^2.
 
     Returns 0 when interpolated, 1 when it fell back to the exact polyhedral gravity."""
     ux = (x - lo[0]) / hc
@@ -297,6 +303,130 @@ def grid_point(
     return 0
 
 
+@njit(cache=True)
+def _box_weight(lo, hi, b, x, y, z, dw):
+    """C1 weight of the coarse box: prod_a smoothstep(min(x_a - lo_a, hi_a - x_a) / b), clipped to [0, 1];
+    1 deeper than b (km) inside the box, 0 on and outside its faces.  Writes its gradient (1/km) to dw."""
+    p = (x, y, z)
+    s = np.empty(3)
+    ds = np.empty(3)
+    for a in range(3):
+        dlo = p[a] - lo[a]
+        dhi = hi[a] - p[a]
+        d = dlo if dlo < dhi else dhi
+        sgn = 1.0 if dlo < dhi else -1.0
+        t = d / b
+        if t <= 0.0:
+            s[a] = 0.0
+            ds[a] = 0.0
+        elif t >= 1.0:
+            s[a] = 1.0
+            ds[a] = 0.0
+        else:
+            s[a] = t * t * (3.0 - 2.0 * t)
+            ds[a] = sgn * 6.0 * t * (1.0 - t) / b
+    dw[0] = ds[0] * s[1] * s[2]
+    dw[1] = s[0] * ds[1] * s[2]
+    dw[2] = s[0] * s[1] * ds[2]
+    return s[0] * s[1] * s[2]
+
+
+@njit(cache=True)
+def _outer_point(olo, ho, oncell, odata, oindex, x, y, z, g_out, J_out):
+    """Outer level at (x, y, z) km; False when the point is outside the outer box or a corner is missing."""
+    if oncell[0] == 0:
+        return False
+    ux = (x - olo[0]) / ho
+    uy = (y - olo[1]) / ho
+    uz = (z - olo[2]) / ho
+    if not (0.0 <= ux <= oncell[0] and 0.0 <= uy <= oncell[1] and 0.0 <= uz <= oncell[2]):
+        return False
+    ci = min(int(ux), oncell[0] - 1)
+    cj = min(int(uy), oncell[1] - 1)
+    ck = min(int(uz), oncell[2] - 1)
+    return _level_eval(odata, oindex, ci, cj, ck, ux - ci, uy - cj, uz - ck, ho, g_out, J_out)
+
+
+@njit(cache=True)
+def grid_point(
+    lo,
+    hc,
+    ncell,
+    cdata,
+    cindex,
+    wnode,
+    cellflag,
+    m,
+    fdata,
+    findex,
+    olo,
+    ho,
+    oncell,
+    odata,
+    oindex,
+    blend_km,
+    verts,
+    faces,
+    edges,
+    E,
+    normals,
+    grho,
+    x,
+    y,
+    z,
+    g_out,
+    J_out,
+):
+    """Single-point grid kernel: fills g_out (3,) km/s^2 and J_out (3,3) 1/s^2 at (x, y, z) km.
+
+    Inside the coarse box: coarse/fine levels, blended (C1) into the outer level over the last blend_km
+    km next to the box faces; between the coarse and the outer box: the outer level; beyond: exact gravity.
+    Returns 0 when interpolated, 1 when it fell back to the exact polyhedral gravity."""
+    hi0 = lo[0] + hc * ncell[0]
+    hi1 = lo[1] + hc * ncell[1]
+    hi2 = lo[2] + hc * ncell[2]
+    inside = lo[0] <= x <= hi0 and lo[1] <= y <= hi1 and lo[2] <= z <= hi2
+    if oncell[0] == 0 or (
+        inside
+        and lo[0] + blend_km <= x <= hi0 - blend_km
+        and lo[1] + blend_km <= y <= hi1 - blend_km
+        and lo[2] + blend_km <= z <= hi2 - blend_km
+    ):
+        return _inner_point(
+            lo, hc, ncell, cdata, cindex, wnode, cellflag, m, fdata, findex,
+            verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out,
+        )  # fmt: skip
+    if not inside:
+        if _outer_point(olo, ho, oncell, odata, oindex, x, y, z, g_out, J_out):
+            return 0
+        point_field(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out)
+        return 1
+    # blend zone of the coarse box: w g_inner + (1 - w) g_outer, J = its derivative
+    dw = np.empty(3)
+    w = _box_weight(lo, (hi0, hi1, hi2), blend_km, x, y, z, dw)
+    go = np.empty(3)
+    Jo = np.empty((3, 3))
+    if not _outer_point(olo, ho, oncell, odata, oindex, x, y, z, go, Jo):  # cannot happen for built grids
+        point_field(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out)
+        return 1
+    if w <= 0.0:
+        g_out[:] = go
+        J_out[:, :] = Jo
+        return 0
+    r = _inner_point(
+        lo, hc, ncell, cdata, cindex, wnode, cellflag, m, fdata, findex,
+        verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out,
+    )  # fmt: skip
+    if r != 0:
+        return r
+    for i in range(3):
+        d = g_out[i] - go[i]
+        g_out[i] = go[i] + w * d
+        for j in range(3):
+            J_out[i, j] = Jo[i, j] + w * (J_out[i, j] - Jo[i, j]) + d * dw[j]
+    return 0
+
+
 @njit(parallel=True, cache=True)
 def _grid_many(
     lo,
@@ -309,6 +439,12 @@ def _grid_many(
     m,
     fdata,
     findex,
+    olo,
+    ho,
+    oncell,
+    odata,
+    oindex,
+    blend_km,
     verts,
     faces,
     edges,
@@ -332,6 +468,12 @@ def _grid_many(
             m,
             fdata,
             findex,
+            olo,
+            ho,
+            oncell,
+            odata,
+            oindex,
+            blend_km,
             verts,
             faces,
             edges,
@@ -427,7 +569,7 @@ def _evaluate_nodes(gravity, lo, h, ijk, chunk=200_000):
 
 
 class GravityGrid:
-    """Two-level tricubic Hermite gravity grid (see module docstring).
+    """Multi-level (fine, coarse, optional outer) tricubic Hermite gravity grid (see module docstring).
 
     Use :meth:`build` or :meth:`load`; then :meth:`field` (P (n,3) km -> g (n,3) km/s^2, J (n,3,3) 1/s^2) or
     the njit kernel ``kernel(*kernel_args, x, y, z, g_out, J_out)``.
@@ -443,6 +585,10 @@ class GravityGrid:
         coarse: _Level,
         fine: _Level,
         meta: dict,
+        outer: _Level | None = None,
+        outer_lo=None,
+        outer_ncell=None,
+        blend_km: float = 0.0,
     ):
         self.gravity = gravity
         self.lo = np.asarray(lo, dtype=np.float64)
@@ -452,6 +598,10 @@ class GravityGrid:
         self.coarse = coarse
         self.fine = fine
         self.meta = meta
+        self.outer = outer
+        self.outer_lo = np.zeros(3) if outer is None else np.asarray(outer_lo, dtype=np.float64)
+        self.outer_ncell = np.zeros(3, np.int64) if outer is None else np.asarray(outer_ncell, np.int64)
+        self.blend_km = float(blend_km)
         self._assemble()
 
     # --- construction -----------------------------------------------------------------------------
@@ -464,6 +614,9 @@ class GravityGrid:
         coarse_factor: int = 4,
         band_cells: int = 2,
         fine_region_km=None,
+        outer_factor: int = 4,
+        outer_half_extent_km=None,
+        outer_blend_km: float | None = None,
         verbose: bool = False,
     ) -> GravityGrid:
         """Build the grid.
@@ -474,6 +627,11 @@ class GravityGrid:
         band_cells: the fine level covers coarse cells within this many cells of a surface-crossing cell.
         fine_region_km: optional ((3,), (3,)) lower/upper corners, km: the fine level only in cells inside
         this box (for quick partial grids; elsewhere the coarse level, and its accuracy, applies).
+        outer_half_extent_km: (3,) half sizes, km, of an optional outer box (rounded up to whole outer cells;
+        None: no outer level) covered by an outer level of spacing ``outer_factor`` (integer >= 1) times the
+        coarse spacing.  The coarse/fine field is blended (C1 smoothstep weight) into the outer level over
+        the last ``outer_blend_km`` km inside the coarse box (default: one outer spacing); the body must lie
+        deeper than that inside the coarse box.  Points beyond the outer box fall back to exact gravity.
         """
         t0 = time.perf_counter()
         H = np.asarray(half_extent_km, dtype=np.float64).reshape(-1)
@@ -493,6 +651,33 @@ class GravityGrid:
         shape = gravity.shape
         if np.any(shape.vertices.min(0) <= lo) or np.any(shape.vertices.max(0) >= -lo):
             raise ValueError("the grid box must contain the whole body")
+        outer_cfg = None
+        if outer_half_extent_km is not None:
+            Ho = np.asarray(outer_half_extent_km, dtype=np.float64).reshape(-1)
+            if Ho.size == 1:
+                Ho = np.repeat(Ho, 3)
+            if Ho.size != 3 or not np.all(np.isfinite(Ho)):
+                raise ValueError(f"outer_half_extent_km must be 3 numbers (km), got {outer_half_extent_km!r}")
+            mo = int(outer_factor)
+            if mo < 1 or mo != outer_factor:
+                raise ValueError(f"outer_factor must be an integer >= 1, got {outer_factor!r}")
+            ho = hc * mo
+            blend = ho if outer_blend_km is None else float(outer_blend_km)
+            if not (np.isfinite(blend) and 0 < blend):
+                raise ValueError(f"outer_blend_km must be positive (km), got {outer_blend_km!r}")
+            ohalf = np.ceil(Ho / ho - 1e-9).astype(np.int64)
+            olo = -ohalf * ho
+            if np.any(olo > lo) or np.any(-olo < -lo):
+                raise ValueError(
+                    f"outer_half_extent_km {Ho.tolist()} must be at least the coarse box half extent "
+                    f"{(-lo).tolist()} km"
+                )
+            if np.any(shape.vertices.min(0) <= lo + blend) or np.any(shape.vertices.max(0) >= -lo - blend):
+                raise ValueError(
+                    f"the body must lie more than outer_blend_km = {blend} km inside the coarse box "
+                    f"(half extent {(-lo).tolist()} km): enlarge half_extent_km or reduce the blend"
+                )
+            outer_cfg = (ho, mo, blend, olo, 2 * ohalf)
         # coarse nodes: the whole box
         cd = tuple(int(n + 1) for n in ncell)
         cijk = np.stack(np.meshgrid(*[np.arange(n, dtype=np.int32) for n in cd], indexing="ij"), -1).reshape(
@@ -545,6 +730,36 @@ class GravityGrid:
         t2 = time.perf_counter()
         meta = cls._meta(gravity, lo, hc, ncell, m, spacing_km, band_cells)
         meta["build_s"] = {"coarse_nodes": t1 - t0, "fine_nodes": t2 - t1}
+        outer = None
+        okw = {}
+        if outer_cfg is not None:
+            ho, mo, blend, olo, oncell = outer_cfg
+            # outer cells needed: all but those (dilated by one cell, for the difference stencils) deep
+            # enough inside the coarse box that the blend weight is 1 on them
+            cidx = np.indices(tuple(int(v) for v in oncell)).reshape(3, -1).T
+            clo = olo + ho * cidx
+            core = np.all((clo - ho >= lo + blend) & (clo + 2 * ho <= -lo - blend), axis=1)
+            cells_o = cidx[~core].astype(np.int32)
+            od = tuple(int(v + 1) for v in oncell)
+            offo = np.stack(np.meshgrid(*[np.arange(2)] * 3, indexing="ij"), -1).reshape(-1, 3)
+            offo = offo.astype(np.int32)
+            oijk = (cells_o[:, None, :] + offo[None, :, :]).reshape(-1, 3)
+            okey = np.unique((oijk[:, 0].astype(np.int64) * od[1] + oijk[:, 1]) * od[2] + oijk[:, 2])
+            oijk = np.stack([okey // (od[1] * od[2]), (okey // od[2]) % od[1], okey % od[2]], 1)
+            oijk = oijk.astype(np.int32)
+            ogj, oins = _evaluate_nodes(gravity, olo, ho, oijk)
+            outer = _Level(ho, oijk, ogj, oins, od)
+            okw = {"outer": outer, "outer_lo": olo, "outer_ncell": oncell, "blend_km": blend}
+            meta.update(
+                outer_spacing_km=float(ho),
+                outer_factor=int(mo),
+                outer_bounds_lo_km=[float(v) for v in olo],
+                outer_bounds_hi_km=[float(v) for v in (olo + ho * oncell)],
+                outer_ncell=[int(v) for v in oncell],
+                outer_blend_km=float(blend),
+            )
+        t3 = time.perf_counter()
+        meta["build_s"]["outer_nodes"] = t3 - t2
         grid = cls(
             gravity,
             lo,
@@ -554,10 +769,12 @@ class GravityGrid:
             _Level(hc, cijk, cgj, cins, cd),
             _Level(spacing_km, fijk, fgj, fins, fd),
             meta,
+            **okw,
         )
         grid.meta["build_s"]["total"] = time.perf_counter() - t0
         if verbose:
-            print(f"grid: {len(cijk)} coarse + {len(fijk)} fine nodes, {grid.meta['build_s']}")
+            no = 0 if outer is None else len(outer.ijk)
+            print(f"grid: {len(cijk)} coarse + {len(fijk)} fine + {no} outer nodes, {grid.meta['build_s']}")
         return grid
 
     @staticmethod
@@ -575,7 +792,7 @@ class GravityGrid:
             "ncell": [int(v) for v in ncell],
             "band_cells": int(band_cells),
             "units": {"position": "km", "g": "km/s^2", "J": "1/s^2"},
-            "columns": "level (0 coarse, 1 fine), i, j, k node indices; inside; g_x..g_z; "
+            "columns": "level (0 coarse, 1 fine, 2 outer), i, j, k node indices; inside; g_x..g_z; "
             "J_xx..J_zz row-major",
         }
 
@@ -585,6 +802,14 @@ class GravityGrid:
         self._findex = f.index()
         self._cdata = _hermite_data(c.ijk, self._cindex, c.gj, c.h)
         self._fdata = _hermite_data(f.ijk, self._findex, f.gj, f.h)
+        if self.outer is None:
+            self._oindex = np.full((1, 1, 1), -1, np.int32)
+            self._odata = np.zeros((0, 24))
+            ho = 1.0
+        else:
+            self._oindex = self.outer.index()
+            self._odata = _hermite_data(self.outer.ijk, self._oindex, self.outer.gj, self.outer.h)
+            ho = self.outer.h
         n = tuple(int(v) for v in self.ncell)
         m = self.m
         # fine cells present: the coarse cells whose centre-most fine node exists (m >= 2)
@@ -625,6 +850,12 @@ class GravityGrid:
             self.m,
             self._fdata,
             self._findex,
+            self.outer_lo,
+            float(ho),
+            self.outer_ncell,
+            self._odata,
+            self._oindex,
+            self.blend_km,
             *gv.kernel_args,
         )
 
@@ -655,12 +886,18 @@ class GravityGrid:
     @property
     def nbytes(self) -> int:
         """Memory held by the interpolation arrays, bytes."""
-        arrs = (self._cdata, self._cindex, self._fdata, self._findex, self._wnode, self._cellflag)
+        arrs = (self._cdata, self._cindex, self._fdata, self._findex, self._wnode, self._cellflag,
+                self._odata, self._oindex)
         return int(sum(a.nbytes for a in arrs))
 
     @property
     def n_nodes(self) -> tuple[int, int]:
+        """(coarse, fine) node counts; the outer level's is :attr:`n_outer_nodes`."""
         return len(self.coarse.ijk), len(self.fine.ijk)
+
+    @property
+    def n_outer_nodes(self) -> int:
+        return 0 if self.outer is None else len(self.outer.ijk)
 
     # --- persistence ------------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
@@ -673,18 +910,20 @@ class GravityGrid:
 
         path = Path(path)
         cols = {}
-        lv = np.concatenate([np.zeros(len(self.coarse.ijk), np.int8), np.ones(len(self.fine.ijk), np.int8)])
-        ijk = np.concatenate([self.coarse.ijk, self.fine.ijk])
-        gj = np.concatenate([self.coarse.gj, self.fine.gj])
+        levels = [self.coarse, self.fine] + ([] if self.outer is None else [self.outer])
+        lv = np.concatenate([np.full(len(L.ijk), k, np.int8) for k, L in enumerate(levels)])
+        ijk = np.concatenate([L.ijk for L in levels])
+        gj = np.concatenate([L.gj for L in levels])
         cols["level"] = lv
         for a, nm in enumerate("ijk"):
             cols[nm] = ijk[:, a]
-        cols["inside"] = np.concatenate([self.coarse.inside, self.fine.inside])
+        cols["inside"] = np.concatenate([L.inside for L in levels])
         names = ["g_x", "g_y", "g_z"] + [f"J_{a}{b}" for a in "xyz" for b in "xyz"]
         for c, nm in enumerate(names):
             cols[nm] = gj[:, c]
         table = pa.table(cols)
-        meta = dict(self.meta)
+        meta = {k: v for k, v in self.meta.items() if self.outer is not None or not k.startswith("outer_")}
+        meta["format"] = FORMAT
         mesh = {"vertices": self.gravity.shape.vertices.tolist(), "faces": self.gravity.shape.faces.tolist()}
         table = table.replace_schema_metadata(
             {b"hoplib": json.dumps(meta).encode(), b"hoplib_mesh": json.dumps(mesh).encode()}
@@ -713,8 +952,10 @@ class GravityGrid:
         if b"hoplib" not in md:
             raise ValueError(f"{path}: not a hoplib gravity grid (no 'hoplib' schema metadata)")
         meta = json.loads(md[b"hoplib"])
-        if meta.get("format") != FORMAT:
-            raise ValueError(f"{path}: unsupported grid format {meta.get('format')!r}, expected {FORMAT}")
+        if meta.get("format") not in (FORMAT, FORMAT_V1):
+            raise ValueError(
+                f"{path}: unsupported grid format {meta.get('format')!r}, expected {FORMAT} or {FORMAT_V1}"
+            )
         if model is None:
             mesh = json.loads(md[b"hoplib_mesh"])
             shape = Shape(
@@ -749,7 +990,19 @@ class GravityGrid:
         cd = tuple(int(n + 1) for n in ncell)
         fd = tuple(int(n * m + 1) for n in ncell)
         c = lv == 0
-        f = ~c
+        f = lv == 1
         coarse = _Level(hc, ijk[c], np.ascontiguousarray(gj[c]), ins[c], cd)
         fine = _Level(float(meta["fine_spacing_km"]), ijk[f], np.ascontiguousarray(gj[f]), ins[f], fd)
-        return cls(gravity, meta["bounds_lo_km"], hc, ncell, m, coarse, fine, meta)
+        okw = {}
+        if "outer_spacing_km" in meta and np.any(lv == 2):
+            o = lv == 2
+            oncell = np.array(meta["outer_ncell"], np.int64)
+            od = tuple(int(n + 1) for n in oncell)
+            outer = _Level(float(meta["outer_spacing_km"]), ijk[o], np.ascontiguousarray(gj[o]), ins[o], od)
+            okw = {
+                "outer": outer,
+                "outer_lo": meta["outer_bounds_lo_km"],
+                "outer_ncell": oncell,
+                "blend_km": float(meta["outer_blend_km"]),
+            }
+        return cls(gravity, meta["bounds_lo_km"], hc, ncell, m, coarse, fine, meta, **okw)

@@ -83,7 +83,14 @@ properties:
     description: Precomputed gravity interpolant (paper Sec. II-A).
     properties:
       spacing_km: {type: number, exclusiveMinimum: 0, default: 0.1, description: node spacing, km}
-      half_extent_km: {$ref: "#/definitions/vec3", default: [26.0, 18.0, 16.0], description: "half-widths of the grid box, km"}
+      half_extent_km: {$ref: "#/definitions/vec3", default: [24.0, 14.8, 12.8], description: "half-widths of the coarse grid box, km (the body must lie more than one outer spacing inside it)"}
+      outer_factor: {type: integer, minimum: 1, default: 2, description: "outer-level spacing / coarse spacing (coarse spacing = 4 x spacing_km)"}
+      outer_half_extent_km:
+        description: "half-widths of the outer grid box, km (>= half_extent_km); null: no outer level. Beyond it: exact gravity"
+        default: [40.0, 40.0, 40.0]
+        oneOf:
+          - {$ref: "#/definitions/vec3"}
+          - {type: "null"}
   warmstart:
     type: object
     additionalProperties: true

@@ -7,7 +7,8 @@ the largest differences between the two, and the time of an exact evaluation at 
 With ``--grid``: builds the :class:`hoplib.gravity_grid.GravityGrid` (build time, nodes, memory,
 Parquet size),
 measures single-point kernel evaluations/s in a serial njit loop (trajectory-like coherent points and random
-points) and the error table vs direct evaluation binned by signed clearance (hoplib.geometry).
+points), the fraction of points 0-40 km out that fall back to exact gravity, and the error table vs direct
+evaluation binned by signed clearance (hoplib.geometry) over the points the grid serves.
 The shape is found through HOPLIB_DATA_DIR unless given.
 """
 
@@ -126,6 +127,8 @@ def bench_grid(
     n: int = 40_000,
     load: str | None = None,
     save: str | None = None,
+    outer_factor: int = 2,
+    outer_half_extent=None,
 ) -> None:
     from hoplib.geometry import signed_clearance
     from hoplib.gravity_grid import GravityGrid
@@ -141,7 +144,13 @@ def bench_grid(
         t_save = float("nan")
     else:
         grid = GravityGrid.build(
-            grav, spacing, half_extent, coarse_factor=coarse_factor, band_cells=band_cells
+            grav,
+            spacing,
+            half_extent,
+            coarse_factor=coarse_factor,
+            band_cells=band_cells,
+            outer_factor=outer_factor,
+            outer_half_extent_km=outer_half_extent,
         )
         t_build = time.perf_counter() - t0
         with tempfile.TemporaryDirectory() as td:
@@ -158,8 +167,13 @@ def bench_grid(
         f"gravity grid: fine {grid.fine.h:g} km near the surface (band {band_cells} coarse cells), "
         f"coarse {grid.hc:g} km, box lo {grid.lo.tolist()} km hi {grid.meta['bounds_hi_km']} km"
     )
+    if grid.outer is not None:
+        print(
+            f"outer {grid.outer.h:g} km, box lo {grid.meta['outer_bounds_lo_km']} km "
+            f"hi {grid.meta['outer_bounds_hi_km']} km, blend {grid.blend_km:g} km"
+        )
     print(
-        f"nodes: coarse {nc}, fine {nf}; memory {grid.nbytes / 2**20:.0f} MiB; "
+        f"nodes: coarse {nc}, fine {nf}, outer {grid.n_outer_nodes}; memory {grid.nbytes / 2**20:.0f} MiB; "
         f"Parquet {disk / 2**20:.0f} MiB; "
         f"build {t_build:.1f} s ({grid.meta['build_s']}), save {t_save:.1f} s, load {t_load:.1f} s"
     )
@@ -168,26 +182,31 @@ def bench_grid(
         [
             surface_points(shape, n // 4, 0.001, 0.05, seed=0),
             surface_points(shape, n, 0.05, 1.0, seed=1),
-            surface_points(shape, n // 2, 1.0, 30.0, seed=2),
+            surface_points(shape, n // 2, 1.0, 40.0, seed=2),
+            surface_points(shape, n // 4, 15.0, 40.0, seed=4),
         ]
     )
-    P = P[np.all((P > grid.lo) & (P < np.asarray(grid.meta["bounds_hi_km"])), axis=1)]
     alt = signed_clearance(shape, P)
     P, alt = P[alt >= 0.0], alt[alt >= 0.0]
     ge, Je = grav.field(P)
     gg, Jg, fb = grid.field_info(P)
+    far = alt >= 15.0
+    print(
+        f"fall-backs to exact gravity, points 0-40 km out along the normals: {int(fb.sum())} of {len(P)} "
+        f"({fb.mean():.2%}); beyond 15 km: {int(fb[far].sum())} of {int(far.sum())} ({fb[far].mean():.2%})"
+    )
+    P, alt, ge, Je, gg, Jg = (a[~fb] for a in (P, alt, ge, Je, gg, Jg))
     eg = np.linalg.norm(gg - ge, axis=1) / np.linalg.norm(ge, axis=1)
     eJ = np.linalg.norm(Jg - Je, axis=(1, 2)) / np.linalg.norm(Je, axis=(1, 2))
-    print(
-        f"error vs direct evaluation ({len(P)} points, clearance >= 0; {int(fb.sum())} fell back to exact)"
-    )
+    print(f"error vs direct evaluation ({len(P)} points served by the grid, clearance >= 0)")
     print(f"{'clearance':>12s} {'n':>7s} {'g p99':>10s} {'g max':>10s} {'J p99':>10s} {'J max':>10s}")
     for a, b, lab in [
         (0.0, 0.05, "0-50 m"),
         (0.05, 0.1, "50-100 m"),
         (0.1, 1.0, "0.1-1 km"),
         (1.0, 5.0, "1-5 km"),
-        (5.0, 1e9, "> 5 km"),
+        (5.0, 15.0, "5-15 km"),
+        (15.0, 1e9, "> 15 km"),
     ]:
         k = (alt >= a) & (alt < b)
         if k.any():
@@ -229,7 +248,12 @@ def main(argv: list[str] | None = None) -> None:
     )
     ap.add_argument("--density", type=float, default=2670.0, help="kg/m^3")
     ap.add_argument("--spacing", type=float, default=0.1, help="fine grid spacing, km")
-    ap.add_argument("--half-extent", type=float, nargs=3, default=[26.0, 18.0, 16.0], help="km")
+    ap.add_argument("--half-extent", type=float, nargs=3, default=[24.0, 14.8, 12.8], help="coarse box, km")
+    ap.add_argument("--outer-factor", type=int, default=2, help="outer spacing / coarse spacing")
+    ap.add_argument(
+        "--outer-half-extent", type=float, nargs=3, default=[40.0, 40.0, 40.0], help="outer box, km"
+    )
+    ap.add_argument("--no-outer", action="store_true", help="no outer level: fall back beyond the coarse box")
     ap.add_argument("--coarse-factor", type=int, default=4)
     ap.add_argument("--band-cells", type=int, default=2)
     ap.add_argument("--save", default=None, help="keep the built grid in this Parquet file")
@@ -237,8 +261,18 @@ def main(argv: list[str] | None = None) -> None:
     a = ap.parse_args(argv)
     shape = load_shape(_find_shape(a.shape))
     if a.grid:
-        bench_grid(shape, a.density, a.spacing, a.half_extent, a.coarse_factor, a.band_cells,
-                   load=a.load, save=a.save)
+        bench_grid(
+            shape,
+            a.density,
+            a.spacing,
+            a.half_extent,
+            a.coarse_factor,
+            a.band_cells,
+            load=a.load,
+            save=a.save,
+            outer_factor=a.outer_factor,
+            outer_half_extent=None if a.no_outer else a.outer_half_extent,
+        )
     else:
         bench_exact(shape, a.density)
 
