@@ -71,12 +71,12 @@ def grid_input(wildcards=None):
 
 
 def grid_mem_mb(always=False):
-    """Memory of a job holding the gravity grid, MB: a rough scale (4 GB at the paper's 0.1 km spacing,
+    """Memory of a job holding the gravity grid, MB: a rough scale (6 GB at the paper's 0.1 km spacing,
     growing as spacing^-3 since the fine band dominates); refine per rule with --set-resources.
     Rules that load the grid only when the solvers use it pass always=False."""
     if not always and config["scp"]["gravity_source"] != "grid":
         return 1500
-    return int(1500 + 2500 * (0.1 / float(config["gravity_grid"]["spacing_km"])) ** 3)
+    return int(2000 + 4000 * (0.1 / float(config["gravity_grid"]["spacing_km"])) ** 3)  # 3.9 GB peak measured at 0.1 km
 
 
 def pareto_files():

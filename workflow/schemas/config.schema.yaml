@@ -79,7 +79,7 @@ properties:
     default: [1.5, 1.75, 2.0, 2.25, 2.5, 3.0, 3.5, 4.0, 4.5]
   gravity_grid:
     type: object
-    additionalProperties: true
+    additionalProperties: false
     description: Precomputed gravity interpolant (paper Sec. II-A).
     properties:
       spacing_km: {type: number, exclusiveMinimum: 0, default: 0.1, description: node spacing, km}
@@ -93,7 +93,7 @@ properties:
           - {type: "null"}
   warmstart:
     type: object
-    additionalProperties: true
+    additionalProperties: false
     description: Physics-informed BO warm start (paper Sec. III-A).
     properties:
       control_box_km: {type: number, exclusiveMinimum: 0, default: 15.0, description: "P1 in [-b, b]^3, km"}
@@ -108,7 +108,7 @@ properties:
       clear_tol_km: {type: number, minimum: 0, default: 1.0e-9, description: "tolerance of the 'clears the body' test, km"}
   scp:
     type: object
-    additionalProperties: true
+    additionalProperties: false
     description: Sequential convex programming (paper Sec. III-B).
     properties:
       n_intervals: {type: integer, minimum: 10, default: 300}
@@ -140,14 +140,14 @@ properties:
       seed: {type: integer, minimum: 0, default: 0}
   perturbation:
     type: object
-    additionalProperties: true
+    additionalProperties: false
     properties:
       n_targets: {type: integer, minimum: 1, default: 10}
       offset_km: {type: number, exclusiveMinimum: 0, default: 0.015}
       trust_km: {type: number, exclusiveMinimum: 0, default: 1.0}
   montecarlo:
     type: object
-    additionalProperties: true
+    additionalProperties: false
     properties:
       runs: {type: integer, minimum: 1, default: 500}
       kp_s2: {type: number, minimum: 0, default: 1.0e-3, description: "position gain, 1/s^2"}
