@@ -120,7 +120,7 @@ montecarlo:                         # paper Sec. IV-D
   sigma_r0_km: 0.010
   sigma_actuation: 0.02
   substeps: 5
-  exact_gravity_runs: 20            # per trajectory of seed 0, flown on the exact polyhedral gravity
+  exact_gravity_runs: 10            # per mission (seed-0 trajectory), re-flown on the exact polyhedral gravity with the same draws
   audit_threshold_km: 0.15
 
 # Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
