@@ -97,7 +97,9 @@ def sweep(
     warm_start: object with ``r`` (N+1,3) km (e.g. :class:`hoplib.warmstart.WarmStart`) and
     optionally ``init`` ("bo" | "line"), or an (N+1,3) array.  Other arguments as
     :func:`hoplib.scp.solve_hop` (km, s, kg; omega rad/s).  The warm start's timing is irrelevant:
-    only its positions are used.  Returns a :class:`SweepResult` in ascending t_f order.
+    only its positions are used.  replay: replay the selected solution's thrust open-loop (RK4) on
+    ``gravity`` (its ``replay_miss_km`` / ``replay_vmiss_kms``; the other points keep NaN).
+    Returns a :class:`SweepResult` in ascending t_f order.
     """
     grid = np.sort(np.asarray(tf_grid_h, float).reshape(-1))
     if grid.size == 0 or np.any(grid <= 0) or len(np.unique(grid)) != len(grid):
@@ -116,7 +118,7 @@ def sweep(
             src = f"{init}+sweep"
         sol = solve_hop(r0, rf, n0, nf, tf_s, r_ref, z_ref, gravity, shape, spacecraft, settings, omega,
                         trust_init_km=trust_init_km, v_ref=v_ref, mission_id=mission_id, seed=seed,
-                        init=src, replay=replay)
+                        init=src, replay=False)
         sols.append(sol)
         _log.info("%s seed %s: t_f %.2f h %s after %d iterations, fuel %.4f kg (%d of %d flight times done)",
                   mission_id or "-", seed, tfh, sol.status, sol.iterations, sol.fuel_kg, len(sols), len(grid))
@@ -131,4 +133,11 @@ def sweep(
         m_dry = float(_get(spacecraft, "m_dry_kg"))
         dist[ok] = utopia_distances(grid[ok], m_f[ok], m_wet, m_dry)
         selected = int(np.flatnonzero(ok)[int(np.nanargmin(dist[ok]))])
+    if replay and selected is not None:
+        # open-loop replay of the selected solution only: on exact gravity it costs about as much as the
+        # solve itself, and the other sweep points are never flown
+        from hoplib.dynamics import replay as _replay
+
+        best = sols[selected]
+        best.replay_miss_km, best.replay_vmiss_kms, _, _ = _replay(best, gravity)
     return SweepResult(grid, sols, selected, dist)
