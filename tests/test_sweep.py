@@ -67,7 +67,7 @@ def test_sweep_warm_start_chain_and_fallback(monkeypatch):
     monkeypatch.setattr(sw, "solve_hop", fake_solve)
     ws = np.linspace([0, 0, 0], [1, 1, 1], 11)
     res = sw.sweep(np.zeros(3), np.ones(3), np.array([0, 0, 1.0]), np.array([0, 0, 1.0]), [3.0, 1.5, 2.0],
-                   ws, None, None, {"m_wet_kg": 250.0, "m_dry_kg": 220.0}, None, 3e-4)
+                   ws, None, None, {"m_wet_kg": 250.0, "m_dry_kg": 220.0}, None, 3e-4, replay=False)
     assert [c[0] for c in calls] == [5400.0, 7200.0, 10800.0]
     assert np.array_equal(calls[0][1], ws) and calls[0][2] is None
     first = _fake(10, 5400.0, True)
