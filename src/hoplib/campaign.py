@@ -23,6 +23,7 @@ import contextlib
 import logging
 import math
 import os
+import socket
 import sys
 import time
 from collections.abc import Iterator, Mapping, Sequence
@@ -94,7 +95,8 @@ def script_session(log_path: str | os.PathLike | None, name: str) -> Iterator[di
         with contextlib.ExitStack() as stack:
             for r in redirect:
                 stack.enter_context(r)
-            log.info("%s: start (process start-up %.2f s)", name, timing["startup_s"])
+            log.info("%s: start (process start-up %.2f s, host %s, SLURM_JOB_ID=%s)", name,
+                     timing["startup_s"], socket.gethostname(), os.environ.get("SLURM_JOB_ID", "none"))
             try:
                 yield timing
             except BaseException:
