@@ -119,7 +119,7 @@ def compare_tables(ref_dir: Path, new_dir: Path, ignore: re.Pattern, rtol: float
         timing_row = np.zeros(len(a), bool)
         for col in a.columns:
             if not pd.api.types.is_numeric_dtype(a[col]):
-                timing_row |= a[col].astype(str).map(lambda v: bool(ignore.fullmatch(v))).to_numpy()
+                timing_row |= a[col].map(lambda v: bool(ignore.fullmatch(str(v)))).to_numpy(bool)
         a, b = a[~timing_row].reset_index(drop=True), b[~timing_row].reset_index(drop=True)
         for col in a.columns:
             if ignore.fullmatch(str(col)):
@@ -136,7 +136,7 @@ def compare_tables(ref_dir: Path, new_dir: Path, ignore: re.Pattern, rtol: float
                         problems.append(f"{name}: row {row} column {col}: {u} vs {v}")
                         break
             else:
-                xs, ys = x.astype(str).to_numpy(), y.astype(str).to_numpy()
+                xs, ys = x.map(str).to_numpy(), y.map(str).to_numpy()  # NaN -> 'nan' on both sides
                 for row, (u, v) in enumerate(zip(xs, ys, strict=True)):
                     if u != v:
                         problems.append(f"{name}: row {row} column {col}: {u} vs {v}")
