@@ -193,7 +193,7 @@ def reference_at(ref: Reference, times) -> np.ndarray:
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(inline="always")  # takes a kernel argument: not cached (see _mc_kernel)
 def _accel(gk, gargs, omega, kp, kv, tmax, xi, ref, x, g, J, a):
     """Closed-loop acceleration (km/s^2) at state x (r km, v km/s) given the reference row ref."""
     c0 = kp * (ref[0] - x[0]) + kv * (ref[3] - x[3]) + ref[6]
@@ -220,7 +220,9 @@ def _accel(gk, gargs, omega, kp, kv, tmax, xi, ref, x, g, J, a):
     a[5] = g[2] + c2
 
 
-@njit(cache=True, parallel=True)
+# Not cached: it takes the gravity and surface kernels as arguments, and concurrent cache writes of such
+# specializations race in numba (KeyError in caching.save, seen with two Monte Carlo jobs at once).
+@njit(parallel=True)
 def _mc_kernel(gk, gargs, sk, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
                r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):
     """Fly every run (prange).  r0 (runs,3) km initial positions, xi (runs, steps) noise,
