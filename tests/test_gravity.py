@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hoplib.bench.gravity import surface_points
 from hoplib.body import G_KM3_KG_S2, Shape
 from hoplib.gravity import PolyhedralGravity, field_scalar
 
@@ -16,16 +17,6 @@ RHO = 2670.0
 @pytest.fixture(scope="module")
 def grav(shape) -> PolyhedralGravity:
     return PolyhedralGravity(shape, RHO)
-
-
-def surface_points(shape: Shape, n: int, alt_lo: float, alt_hi: float, seed: int) -> np.ndarray:
-    """Random points of random faces pushed out along the face normal by a log-uniform height, km."""
-    rng = np.random.default_rng(seed)
-    f = rng.integers(0, len(shape.faces), n)
-    w = rng.dirichlet(np.ones(3), n)
-    base = np.einsum("ni,nij->nj", w, shape.face_vertices[f])
-    h = np.exp(rng.uniform(np.log(alt_lo), np.log(alt_hi), n))
-    return base + h[:, None] * shape.face_normals[f]
 
 
 def unit_cube(side: float = 1.0) -> Shape:
