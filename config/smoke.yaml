@@ -109,6 +109,9 @@ scp:                                # paper Sec. III-B
   interior_points: 2                # FOH clearance points inside every interval (safe)
   adaptive_point: true              # one more clearance point per interval where the reference is nearest the surface
   gravity_points: 5                 # gravity samples per interval of the dynamics model (safe): 5 = quartic in time
+  contraction_start: 6              # from iteration 6, a node move that does not shrink caps the trust radius (safe)
+  contraction_ratio: 0.9            # ... "shrink": below 0.9 x the previous iteration's largest node move
+  contraction_factor: 0.5           # ... and the cap then halves every iteration
   polish_passes: 1
   audit_margin_km: 0.001            # converged only if cruise clearance >= d_safe - 1 m on data.audit_shape
   replay_tol_km: 0.02               # ... and the open-loop replay on exact gravity ends within 20 m

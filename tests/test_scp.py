@@ -29,7 +29,7 @@ from hoplib.scp import (
     solve_cvxpy,
     solve_hop,
 )
-from hoplib.scp.loop import HopSolver
+from hoplib.scp.loop import HopSolver, contraction_cap
 from hoplib.scp.subproblem import assembled_violations, cvxpy_violations, layout_of
 
 N_TEST = 60
@@ -273,3 +273,26 @@ def test_bad_input_is_named(setup):
         solve_hop(_problem(setup, m, 1.0, 12), Reference(_line(m, 10)), setup["models"], setup["st"])
     with pytest.raises(ValueError, match="formulation"):
         Formulation.from_settings(dataclasses.replace(setup["st"], formulation="fast"))
+
+
+def test_contraction_cap_engages_on_a_stalled_move_and_then_halves(setup):
+    """The safe formulation's contraction rule (scp.loop.contraction_cap): no cap before
+    contraction_start or while the largest node move shrinks by contraction_ratio; the first stalled
+    move caps the radius at contraction_factor x move; once engaged the cap shrinks every
+    iteration, so the moves of an oscillating iteration go to zero geometrically.  Paper: off."""
+    safe = Formulation.from_settings(dataclasses.replace(
+        setup["st"], formulation="safe", contraction_start=6, contraction_ratio=0.9, contraction_factor=0.5))
+    assert contraction_cap(math.inf, 0.055, 0.057, 5, safe) == math.inf  # too early
+    assert contraction_cap(math.inf, 0.040, 0.057, 7, safe) == math.inf  # still contracting
+    cap = contraction_cap(math.inf, 0.055, 0.057, 7, safe)  # stalled: 55 m >= 0.9 x 57 m
+    assert cap == pytest.approx(0.0275)
+    moves, cap_k = [], cap
+    for it in range(8, 14):  # the subproblem's trust region holds every move at the cap
+        moves.append(cap_k)
+        cap_k = contraction_cap(cap_k, cap_k, moves[-1], it, safe)
+    assert np.allclose(np.diff(np.log(moves)), math.log(0.5))
+    assert moves[-1] < safe.tol[0]  # below the 10 m position test after six iterations
+    assert contraction_cap(0.02, 0.5, 0.03, 9, safe) == pytest.approx(0.01)  # a larger move cannot lift it
+    paper = Formulation.from_settings(setup["st"])
+    assert paper.contraction_start == 0
+    assert contraction_cap(math.inf, 0.055, 0.057, 20, paper) == math.inf

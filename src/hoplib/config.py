@@ -223,6 +223,9 @@ class SCPSettings(_FromConfig):
     interior_points: int
     adaptive_point: bool
     gravity_points: int
+    contraction_start: int
+    contraction_ratio: float
+    contraction_factor: float
     polish_passes: int
     audit_margin_km: float
     replay_tol_km: float

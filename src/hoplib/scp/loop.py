@@ -2,7 +2,8 @@
 record, and the convergence and trust-region rules as small named functions.
 
 Trust-region rule: delta is multiplied by ``trust_shrink`` when the nonlinear dynamics defect did
-not decrease, by ``trust_grow`` otherwise, and clipped to [trust_min, trust_max].  The defect
+not decrease, by ``trust_grow`` otherwise, and clipped to [trust_min, trust_max].  Formulation
+"safe" also caps the radius once the largest node move stops shrinking (:func:`contraction_cap`).  The defect
 (:func:`dynamics_defect`) is the largest per-interval residual the true gravity leaves in the
 transcription, in the virtual-control norm.  Position test: the largest node move
 max_k ||r_k - rbar_k|| (km; formulation "safe"), or the paper's ||R - Rbar||_F / N ("paper", which
@@ -31,18 +32,21 @@ from hoplib.scp.subproblem import STATUS_OK, solve_clarabel
 _log = logging.getLogger("hoplib.scp")
 
 __all__ = ["SCPState", "HopSolver", "solve_hop", "dynamics_defect", "node_move", "trust_update",
-           "passes_tests"]
+           "passes_tests", "contraction_cap"]
 
 
 @dataclasses.dataclass
 class SCPState:
     """Loop state: the reference (rbar, vbar km/s, zbar and its gravity samples), trust radius
-    delta km, the last defect, the iterate count and the best (last successful) iterate in scaled
+    delta km, the last defect, the contraction cap on the trust radius km and the last largest node
+    move km (:func:`contraction_cap`), the iterate count and the best (last successful) iterate in scaled
     units (dict r, v, u, sigma, z) with its audit (None until audited)."""
 
     ref: dict
     delta: float
     prev_defect: float = math.inf
+    move_cap: float = math.inf
+    prev_move: float = math.inf
     iteration: int = 0
     best: dict | None = None
     audit: Audit | None = None
@@ -50,11 +54,12 @@ class SCPState:
 
 # ------------------------------------------------------------------------------------ rules
 def node_move(R: np.ndarray, rbar: np.ndarray) -> dict[str, float]:
-    """Node moves of an iterate, km: max_k |dr_k| ("dr_max_km"), sqrt(mean_k |dr_k|^2)
+    """Node moves of an iterate, km: max_k |dr_k| ("dr_max_km", at node "dr_argmax"), sqrt(mean_k |dr_k|^2)
     ("dr_rms_km") and the paper's ||dR||_F / N ("dr_mean_km")."""
     dr = np.linalg.norm(R - rbar, axis=1)
     n = len(R) - 1
-    return {"dr_max_km": float(dr.max()), "dr_rms_km": float(math.sqrt(np.mean(dr**2))),
+    return {"dr_max_km": float(dr.max()), "dr_argmax": int(np.argmax(dr)),
+            "dr_rms_km": float(math.sqrt(np.mean(dr**2))),
             "dr_mean_km": float(np.linalg.norm(R - rbar) / n)}
 
 
@@ -72,6 +77,20 @@ def trust_update(delta: float, defect: float, prev_defect: float, f: Formulation
     _, t_min, t_max, shrink, grow = f.trust
     delta = delta * (shrink if defect >= prev_defect else grow)
     return min(max(delta, t_min), t_max)
+
+
+def contraction_cap(cap: float, move: float, prev_move: float, iteration: int, f: Formulation) -> float:
+    """Cap on the trust radius after an iterate with largest node move ``move`` km (the previous
+    one's ``prev_move``): from iteration ``f.contraction_start`` on, the first move not below
+    ``f.contraction_ratio`` times the previous one engages the cap at ``f.contraction_factor`` times
+    the move; once engaged, every iteration multiplies min(cap, move) by that factor.  An iteration that oscillates (the defect-driven radius stays km wide
+    while the nodes swing by tens of metres each iteration) then contracts geometrically to a fixed
+    point, which the tests and the audit still have to pass."""
+    if not f.contraction_start or iteration < f.contraction_start:
+        return cap
+    if math.isinf(cap) and move < f.contraction_ratio * prev_move:
+        return cap
+    return f.contraction_factor * min(cap, move)
 
 
 def dynamics_defect(d: SubproblemData, r_new: np.ndarray, mid_new: np.ndarray, g_nodes_hat: np.ndarray,
@@ -146,14 +165,20 @@ class HopSolver:
         t_it = time.perf_counter()
         p, f = self.problem, self.f
         state.iteration += 1
-        d = build_data(p, f, state.ref, self.models.clearance, state.delta)
+        radius = min(state.delta, state.move_cap)
+        d = build_data(p, f, state.ref, self.models.clearance, radius)
         status, solve_s, x = solve_clarabel(self.families, d, f.weights, self.solver_opts)
-        rec: dict[str, Any] = {"iteration": state.iteration, "trust_km": state.delta, "solver_status": status,
+        rec: dict[str, Any] = {"iteration": state.iteration, "trust_km": radius, "solver_status": status,
                                "solve_s": solve_s, "n_glide": int((~d.cruise).sum()),
                                "n_clearance": int(d.clear_on.sum()), "polish": polish}
         if status not in STATUS_OK or x is None:
             rec.update({k: math.nan for k in _NAN_FIELDS}, total_s=time.perf_counter() - t_it)
-            state.delta = max(f.trust[1], state.delta * f.trust[3])
+            if math.isfinite(state.move_cap):
+                # the contraction cap made the subproblem infeasible (e.g. a node that entered a glide
+                # region outside its cone): release it a step, the reference stays
+                state.move_cap = state.move_cap / f.contraction_factor
+            else:
+                state.delta = max(f.trust[1], state.delta * f.trust[3])
             return rec, None
         R, NU, SL, Zv = x["r"], x["nu"], x["s"], x["z"]
         rec.update(node_move(R, state.ref["rbar"]))
@@ -172,6 +197,9 @@ class HopSolver:
         else:
             state.delta = min(max(state.delta, f.trust[1]), f.trust[2])
         state.prev_defect = defect
+        if not polish:
+            state.move_cap = contraction_cap(state.move_cap, rec["dr_max_km"], state.prev_move, state.iteration, f)
+            state.prev_move = rec["dr_max_km"]
         rec["total_s"] = time.perf_counter() - t_it
         return rec, passes_tests(rec, f)
 

@@ -4,7 +4,8 @@
 facet of the gravity mesh at the nodes only, the position test ||dR||_F / N, one polish pass kept
 unconditionally, no audit gate.  ``safe``: clearance from the clearance shape (the finest model) by
 the clearance gradient at the nodes and at ``interior_points`` FOH points inside every interval,
-the position test on the largest node move, and "converged" only when the dense audit on the audit
+the position test on the largest node move, a trust radius that contracts when the node move stops
+shrinking (``contraction_start``), and "converged" only when the dense audit on the audit
 shape and the open-loop replay on exact gravity pass (:mod:`hoplib.scp.audit`); a polish pass is
 kept only if it passes the same tests.
 """
@@ -41,6 +42,9 @@ class Formulation:
     clearance_linearization: str
     position_test: str
     gate: bool
+    contraction_start: int
+    contraction_ratio: float
+    contraction_factor: float
     polish_passes: int
     trust: tuple[float, float, float, float, float]  # init, min, max, shrink, grow
     tol: tuple[float, float, float]  # position km, virtual, slack km
@@ -71,7 +75,9 @@ class Formulation:
             adaptive_point=False if paper else bool(g("adaptive_point")),
             clearance_linearization="facet" if paper else "distance",
             position_test="rms_frobenius" if paper else "max_node", gate=not paper,
-            polish_passes=int(g("polish_passes")),
+            contraction_start=0 if paper else int(g("contraction_start")),
+            contraction_ratio=float(g("contraction_ratio")),
+            contraction_factor=float(g("contraction_factor")), polish_passes=int(g("polish_passes")),
             trust=(float(g("trust_init_km")), float(g("trust_min_km")), float(g("trust_max_km")),
                    float(g("trust_shrink")), float(g("trust_grow"))),
             tol=(float(g("tol_position_km")), float(g("tol_virtual")), float(g("tol_slack_km"))),
