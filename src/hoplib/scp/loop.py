@@ -83,9 +83,10 @@ def contraction_cap(cap: float, move: float, prev_move: float, iteration: int, f
     """Cap on the trust radius after an iterate with largest node move ``move`` km (the previous
     one's ``prev_move``): from iteration ``f.contraction_start`` on, the first move not below
     ``f.contraction_ratio`` times the previous one engages the cap at ``f.contraction_factor`` times
-    the move; once engaged, every iteration multiplies min(cap, move) by that factor.  An iteration that oscillates (the defect-driven radius stays km wide
-    while the nodes swing by tens of metres each iteration) then contracts geometrically to a fixed
-    point, which the tests and the audit still have to pass."""
+    the move; once engaged, every iteration multiplies min(cap, move) by that factor.  An iteration
+    that oscillates (the defect-driven radius stays km wide while the nodes swing by tens of metres
+    each iteration) then contracts geometrically to a fixed point, which the tests and the audit
+    still have to pass."""
     if not f.contraction_start or iteration < f.contraction_start:
         return cap
     if math.isinf(cap) and move < f.contraction_ratio * prev_move:
@@ -198,7 +199,8 @@ class HopSolver:
             state.delta = min(max(state.delta, f.trust[1]), f.trust[2])
         state.prev_defect = defect
         if not polish:
-            state.move_cap = contraction_cap(state.move_cap, rec["dr_max_km"], state.prev_move, state.iteration, f)
+            state.move_cap = contraction_cap(state.move_cap, rec["dr_max_km"], state.prev_move,
+                                             state.iteration, f)
             state.prev_move = rec["dr_max_km"]
         rec["total_s"] = time.perf_counter() - t_it
         return rec, passes_tests(rec, f)
