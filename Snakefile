@@ -36,6 +36,7 @@ if exists("workflow/rules/studies.smk"):
 
     include: "workflow/rules/studies.smk"
     include: "workflow/rules/safety.smk"
+    include: "workflow/rules/portfolio.smk"
 
 
 if exists("workflow/rules/model_error.smk"):

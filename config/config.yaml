@@ -189,6 +189,14 @@ tour:                               # tour planner (hoplib.tour); the paper's fi
   warm_start: per_tf                # leg t_f k starts from the hop's wet-mass solution at t_f k (or: selected)
   bound: held_karp
 
+portfolio:                          # multi-start portfolio (beyond the paper): more warm starts per (mission, seed)
+  enabled: true                     # false: the paper's protocol alone (Table III is the paper-protocol catalog either way)
+  candidates: [line, bo_at_selected, gp_minima]   # solved at each seed's selected t_f, each audited
+  gp_minima: 2                      # distinct low-J trials of the seed's BO history (besides its best)
+  min_separation_km: 3.0            # ... whose control points are at least this far apart
+  corridor_km: 1.5                  # corridors: mid-arc points within this distance (single linkage)
+  seeds: null                       # seeds that run the candidates (null: every seed)
+
 # Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
 #   snakemake --config missions_only='[M02]' --forcerun warmstart
 # Left unset (null) here: the default target is the whole campaign.

@@ -178,6 +178,14 @@ tour:                               # tour planner: only M01 (P1->P2) and M03 (P
   warm_start: per_tf                # leg t_f k starts from the hop's wet-mass solution at t_f k (or: selected)
   bound: held_karp
 
+portfolio:                          # multi-start portfolio (beyond the paper)
+  enabled: true
+  candidates: [line, gp_minima]     # paper config: also bo_at_selected (a BO run per (mission, seed); CI time)
+  gp_minima: 1
+  min_separation_km: 3.0
+  corridor_km: 1.5
+  seeds: null
+
 # Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
 #   snakemake --config missions_only='[M02]' --forcerun warmstart
 # Left unset (null) here: the default target is the whole campaign.

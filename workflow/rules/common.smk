@@ -38,6 +38,10 @@ DATA_FILES = list(config["data"]["files"])
 # The published numbers are data, not run settings: a config without `paper:` (the smoke config) borrows them.
 PAPER = config.get("paper") or (yaml.safe_load(Path("config/config.yaml").read_text()) or {}).get("paper", {})
 
+# Multi-start portfolio (workflow/rules/portfolio.smk): its outputs feed the seed study when enabled.
+PORTFOLIO = bool(config["portfolio"]["enabled"])
+PORTFOLIO_FILES = ["results/portfolio.parquet", "results/portfolio_corridors.parquet"] if PORTFOLIO else []
+
 # Study rules (workflow/rules/studies.smk) append their final outputs here to join the default target.
 STUDY_TARGETS = []
 

@@ -156,9 +156,11 @@ rule ablation:
 
 rule seeds:
     """Seed sensitivity (Sec. IV-C): spreads, deterministic missions, basins from the trajectories,
-    per-seed totals and the multi-start catalog."""
+    per-seed totals and the multi-start catalog; with the portfolio (config portfolio.enabled), the
+    corridors of every candidate and the best-of-portfolio catalog."""
     input:
-        ALL_SELECTED,
+        selected=ALL_SELECTED,
+        portfolio=PORTFOLIO_FILES,
     output:
         "results/seeds.parquet",
         "results/seeds_totals.parquet",

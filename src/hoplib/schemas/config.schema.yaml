@@ -275,6 +275,28 @@ properties:
         default: null
       warm_start: {type: string, enum: [per_tf, selected], default: per_tf, description: "each leg's sweep: per_tf = every t_f re-solved from the hop's own wet-mass solution at that t_f; selected = one ascending sweep (hoplib.campaign.compute_sweep) from the hop's selected trajectory"}
       bound: {type: string, enum: [held_karp, min_in, none], default: held_karp, description: "lower bound of the order search (branch and bound on catalog fuel)"}
+  portfolio:
+    description: "multi-start portfolio (beyond the paper): per (mission, seed), SCP from more warm starts at the seed's selected t_f; corridors across seeds and candidates; the best-of-portfolio catalog results/portfolio.parquet (Table III stays the paper-protocol catalog)"
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled: {type: boolean, default: true, description: "false: the paper's protocol alone (one BO warm start per seed, sweep from the first grid time)"}
+      candidates:
+        type: array
+        uniqueItems: true
+        items: {type: string, enum: [line, bo_at_selected, gp_minima]}
+        default: [line, bo_at_selected, gp_minima]
+        description: "line: the straight chord; bo_at_selected: a new BO warm start at the selected t_f; gp_minima: distinct low-J trials of the seed's own BO history"
+      gp_minima: {type: integer, minimum: 0, default: 2, description: "number of distinct BO trials (besides the best) solved"}
+      min_separation_km: {type: number, exclusiveMinimum: 0, default: 3.0, description: "distinct trials: their Bezier control points at least this far apart, km"}
+      corridor_km: {type: number, exclusiveMinimum: 0, default: 1.5, description: "corridors: mid-arc points of found hops grouped by single linkage at this distance, km"}
+      seeds:
+        description: "seeds whose (mission, seed) runs the candidates (null = every seed); every seed's selected hop counts as a candidate regardless"
+        type: ["array", "null"]
+        items: {type: integer, minimum: 0}
+        uniqueItems: true
+        default: null
   missions_only:
     description: "partial reruns: restrict the per-(mission, seed) targets to these mission ids (null = all)"
     type: ["array", "null"]

@@ -66,7 +66,7 @@ SEEDS_UNITS = {
     "mission": "", "seeds": "1", "converged": "1", "tf_mean_h": "h", "tf_std_h": "h", "tf_min_h": "h",
     "tf_max_h": "h", "fuel_mean_kg": "kg", "fuel_std_kg": "kg", "fuel_spread_kg": "kg",
     "deterministic": "", "n_basins": "1", "basin_seeds": "", "basin_fuel_kg": "", "basin_mid_km": "",
-    "best_seed": "", "best_fuel_kg": "kg",
+    "best_seed": "", "best_fuel_kg": "kg", "n_corridors": "1",
 }
 TOTALS_UNITS = {"seed": "", "total_fuel_kg": "kg", "missions": "1", "all_converged": ""}
 
@@ -77,7 +77,8 @@ def seed_study(rows: list[dict], threshold_km: float = DEFAULT_BASIN_KM, fuel_to
     Returns (per-mission DataFrame, per-seed totals DataFrame, summary dict).  Deterministic: identical
     t_f on every seed and fuel spread (max - min) below fuel_tol_kg.  Basins: :func:`cluster_basins` of
     the mid-arc points; basin_seeds / basin_fuel_kg / basin_mid_km are '|'-separated per basin.
-    The multi-start total sums, per mission, the cheapest converged seed.
+    The multi-start total sums, per mission, the cheapest converged seed.  ``n_corridors`` is the basin
+    count here; :func:`run_files` replaces it with the portfolio's corridor count when given one.
     """
     import pandas as pd
 
@@ -113,6 +114,7 @@ def seed_study(rows: list[dict], threshold_km: float = DEFAULT_BASIN_KM, fuel_to
             "deterministic": bool(np.ptp(tf) < 1e-9 and np.ptp(fuel) < fuel_tol_kg),
             "n_basins": nb, "basin_seeds": "|".join(bs), "basin_fuel_kg": "|".join(bf),
             "basin_mid_km": "|".join(bm), "best_seed": int(seeds[kbest]), "best_fuel_kg": float(fuel[kbest]),
+            "n_corridors": nb,
         })
     per = pd.DataFrame(out, columns=list(SEEDS_UNITS))
     allr = pd.DataFrame([{k: r[k] for k in ("mission", "seed", "fuel_kg", "converged")} for r in rows])
@@ -131,13 +133,34 @@ def seed_study(rows: list[dict], threshold_km: float = DEFAULT_BASIN_KM, fuel_to
     return per, tot, summary
 
 
+def _portfolio_sections(per, best, corr, summ: dict) -> list[str]:
+    """Markdown sections of seeds_summary.md: corridors per mission and the best-of-portfolio catalog."""
+    from hoplib.io import markdown_table
+
+    form = ",".join(sorted(set(best["formulation"])))
+    lines = ["", f"## Corridors found per mission (multi-start portfolio, formulation {form})", "",
+             "Every converged, clearance-audited hop of every seed and candidate, grouped by its mid-arc "
+             "point.",
+             "", markdown_table(corr, blank_missing=False), "",
+             "## Best-of-portfolio catalog", "",
+             f"Total **{summ['portfolio_total_kg']:.3f} kg** over {len(best)} missions "
+             f"({'every hop' if summ['all_converged'] else 'not every hop'} converged and audited); "
+             f"the paper-protocol catalog (mean over seeds): {summ['catalog_total_kg']:.3f} kg; per-seed "
+             f"totals {per['per_seed_min']:.3f} to {per['per_seed_max']:.3f} kg.", "",
+             markdown_table(best, blank_missing=False)]
+    return lines
+
+
 def run_files(selected_files, out, out_totals, tables_dir, paper: dict | None = None,
-              threshold_km: float = DEFAULT_BASIN_KM) -> dict:
+              threshold_km: float = DEFAULT_BASIN_KM, portfolio_files: tuple | None = None) -> dict:
     """Workflow step: seed study over every selected (mission, seed) trajectory; writes
-    results/seeds.parquet (per mission), the per-seed totals and tables seeds{,_totals,_summary}."""
+    results/seeds.parquet (per mission), the per-seed totals and tables seeds{,_totals,_summary}.
+    portfolio_files: (results/portfolio.parquet, results/portfolio_corridors.parquet) or None; with
+    them, ``n_corridors`` counts the portfolio's corridors and seeds_summary.md lists them with the
+    best-of-portfolio catalog."""
     from pathlib import Path
 
-    from hoplib.io import write_parquet
+    from hoplib.io import read_parquet, write_parquet, write_text
     from hoplib.studies import comparison_table, read_trajectory, write_table
 
     rows = []
@@ -146,6 +169,18 @@ def run_files(selected_files, out, out_totals, tables_dir, paper: dict | None = 
         rows.append({"mission": tr.mission_id, "seed": tr.seed, "tf_h": tr.tf_s / 3600.0,
                      "fuel_kg": tr.fuel_kg, "converged": bool(tr.meta.get("converged", True)), "r": tr.r})
     per, tot, summ = seed_study(rows, threshold_km)
+    extra: list[str] = []
+    if portfolio_files:
+        best, bmd = read_parquet(portfolio_files[0])
+        corr, _ = read_parquet(portfolio_files[1])
+        counts = corr.groupby("mission").size()
+        per["n_corridors"] = [int(counts.get(m, 0)) for m in per["mission"]]
+        psum = dict(bmd["summary"])
+        summ.update({"portfolio_total_kg": psum["portfolio_total_kg"],
+                     "portfolio_corridors": psum["corridors"],
+                     "portfolio_all_converged": psum["all_converged"]})
+        extra = _portfolio_sections({"per_seed_min": summ["per_seed_total_min_kg"],
+                                     "per_seed_max": summ["per_seed_total_max_kg"]}, best, corr, psum)
     write_parquet(per, out, {"summary": summ}, SEEDS_UNITS)
     write_parquet(tot, out_totals, {"summary": summ}, TOTALS_UNITS)
     td = Path(tables_dir)
@@ -153,4 +188,7 @@ def run_files(selected_files, out, out_totals, tables_dir, paper: dict | None = 
     write_table(tot, td / "seeds_totals", title="Per-seed catalog totals (Sec. IV-C)")
     write_table(comparison_table(summ, (paper or {}).get("seeds", {})), td / "seeds_summary",
                 title="Seed sensitivity beside the paper")
+    if extra:
+        md = td / "seeds_summary.md"
+        write_text(md, md.read_text() + "\n".join(extra) + "\n")
     return summ

@@ -1,0 +1,17 @@
+"""Rule portfolio: corridors and the best-of-portfolio catalog over every (mission, seed)."""
+
+from pathlib import Path
+
+from hoplib.campaign import script_session
+from hoplib.studies.portfolio import aggregate_files
+
+sm = snakemake  # noqa: F821  (injected by Snakemake)
+with script_session(sm.log[0], "portfolio"):
+    aggregate_files(
+        list(sm.input.runs),
+        selected_files=list(sm.input.selected),
+        portfolio_cfg=sm.params.portfolio,
+        scp=sm.params.scp,
+        outputs={"best": sm.output.best, "corridors": sm.output.corridors, "runs": sm.output.runs,
+                 "tables_dir": str(Path(sm.output.csv).parent)},
+    )

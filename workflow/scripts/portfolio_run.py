@@ -1,0 +1,30 @@
+"""Rule portfolio_run: the multi-start candidates of one (mission, seed) at its selected t_f."""
+
+import os
+
+sm = snakemake  # noqa: F821  (injected by Snakemake)
+os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
+
+from hoplib.campaign import script_session  # noqa: E402
+from hoplib.studies import StudyJob  # noqa: E402
+from hoplib.studies.portfolio import run_files  # noqa: E402
+
+with script_session(sm.log[0], f"portfolio {sm.wildcards.mission} seed {sm.wildcards.seed}"):
+    job = StudyJob(
+        shape_path=sm.input.shape,
+        grid_path=next((f for f in sm.input if str(f).endswith("gravity_grid.parquet")), None),
+        spacecraft=sm.params.spacecraft,
+        body=sm.params.body,
+        scp=sm.params.scp,
+        mission=sm.params.mission,
+        clearance_path=sm.input.clearance,
+        audit_path=sm.input.audit,
+    )
+    run_files(
+        job,
+        selected_file=sm.input.selected,
+        warmstart_file=sm.input.warmstart,
+        warmstart_cfg=sm.params.warmstart,
+        portfolio_cfg=sm.params.portfolio,
+        out=sm.output[0],
+    )
