@@ -10,16 +10,7 @@ from hoplib.studies import StudyJob  # noqa: E402
 from hoplib.studies.portfolio import run_files  # noqa: E402
 
 with script_session(sm.log[0], f"portfolio {sm.wildcards.mission} seed {sm.wildcards.seed}"):
-    job = StudyJob(
-        shape_path=sm.input.shape,
-        grid_path=next((f for f in sm.input if str(f).endswith("gravity_grid.parquet")), None),
-        spacecraft=sm.params.spacecraft,
-        body=sm.params.body,
-        scp=sm.params.scp,
-        mission=sm.params.mission,
-        clearance_path=sm.input.clearance,
-        audit_path=sm.input.audit,
-    )
+    job = StudyJob.from_rule(sm)
     run_files(
         job,
         selected_file=sm.input.selected,

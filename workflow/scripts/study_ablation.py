@@ -6,16 +6,7 @@ from hoplib.studies.ablation import run_files
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], f"ablation {sm.wildcards.mission}"):
-    job = StudyJob(
-        shape_path=sm.input.shape,
-        grid_path=next((f for f in sm.input if str(f).endswith("gravity_grid.parquet")), None),
-        spacecraft=sm.params.spacecraft,
-        body=sm.params.body,
-        scp=sm.params.scp,
-        mission=sm.params.mission,
-        clearance_path=sm.input.clearance,
-        audit_path=sm.input.audit,
-    )
+    job = StudyJob.from_rule(sm)
     run_files(
         job,
         selected_file=sm.input.selected,

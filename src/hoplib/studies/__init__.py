@@ -36,6 +36,18 @@ class StudyJob:
     clearance_path: str | os.PathLike | None = None
     audit_path: str | os.PathLike | None = None
 
+    @classmethod
+    def from_rule(cls, sm: Any) -> StudyJob:
+        """The job of a per-mission study rule from its Snakemake object: inputs ``shape``,
+        ``clearance``, ``audit`` (and the gravity grid when listed), params ``spacecraft``, ``body``,
+        ``scp``, ``mission``."""
+        return cls(
+            shape_path=sm.input.shape,
+            grid_path=next((f for f in sm.input if str(f).endswith("gravity_grid.parquet")), None),
+            spacecraft=sm.params.spacecraft, body=sm.params.body, scp=sm.params.scp,
+            mission=sm.params.mission, clearance_path=sm.input.clearance, audit_path=sm.input.audit,
+        )
+
     def setup(self) -> Any:
         """The :class:`hoplib.hopsetup.HopSetup` of the job's mission: gravity, the clearance and audit
         shapes, and the sites the solves use."""
