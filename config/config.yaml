@@ -130,6 +130,7 @@ scp:                                # paper Sec. III-B
   audit_samples: 8                  # dense audit points per interval
   replay_substeps: 2                # RK4 steps per interval of the audit replay
   site_normal_radius_km: 0.25       # site normals on the clearance shape: facets within this radius
+  conic_solver: clarabel            # clarabel | qoco: solver of the SCP subproblems (hoplib bench solvers compares them)
 
 selection:
   method: utopia                    # d_k = sqrt(t^2 + w_m (1 - m)^2), w_m = m_wet / (m_wet - m_dry)

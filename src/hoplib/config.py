@@ -233,6 +233,7 @@ class SCPSettings(_FromConfig):
     audit_samples: int
     replay_substeps: int
     site_normal_radius_km: float
+    conic_solver: str
 
 
 @dataclasses.dataclass(frozen=True)

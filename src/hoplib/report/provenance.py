@@ -14,7 +14,7 @@ from typing import Any
 __all__ = ["PACKAGES", "software_versions", "write_versions", "write_config"]
 
 # the library's and the pipeline's direct dependencies (pyproject.toml) and the report's tools
-PACKAGES = ("hoplib", "numpy", "scipy", "cvxpy", "clarabel", "optuna", "trimesh", "pandas", "pyarrow",
+PACKAGES = ("hoplib", "numpy", "scipy", "cvxpy", "clarabel", "qoco", "optuna", "trimesh", "pandas", "pyarrow",
             "numba", "llvmlite", "matplotlib", "plotly", "pooch", "PyYAML", "jsonschema", "snakemake",
             "docutils", "selenium", "polyhedral_gravity", "pytest")
 

@@ -8,7 +8,8 @@ Layers, each in its own module:
 * :mod:`~hoplib.scp.discretize` — exact first-order-hold transition and interior maps;
 * :mod:`~hoplib.scp.linearize` — the subproblem data about a reference (gravity and clearance models);
 * :mod:`~hoplib.scp.families` — the constraint families, each an emitter of Clarabel rows with a cvxpy
-  twin; :mod:`~hoplib.scp.subproblem` — their assembly, the Clarabel solve and the cvxpy oracle;
+  twin; :mod:`~hoplib.scp.subproblem` — their assembly, the conic solve (Clarabel, or QOCO by
+  ``scp.conic_solver``) and the cvxpy oracle;
 * :mod:`~hoplib.scp.loop` — the SCP state, one ``step`` per iteration, the convergence and trust rules;
 * :mod:`~hoplib.scp.audit` — the dense clearance audit and the exact-gravity replay.
 
@@ -38,12 +39,19 @@ from hoplib.scp.loop import (
 from hoplib.scp.problem import HopModels, HopProblem, Reference
 from hoplib.scp.settings import FORMULATIONS, Formulation
 from hoplib.scp.solution import HopSolution
-from hoplib.scp.subproblem import assemble, solve_clarabel, solve_cvxpy
+from hoplib.scp.subproblem import (
+    CONIC_SOLVERS,
+    assemble,
+    solve_clarabel,
+    solve_conic,
+    solve_cvxpy,
+    solve_qoco,
+)
 
 __all__ = [
     "Audit", "audit_hop", "expm_batch", "foh_discretize", "foh_interior", "hermite_midpoints",
     "FAMILY_NAMES", "Family", "Layout", "families", "SubproblemData", "build_data", "HopSolver",
     "SCPState", "dynamics_defect", "node_move", "passes_tests", "solve_hop", "trust_update",
     "HopModels", "HopProblem", "Reference", "FORMULATIONS", "Formulation", "HopSolution",
-    "assemble", "solve_clarabel", "solve_cvxpy",
+    "CONIC_SOLVERS", "assemble", "solve_clarabel", "solve_conic", "solve_cvxpy", "solve_qoco",
 ]

@@ -16,6 +16,7 @@ import dataclasses
 import logging
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -27,7 +28,7 @@ from hoplib.scp.linearize import SubproblemData, build_data
 from hoplib.scp.problem import HopModels, HopProblem, Reference
 from hoplib.scp.settings import Formulation
 from hoplib.scp.solution import HopSolution
-from hoplib.scp.subproblem import STATUS_OK, solve_clarabel
+from hoplib.scp.subproblem import STATUS_OK, solve_conic
 
 _log = logging.getLogger("hoplib.scp")
 
@@ -115,14 +116,18 @@ _NAN_FIELDS = ("fuel", "virtual", "slack", "objective", "max_nu", "max_s", "dr_m
 
 class HopSolver:
     """SCP for one :class:`HopProblem` on ``models`` with the resolved formulation ``f``.
-    solver_opts: Clarabel settings (e.g. ``tol_gap_abs``, ``max_iter``)."""
+    solver_opts: settings of the formulation's conic solver (``f.conic_solver``; Clarabel's e.g.
+    ``tol_gap_abs``, ``max_iter``); observer: called with every subproblem's data before its solve
+    (benchmarks collect them), or None."""
 
     def __init__(self, problem: HopProblem, models: HopModels, f: Formulation,
-                 solver_opts: dict | None = None) -> None:
+                 solver_opts: dict | None = None,
+                 observer: Callable[[SubproblemData], None] | None = None) -> None:
         self.problem = problem
         self.models = models
         self.f = f
         self.solver_opts = dict(solver_opts or {})
+        self.observer = observer
         self.families: list[Family] = families(f.cos_alpha, f.pointing_cos)
 
     # -- reference handling --------------------------------------------------------------------
@@ -168,7 +173,9 @@ class HopSolver:
         state.iteration += 1
         radius = min(state.delta, state.move_cap)
         d = build_data(p, f, state.ref, self.models.clearance, radius)
-        status, solve_s, x = solve_clarabel(self.families, d, f.weights, self.solver_opts)
+        if self.observer is not None:
+            self.observer(d)
+        status, solve_s, x = solve_conic(f.conic_solver, self.families, d, f.weights, self.solver_opts)
         rec: dict[str, Any] = {"iteration": state.iteration, "trust_km": radius, "solver_status": status,
                                "solve_s": solve_s, "n_glide": int((~d.cruise).sum()),
                                "n_clearance": int(d.clear_on.sum()), "polish": polish}
@@ -306,20 +313,22 @@ def _polish(solver: HopSolver, state: SCPState, log: list) -> None:
 
 
 def solve_hop(problem: HopProblem, reference: Reference, models: HopModels, settings: Any,
-              solver_opts: dict | None = None, audit: bool = True) -> HopSolution:
+              solver_opts: dict | None = None, audit: bool = True,
+              observer: Callable[[SubproblemData], None] | None = None) -> HopSolution:
     """Fuel-optimal hop by SCP around ``reference``.
 
     problem: the hop (:class:`HopProblem`; km, s, kg); reference: the first reference
     (:class:`Reference`); models: gravity, clearance and audit shapes (:class:`HopModels`);
     settings: ``SCPSettings`` or the validated config ``scp`` dict (or a resolved
-    :class:`Formulation`); solver_opts: Clarabel settings; audit: audit the final iterate (the
-    "safe" formulation audits every converging iterate regardless).  Returns a
+    :class:`Formulation`); solver_opts: settings of the conic solver (``scp.conic_solver``);
+    audit: audit the final iterate (the "safe" formulation audits every converging iterate
+    regardless); observer: see :class:`HopSolver`.  Returns a
     :class:`HopSolution` whose ``audit`` holds the dense clearance on the audit shape and the
     open-loop replay on exact gravity; ``replay_miss_km`` / ``replay_vmiss_kms`` come from it.
     """
     t_wall0 = time.perf_counter()
     f = settings if isinstance(settings, Formulation) else Formulation.from_settings(settings)
-    solver = HopSolver(problem, models, f, solver_opts)
+    solver = HopSolver(problem, models, f, solver_opts, observer)
     state = solver.initial_state(reference)
     log: list[dict] = []
     status, n_main = _iterate(solver, state, log, reference.trust_init_km is not None)

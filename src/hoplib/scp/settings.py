@@ -7,7 +7,8 @@ the clearance gradient at the nodes and at ``interior_points`` FOH points inside
 the position test on the largest node move, a trust radius that contracts when the node move stops
 shrinking (``contraction_start``), and "converged" only when the dense audit on the audit
 shape and the open-loop replay on exact gravity pass (:mod:`hoplib.scp.audit`); a polish pass is
-kept only if it passes the same tests.
+kept only if it passes the same tests.  ``conic_solver`` names the solver of the subproblems
+(:data:`hoplib.scp.subproblem.CONIC_SOLVERS`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import math
 from typing import Any
 
 from hoplib.scp.problem import config_value
+from hoplib.scp.subproblem import CONIC_SOLVERS
 
 __all__ = ["Formulation", "FORMULATIONS"]
 
@@ -25,6 +27,13 @@ FORMULATIONS = ("safe", "paper")
 
 def _get(obj: Any, name: str) -> Any:
     return config_value(obj, name, "scp settings", KeyError)
+
+
+def _conic_solver(name: Any) -> str:
+    """``scp.conic_solver`` checked against the solvers of :mod:`hoplib.scp.subproblem`."""
+    if name not in CONIC_SOLVERS:
+        raise ValueError(f"scp.conic_solver must be one of {tuple(CONIC_SOLVERS)}, got {name!r}")
+    return str(name)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,6 +64,7 @@ class Formulation:
     replay_vtol_kms: float
     audit_samples: int
     replay_substeps: int
+    conic_solver: str  # "clarabel" | "qoco"
 
     @classmethod
     def from_settings(cls, st: Any) -> Formulation:
@@ -84,5 +94,5 @@ class Formulation:
             weights=(float(g("w_virtual")), float(g("w_slack"))), max_iterations=int(g("max_iterations")),
             audit_margin_km=float(g("audit_margin_km")), replay_tol_km=float(g("replay_tol_km")),
             replay_vtol_kms=float(g("replay_vtol_kms")), audit_samples=int(g("audit_samples")),
-            replay_substeps=int(g("replay_substeps")),
+            replay_substeps=int(g("replay_substeps")), conic_solver=_conic_solver(g("conic_solver")),
         )

@@ -1,5 +1,5 @@
-"""Assembly of the constraint families into one conic problem, solved by Clarabel; the cvxpy
-oracle of the same problem (tests)."""
+"""Assembly of the constraint families into one conic problem, solved by Clarabel or QOCO
+(``scp.conic_solver``); the cvxpy oracle of the same problem (tests)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ import scipy.sparse as sp
 from hoplib.scp.families import Block, Family, Layout
 from hoplib.scp.linearize import SubproblemData
 
-__all__ = ["Assembled", "assemble", "solve_clarabel", "solve_cvxpy", "cone_violation", "STATUS_OK"]
+__all__ = ["Assembled", "assemble", "solve_clarabel", "solve_qoco", "solve_conic", "CONIC_SOLVERS",
+           "QOCO_DEFAULTS", "solve_cvxpy", "cone_violation", "STATUS_OK"]
 
 _CONE_ORDER = {"zero": 0, "nonneg": 1, "soc": 2}
 STATUS_OK = ("optimal", "optimal_inaccurate")
@@ -28,6 +29,19 @@ _STATUS = {
     "NumericalError": "numerical_error",
     "InsufficientProgress": "insufficient_progress",
 }
+# QOCO 0.1 has no infeasibility certificate: an infeasible subproblem ends as max_iterations or
+# numerical_error (both outside STATUS_OK, so the SCP loop treats it as the failed solve it is)
+_QOCO_STATUS = {
+    "QOCO_SOLVED": "optimal",
+    "QOCO_SOLVED_INACCURATE": "optimal_inaccurate",
+    "QOCO_MAX_ITER": "max_iterations",
+    "QOCO_NUMERICAL_ERROR": "numerical_error",
+    "QOCO_UNSOLVED": "unsolved",
+}
+# QOCO's stopping tolerances set to Clarabel's defaults: gap and feasibility 1e-8 absolute and
+# relative (QOCO's own default 1e-7), "inaccurate" at 5e-5 (Clarabel's reduced_tol_gap_*; QOCO 1e-5);
+# QOCO's other defaults kept (200 iterations as Clarabel, no Ruiz equilibration)
+QOCO_DEFAULTS = {"abstol": 1e-8, "reltol": 1e-8, "abstol_inacc": 5e-5, "reltol_inacc": 5e-5}
 
 
 @dataclasses.dataclass
@@ -98,6 +112,55 @@ def solve_clarabel(fams: list[Family], d: SubproblemData, w: tuple[float, float]
     out["objective"] = float(q @ x)
     out["x"] = x
     return status, float(res.solve_time), out
+
+
+def solve_qoco(fams: list[Family], d: SubproblemData, w: tuple[float, float],
+               solver_opts: dict | None = None) -> tuple[str, float, dict | None]:
+    """Assemble and solve with QOCO, as :func:`solve_clarabel` (same return, same status words).
+
+    Clarabel's A x + s = b, s in (zero^m0, nonneg^l, SOC(4)^k) is QOCO's A_eq x = b_eq (the zero
+    rows) and G x <=_C h (the remaining rows, nonnegative then second-order).  solver_opts: QOCO
+    settings over :data:`QOCO_DEFAULTS`.  Solver seconds: QOCO's set-up plus solve time."""
+    import qoco
+
+    lay = layout_of(d)
+    asm = assemble(fams, lay, d)
+    q = lay.objective(*w)
+    rows = {kind: sum(n for _, n, k in asm.spans.values() if k == kind) for kind in _CONE_ORDER}
+    n_eq, n_l, n_soc = rows["zero"], rows["nonneg"], rows["soc"] // 4
+    A = asm.A.tocsr()
+    A_eq, b_eq = (sp.csc_matrix(A[:n_eq]), asm.b[:n_eq]) if n_eq else (None, None)
+    G = sp.csc_matrix(A[n_eq:])
+    opts = {**QOCO_DEFAULTS, "verbose": 0, **(solver_opts or {})}
+    try:
+        solver = qoco.QOCO()
+        solver.setup(lay.size, G.shape[0], n_eq, None, q, A_eq, b_eq, G, asm.b[n_eq:], n_l, n_soc,
+                     np.full(n_soc, 4, dtype=np.int32), **opts)
+        res = solver.solve()
+    except Exception as exc:  # noqa: BLE001 - a failed solve is recorded, never raised
+        return f"solver_error: {exc}"[:200], float("nan"), None
+    status = _QOCO_STATUS.get(str(res.status), str(res.status))
+    seconds = float(res.setup_time_sec) + float(res.solve_time_sec)
+    x = np.asarray(res.x, float)
+    if x.size != lay.size or not np.all(np.isfinite(x)):
+        return status, seconds, None
+    out = {k: v.copy() for k, v in lay.split(x).items()}
+    out["objective"] = float(q @ x)
+    out["x"] = x
+    return status, seconds, out
+
+
+CONIC_SOLVERS = {"clarabel": solve_clarabel, "qoco": solve_qoco}
+
+
+def solve_conic(name: str, fams: list[Family], d: SubproblemData, w: tuple[float, float],
+                solver_opts: dict | None = None) -> tuple[str, float, dict | None]:
+    """Solve with the conic solver ``name`` (a key of :data:`CONIC_SOLVERS`), as :func:`solve_clarabel`."""
+    try:
+        solve = CONIC_SOLVERS[name]
+    except KeyError:
+        raise ValueError(f"conic solver must be one of {tuple(CONIC_SOLVERS)}, got {name!r}") from None
+    return solve(fams, d, w, solver_opts)
 
 
 def cvxpy_variables(lay: Layout) -> dict:
