@@ -135,3 +135,27 @@ def test_step_dispatches_to_the_configured_solver(setup):
     assert b["objective"] == pytest.approx(a["objective"], rel=1e-6)
     assert b["fuel_kg"] == pytest.approx(a["fuel_kg"], rel=1e-6)
     assert b["dr_max_km"] == pytest.approx(a["dr_max_km"], abs=1e-3)
+
+
+def test_bench_switch_rule():
+    """hoplib bench solvers' verdict on made-up records: a set-up replaces Clarabel only when it is
+    optimal wherever Clarabel is, within 1e-6 relative in the objective, and at least 10% faster."""
+    from hoplib.bench.solvers import summarize
+
+    def rec(status, obj, wall):
+        return {"status": status, "own_s": wall, "wall_s": wall, "objective": obj, "violation": 0.0}
+
+    def three(s1, o1, s2, s3, wall):  # subproblems 2 and 3: objectives 2 and 5
+        return [rec(s1, o1, wall), rec(s2, 2.0, wall), rec(s3, 5.0, wall)]
+
+    res = {"clarabel": three("optimal", 1.0, "optimal", "infeasible", 1.0),
+           "fast": three("optimal", 1.0 + 5e-7, "optimal", "max_iterations", 0.5),
+           "inexact": three("optimal", 1.0 + 5e-6, "optimal", "infeasible", 0.5),
+           "fails": three("optimal", 1.0, "numerical_error", "infeasible", 0.5),
+           "slow": three("optimal", 1.0, "optimal", "infeasible", 0.95)}
+    rows = {r["setup"]: r for r in summarize(res)}
+    assert {k: r["switch"] for k, r in rows.items()} == {
+        "clarabel": False, "fast": True, "inexact": False, "fails": False, "slow": False}
+    assert rows["fast"]["optimal_where_base"] == "2/2" and rows["fails"]["optimal_where_base"] == "1/2"
+    assert rows["fast"]["same_status"] == 2 and rows["fast"]["wall_ratio"] == pytest.approx(0.5)
+    assert rows["inexact"]["max_rel_obj"] == pytest.approx(5e-6)

@@ -11,9 +11,11 @@ set-up: the statuses, the agreement of the status with Clarabel's (defaults), th
 solve), median and total, as a ratio to Clarabel's in the same run, the median and largest relative
 objective difference to Clarabel's and the largest cone violation of the returned point
 (:func:`hoplib.scp.subproblem.assembled_violations`, the largest family total).  Ends with the
-verdict of the switch rule: a set-up replaces Clarabel only if it is faster in total wall time and
-every subproblem Clarabel solves "optimal" it solves "optimal" too, with the objective within
-1e-6 relative.  Then the same per formulation.  Gravity: the exact polyhedron; shapes found through
+verdict of the switch rule: a set-up replaces Clarabel only if its total wall time is at most 0.9
+of Clarabel's and every subproblem Clarabel solves "optimal" it solves "optimal" too, with the
+objective within 1e-6 relative.  Objective differences: where Clarabel's status is in STATUS_OK;
+cone violations: of the set-up's points with a status in STATUS_OK.  Then the same per
+formulation.  Gravity: the exact polyhedron; shapes found through
 HOPLIB_DATA_DIR.  Set-ups (:data:`SETUPS`): Clarabel's defaults; QOCO with tolerances set to
 Clarabel's (:data:`hoplib.scp.subproblem.QOCO_DEFAULTS`) and, with ``--setups``, with its own (1e-7,
 inaccurate 1e-5); Clarabel with the faer direct solver instead of qdldl, without presolve, without
@@ -47,6 +49,7 @@ SETUPS: dict[str, tuple[str, dict]] = {
 DEFAULT_SETUPS = ("clarabel", "qoco", "clarabel faer", "clarabel no presolve", "clarabel no equilibration",
                   "clarabel no refinement")
 OBJ_TOL = 1e-6  # relative objective agreement of the switch rule
+GAIN = 0.9  # ... and a clear gain: total wall time at most this fraction of Clarabel's
 
 
 @dataclasses.dataclass
@@ -109,14 +112,16 @@ def load_fine():
 
 
 def _one(setup: str, c: Captured) -> dict:
-    """Solve ``c`` with set-up ``setup``: status, own s, wall s, objective, largest violation."""
-    from hoplib.scp.subproblem import assembled_violations, solve_conic
+    """Solve ``c`` with set-up ``setup``: status, own s, wall s, objective and largest violation
+    (NaN without a point, and for the point of a solve outside STATUS_OK)."""
+    from hoplib.scp.subproblem import STATUS_OK, assembled_violations, solve_conic
 
     name, opts = SETUPS[setup]
     t = time.perf_counter()
     status, own, x = solve_conic(name, c.fams, c.data, c.weights, opts)
     wall = time.perf_counter() - t
-    viol = max(assembled_violations(c.fams, c.data, x["x"]).values()) if x is not None else math.nan
+    ok = x is not None and status in STATUS_OK
+    viol = max(assembled_violations(c.fams, c.data, x["x"]).values()) if ok else math.nan
     return {"status": status, "own_s": own, "wall_s": wall,
             "objective": x["objective"] if x is not None else math.nan, "violation": viol}
 
@@ -162,8 +167,9 @@ def summarize(res: dict[str, list[dict]], base: str = "clarabel") -> list[dict]:
             "own_ratio": float(np.nansum(own)) / tot_own0, "wall_ratio": float(wall.sum()) / tot_wall0,
             "max_rel_obj": max(rel) if rel else math.nan,
             "median_rel_obj": float(np.median(rel)) if rel else math.nan,
-            "max_violation": float(np.nanmax([r["violation"] for r in rs] + [math.nan])),
-            "switch": name != base and all(keeps) and float(wall.sum()) < tot_wall0,
+            "max_violation": max((r["violation"] for r in rs if math.isfinite(r["violation"])),
+                                 default=math.nan),
+            "switch": name != base and all(keeps) and float(wall.sum()) <= GAIN * tot_wall0,
         })
     return rows
 
