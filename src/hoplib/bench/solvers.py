@@ -19,7 +19,7 @@ formulation.  Gravity: the exact polyhedron; shapes found through
 HOPLIB_DATA_DIR.  Set-ups (:data:`SETUPS`): Clarabel's defaults; QOCO with tolerances set to
 Clarabel's (:data:`hoplib.scp.subproblem.QOCO_DEFAULTS`) and, with ``--setups``, with its own (1e-7,
 inaccurate 1e-5); Clarabel with the faer direct solver instead of qdldl, without presolve, without
-equilibration, without iterative refinement.  About 3 minutes on 2 free cores.
+equilibration, without iterative refinement.  About 3 CPU minutes (75 subproblems).
 """
 
 from __future__ import annotations

@@ -40,7 +40,9 @@ _QOCO_STATUS = {
 }
 # QOCO's stopping tolerances set to Clarabel's defaults: gap and feasibility 1e-8 absolute and
 # relative (QOCO's own default 1e-7), "inaccurate" at 5e-5 (Clarabel's reduced_tol_gap_*; QOCO 1e-5);
-# QOCO's other defaults kept (200 iterations as Clarabel, no Ruiz equilibration)
+# QOCO's other defaults kept (200 iterations as Clarabel, no Ruiz equilibration: QOCO 0.1.6's
+# ruiz_iters > 0 returns NaN on these problems, whose G has zero rows, the constant heads of the
+# trust-region cones)
 QOCO_DEFAULTS = {"abstol": 1e-8, "reltol": 1e-8, "abstol_inacc": 5e-5, "reltol_inacc": 5e-5}
 
 
