@@ -4,7 +4,6 @@ subproblem, an infeasible subproblem, the ``scp.conic_solver`` switch and its di
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 
 import numpy as np
 import pytest
@@ -26,8 +25,16 @@ from hoplib.scp import (
 from hoplib.scp.loop import HopSolver
 from hoplib.scp.subproblem import STATUS_OK, assembled_violations
 
-needs_qoco = pytest.mark.skipif(importlib.util.find_spec("qoco") is None,
-                                reason="the qoco package is not installed (pip install qoco==0.1.6)")
+
+def _has_qoco() -> bool:
+    try:
+        import qoco  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+needs_qoco = pytest.mark.skipif(not _has_qoco(), reason="the qoco package is not importable (qoco==0.1.6)")
 
 
 @pytest.fixture(scope="module")
@@ -112,6 +119,16 @@ def test_bad_conic_solver_is_a_clear_error(setup):
     f, d = _data(setup, "paper")
     with pytest.raises(ValueError, match="conic solver must be one of"):
         solve_conic("gurobi", families(f.cos_alpha, f.pointing_cos), d, f.weights)
+
+
+@needs_qoco
+def test_qoco_unknown_setting_is_an_error(setup):
+    """A Clarabel setting name given to QOCO fails loudly (QOCO itself would ignore it)."""
+    f, d = _data(setup, "paper")
+    fams = families(f.cos_alpha, f.pointing_cos)
+    with pytest.raises(AttributeError, match="max_iter"):
+        solve_qoco(fams, d, f.weights, {"max_iter": 2})
+    assert solve_qoco(fams, d, f.weights, {"max_iters": 2})[0] == "max_iterations"
 
 
 @needs_qoco

@@ -122,9 +122,14 @@ def solve_qoco(fams: list[Family], d: SubproblemData, w: tuple[float, float],
 
     Clarabel's A x + s = b, s in (zero^m0, nonneg^l, SOC(4)^k) is QOCO's A_eq x = b_eq (the zero
     rows) and G x <=_C h (the remaining rows, nonnegative then second-order).  solver_opts: QOCO
-    settings over :data:`QOCO_DEFAULTS`.  Solver seconds: QOCO's set-up plus solve time."""
+    settings over :data:`QOCO_DEFAULTS` (an unknown name raises AttributeError, as Clarabel's do;
+    QOCO itself would ignore it).  Solver seconds: QOCO's set-up plus solve time."""
     import qoco
+    from qoco.qoco_ext import QOCOSettings
 
+    unknown = sorted(set(solver_opts or {}) - {k for k in vars(QOCOSettings) if not k.startswith("_")})
+    if unknown:
+        raise AttributeError(f"QOCO has no settings {unknown}")
     lay = layout_of(d)
     asm = assemble(fams, lay, d)
     q = lay.objective(*w)
