@@ -15,6 +15,7 @@ from hoplib.bench.scaling import (
     campaign_table,
     extend_sites,
     growth_exponent,
+    interleave,
     mean_se,
     ordered_missions,
     scaling_table,
@@ -54,6 +55,15 @@ def test_ordered_missions_count():
     m = ordered_missions(["A", "B", "C", "D", "E"])
     assert len(m) == 20 and m["A-B"] == ["A", "B"] and m["B-A"] == ["B", "A"]
     assert all(a != b for a, b in m.values())
+
+
+def test_interleave_spreads_each_group_over_the_order():
+    old, new = [f"M{i:02d}" for i in range(1, 21)], [f"N{i}" for i in range(10)]
+    order = interleave([old, new])
+    assert sorted(order) == sorted(old + new)
+    assert [m for m in order if m in old] == old and [m for m in order if m in new] == new  # own order kept
+    for k in range(1, len(order) + 1):  # every prefix holds each group in proportion, within one item
+        assert abs(sum(m in new for m in order[:k]) - k * 10 / 30) <= 1.0
 
 
 def test_mean_se_finite_population():

@@ -28,21 +28,20 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import itertools
 import math
 import os
 import subprocess
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 __all__ = ["N_SIZES", "N_BASE", "MESHES", "MESH_BASE", "Plan", "DEFAULT", "QUICK", "growth_exponent",
-           "scaling_table", "extend_sites", "ordered_missions", "Stratum", "mean_se", "stratified_mean",
-           "campaign_job_time", "campaign_table", "main"]
+           "scaling_table", "extend_sites", "interleave", "ordered_missions", "Stratum", "mean_se",
+           "stratified_mean", "campaign_job_time", "campaign_table", "main"]
 
 N_SIZES = (100, 200, 300, 600)
 N_BASE = 300
@@ -130,6 +129,13 @@ def extend_sites(shape: Any, sites_km: Mapping[str, Sequence[float]], n_total: i
     return out
 
 
+def interleave(groups: Sequence[Sequence[str]]) -> list[str]:
+    """The groups' items in one list, each group spread evenly over it in its own order (item i of a group
+    of n placed at (i + 1/2) / n of the way; ties in group order)."""
+    keyed = [((i + 0.5) / len(g), k, item) for k, g in enumerate(groups) for i, item in enumerate(g)]
+    return [item for _, _, item in sorted(keyed, key=lambda t: (t[0], t[1]))]
+
+
 def ordered_missions(names: Sequence[str]) -> dict[str, list[str]]:
     """Every ordered pair of distinct site names, id ``"<a>-<b>"`` -> [a, b] (n (n - 1) missions)."""
     return {f"{a}-{b}": [a, b] for a in names for b in names if a != b}
@@ -137,10 +143,12 @@ def ordered_missions(names: Sequence[str]) -> dict[str, list[str]]:
 
 @dataclasses.dataclass(frozen=True)
 class Stratum:
-    """A group of ``total`` missions and the per-solve times (s) of those of them measured."""
+    """A group of ``total`` missions and, for those of them measured, the per-solve times (s) and the SCP
+    iterations of the solves."""
 
     total: int
     solve_s: tuple[float, ...]
+    iterations: tuple[float, ...] = ()
 
 
 def mean_se(x: Sequence[float], total: int | None = None) -> tuple[float, float]:
@@ -157,11 +165,11 @@ def mean_se(x: Sequence[float], total: int | None = None) -> tuple[float, float]
     return float(x.mean()), float(x.std(ddof=1) / math.sqrt(x.size) * math.sqrt(fpc))
 
 
-def stratified_mean(strata: Sequence[Stratum]) -> tuple[float, float]:
-    """Mean per-solve time (s) over all the strata's missions (each stratum's sample mean weighted by its
-    total) and its standard error (independent strata, :func:`mean_se`)."""
+def stratified_mean(strata: Sequence[Stratum], field: str = "solve_s") -> tuple[float, float]:
+    """Mean of ``field`` (per-solve time, s, or iterations) over all the strata's missions (each stratum's
+    sample mean weighted by its total) and its standard error (independent strata, :func:`mean_se`)."""
     n = sum(s.total for s in strata)
-    parts = [mean_se(s.solve_s, s.total) for s in strata]
+    parts = [mean_se(getattr(s, field), s.total) for s in strata]
     mean = sum(s.total * m for s, (m, _) in zip(strata, parts, strict=True)) / n
     se = math.sqrt(sum((s.total * e) ** 2 for s, (_, e) in zip(strata, parts, strict=True))) / n
     return mean, se
@@ -174,10 +182,12 @@ def campaign_job_time(strata: Sequence[Stratum], seeds: int, flight_times: int, 
     error; warmstart_s: (mean, s.e.) of one warm start, s.  Also returns the missions and the means (s)."""
     missions = sum(s.total for s in strata)
     solve, solve_se = stratified_mean(strata)
+    its, its_se = stratified_mean(strata, "iterations")
     ws, ws_se = warmstart_s
     per_mission = flight_times * solve + ws + per_job_s
     se = math.hypot(flight_times * solve_se, ws_se)
-    return {"missions": missions, "solve_s": solve, "solve_se_s": solve_se, "warmstart_s": ws,
+    return {"missions": missions, "solve_s": solve, "solve_se_s": solve_se, "iterations": its,
+            "iterations_se": its_se, "warmstart_s": ws,
             "warmstart_se_s": ws_se, "per_mission_s": per_mission, "job_s": missions * seeds * per_mission,
             "job_se_s": missions * seeds * se}
 
@@ -198,6 +208,9 @@ def campaign_table(sites: Sequence[int], estimates: Sequence[Mapping[str, float]
         ("missions measured", list(sampled), None),
         ("mean per-solve time, s (+- s.e.)", [_pm(e["solve_s"], e["solve_se_s"]) for e in estimates],
          [e["solve_s"] for e in estimates]),
+        ("mean SCP iterations per solve (+- s.e.)",
+         [_pm(e["iterations"], e["iterations_se"], 1) for e in estimates],
+         [e["iterations"] for e in estimates]),
         ("mean BO warm start, s (+- s.e.; pooled)",
          [_pm(e["warmstart_s"], e["warmstart_se_s"]) for e in estimates],
          [e["warmstart_s"] for e in estimates]),
@@ -298,22 +311,33 @@ def _startup_s() -> float:
     return time.perf_counter() - t
 
 
-def _median_step(ctx: _Ctx, setup: Any, form: str, n: int, tf_h: float, repeats: int) -> float:
-    """Median wall time (s) of one SCP iteration (``HopSolver.step``) from the straight-line reference, each
-    from a fresh state, after one untimed call."""
+def _step_timer(ctx: _Ctx, setup: Any, form: str, n: int, tf_h: float) -> Callable[[], float]:
+    """A function returning the wall time (s) of one SCP iteration (``HopSolver.step``) of ``setup`` (N = n,
+    ``tf_h`` h) from the straight-line reference, each call from a fresh state; one untimed call made."""
     from hoplib.scp import Formulation, HopSolver, Reference
 
     p = ctx.problem(setup, n, tf_h)
     solver = HopSolver(p, setup.models, Formulation.from_settings(ctx.scp(form)))
     ref = Reference(np.linspace(p.r0, p.rf, n + 1), init="line")
     solver.step(solver.initial_state(ref))
-    ts = []
-    for _ in range(repeats):
+
+    def one() -> float:
         state = solver.initial_state(ref)
         t = time.perf_counter()
         solver.step(state)
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts))
+        return time.perf_counter() - t
+
+    return one
+
+
+def _medians(timers: Sequence[Callable[[], float]], repeats: int) -> list[float]:
+    """Median of ``repeats`` calls of each timer (s), taken in rounds (each timer once per round), so that a
+    drift of the machine's load falls on all alike."""
+    ts: list[list[float]] = [[] for _ in timers]
+    for _ in range(repeats):
+        for k, timer in enumerate(timers):
+            ts[k].append(timer())
+    return [float(np.median(t)) for t in ts]
 
 
 def _timed_solve(ctx: _Ctx, setup: Any, form: str, n: int, tf_h: float) -> tuple[float, Any]:
@@ -347,8 +371,8 @@ def _part_intervals(ctx: _Ctx, plan: Plan) -> str:
     for form in ("safe", "paper"):
         setup = ctx.setup(m0, missions[m0], sites, form)
         _log(f"part 1: {form} iterations against N")
-        series[f"{form}: one iteration, {m0} (median of {plan.repeats})"] = [
-            _median_step(ctx, setup, form, n, TF_H.get(m0, 2.0), plan.repeats) for n in N_SIZES]
+        timers = [_step_timer(ctx, setup, form, n, TF_H.get(m0, 2.0)) for n in N_SIZES]
+        series[f"{form}: one iteration, {m0} (median of {plan.repeats})"] = _medians(timers, plan.repeats)
     for form, mids in (("safe", plan.missions), ("paper", plan.paper_missions)):
         for mid in mids:
             setup = ctx.setup(mid, missions[mid], sites, form)
@@ -366,7 +390,8 @@ def _part_intervals(ctx: _Ctx, plan: Plan) -> str:
     text = scaling_table("N", N_SIZES, series, N_BASE, notes)
     return (f"## 1. Against the number of intervals N (baseline N = {N_BASE})\n\n"
             "One iteration: `HopSolver.step` (linearization + Clarabel solve) from the straight-line "
-            "reference, each repeat from a fresh state after an untimed call.  `solve_hop`: the whole solve "
+            "reference, each repeat from a fresh state after an untimed call, the repeats taken in rounds "
+            "over the sizes.  `solve_hop`: the whole solve "
             "from the straight line (iterations, audits, polish), 'it' = SCP iterations; in-solve median: "
             "median iteration time of that solve's log.  Safe formulation on the clearance shape "
             f"({len(ctx.models.clearance.faces)} plates), paper formulation on the gravity mesh "
@@ -380,7 +405,7 @@ def _part_meshes(ctx: _Ctx, plan: Plan) -> str:
     from hoplib.geometry import surface_index
 
     m0 = plan.missions[0]
-    plates, times = [], []
+    plates, timers = [], []
     clear_name = ctx.cfg["data"]["clearance_shape"]
     for name in MESHES:
         _log(f"part 2: clearance mesh {name}")
@@ -389,7 +414,8 @@ def _part_meshes(ctx: _Ctx, plan: Plan) -> str:
         models = dataclasses.replace(ctx.models, clearance=mesh)
         setup = ctx.setup(m0, ctx.cfg["missions"][m0], ctx.cfg["sites_km"], "safe", models)
         plates.append(len(mesh.faces))
-        times.append(_median_step(ctx, setup, "safe", N_BASE, TF_H.get(m0, 2.0), plan.repeats))
+        timers.append(_step_timer(ctx, setup, "safe", N_BASE, TF_H.get(m0, 2.0)))
+    times = _medians(timers, plan.repeats)
     base = plates[MESHES.index(MESH_BASE)]
     text = scaling_table("plates", plates, {f"safe: one iteration, {m0}, N = {N_BASE} (median of "
                                             f"{plan.repeats})": times}, base)
@@ -448,10 +474,15 @@ def _part_sites(ctx: _Ctx, plan: Plan) -> str:
     new = {k: p for k, p in ordered_missions(list(sites)).items() if tuple(p) not in old_pairs}
     rng = np.random.default_rng(plan.seed)
     old_ids, new_ids = _sample(list(old), plan.old_sample, rng), _sample(list(new), plan.new_sample, rng)
-    # warm starts on the first missions of the two groups in turn (old, new, old, ...)
-    timed = [m for pair in itertools.zip_longest(old_ids, new_ids) for m in pair if m][:plan.warmstarts]
-    rows = [_measure_mission(ctx, m, {**old, **new}[m], sites, m in timed) for m in old_ids + new_ids]
-    strata = [Stratum(total, tuple(r["solve_s"] for r in rows if r["mission"] in ids))
+    # the two groups measured interleaved (a drift of the machine's load falls on both alike), the warm
+    # starts spread over the run
+    order = interleave([old_ids, new_ids])
+    timed = {order[int(i)] for i in np.linspace(0, len(order) - 1, min(plan.warmstarts, len(order))).round()}
+    by_id = {r["mission"]: r for r in (_measure_mission(ctx, m, {**old, **new}[m], sites, m in timed)
+                                       for m in order)}
+    rows = [by_id[m] for m in old_ids + new_ids]
+    strata = [Stratum(total, tuple(by_id[m]["solve_s"] for m in ids),
+                      tuple(by_id[m]["iterations"] for m in ids))
               for ids, total in ((old_ids, len(old)), (new_ids, len(new)))]
     ws = mean_se([r["warmstart_s"] for r in rows if np.isfinite(r["warmstart_s"])])
     per_job = 3 * _startup_s() + ctx.load_s
@@ -481,11 +512,12 @@ def _sites_text(ctx: _Ctx, plan: Plan, sites: Mapping[str, Any], rows: list[dict
         f"N = {ctx.cfg['scp']['n_intervals']}, straight-line reference, t_f = {tf[len(tf) // 2]:g} h, the "
         f"middle of tf_grid_h) on the paper missions measured and on a fixed random sample (seed "
         f"{plan.seed}) of the missions touching a new site; the 10-site mean is the stratified mean "
-        "(paper missions weighted 20/90, the others 70/90).  "
+        "(paper missions weighted 20/90, the others 70/90); the two groups are measured interleaved, so "
+        "that a drift of the machine's load falls on both alike.  "
         "In the campaign only each sweep's first solve starts from the warm start, the others from the "
         "previous flight time's solution, so the absolute time is an overestimate; the ratio is the figure.  "
         f"BO warm start: `compute_warmstart` as the pipeline runs it (t_f {tf[0]:g} h, seed 0) on "
-        f"{plan.warmstarts} of the missions (the groups' first in turn), one mean for every mission (its "
+        f"{plan.warmstarts} missions spread over the run, one mean for every mission (its "
         "cost is n_trials evaluations of a cost of fixed size).  "
         f"Per-job overhead ({per_job:.1f} s): three job start-ups per (mission, seed) (warm start, sweep, "
         "selection: a fresh interpreter importing the solver stack, measured once) plus the sweep job's "
