@@ -2,7 +2,7 @@
 
     hoplib hop FROM TO --tf HOURS --seed S --init {bo,line} -o FILE.parquet [--config PATH] [--surface-tol KM]
     hoplib sweep FROM TO --seed S -o DIR [--config PATH] [--surface-tol KM]
-    hoplib bench {gravity,geometry,scp,solvers,warmstart,scaling}
+    hoplib bench {gravity,geometry,scp,solvers,warmstart,scaling,montecarlo,tour}
 
 FROM / TO: a site name of the config (``P3``) or body-fixed coordinates in km (``15.032,-3.657,0.466``),
 snapped to the nearest mesh vertex (the snap distance is reported); a point farther than ``--surface-tol``
@@ -45,7 +45,7 @@ __all__ = [
     "check_on_surface",
 ]
 
-BENCH_TOPICS = ("gravity", "geometry", "scp", "solvers", "warmstart", "scaling")
+BENCH_TOPICS = ("gravity", "geometry", "scp", "solvers", "warmstart", "scaling", "montecarlo", "tour")
 SURFACE_TOL_KM = 0.5  # default --surface-tol, km (plate edges of the 1708-plate model: 1.25 km mean)
 
 
