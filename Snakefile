@@ -3,8 +3,8 @@
 #   P="--profile workflow/profiles/default"     (local runs; or --profile workflow/profiles/slurm)
 #   snakemake $P                                full paper campaign (config/config.yaml)
 #   snakemake $P --configfile config/smoke.yaml the CI smoke campaign (replaces config/config.yaml entirely)
-#   snakemake $P --config missions_only='[M02]' --forcerun warmstart                 one mission, all seeds
-#   snakemake $P --config missions_only='[M02]' seeds_only='[3]' --forcerun warmstart one mission and seed
+#   snakemake $P --config missions_only='[M02]' --forcerun optimize                 one mission, all seeds
+#   snakemake $P --config missions_only='[M02]' seeds_only='[3]' --forcerun optimize one mission and seed
 #   (then a plain `snakemake $P` refreshes the catalog and tables from the new files; see workflow/README.md)
 from snakemake.utils import min_version, validate
 

@@ -187,7 +187,7 @@ tour:                               # tour planner (hoplib.tour); the paper's fi
   bound: held_karp
 
 # Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
-#   snakemake --config missions_only='[M02]' --forcerun warmstart
+#   snakemake --config missions_only='[M02]' --forcerun optimize
 # Left unset (null) here: the default target is the whole campaign.
 missions_only: null
 seeds_only: null

@@ -176,7 +176,7 @@ tour:                               # tour planner: only M01 (P1->P2) and M03 (P
   bound: held_karp
 
 # Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
-#   snakemake --config missions_only='[M02]' --forcerun warmstart
+#   snakemake --config missions_only='[M02]' --forcerun optimize
 # Left unset (null) here: the default target is the whole campaign.
 missions_only: null
 seeds_only: null

@@ -7,11 +7,12 @@
 - a solver failure injected into one sweep point (the real solver stopped after two interior-point
   iterations, hoplib.scp.solve_hop's ``solver_opts``): the sweep, selection, catalog and tables complete,
   the point is recorded as ``solver_failed`` and the summary table counts and names it;
-- the smoke DAG (config/smoke.yaml, in a copy of the repository) SIGKILLed with its jobs in the middle of a
-  sweep job, unlocked and resumed: the tables are byte-identical to an uninterrupted run;
-- a truncated and touched sweep file of a finished smoke run: the next run fails in ``select`` naming the
-  file, and so does the one after it (it used to say "Nothing to be done"); once the file is removed the
-  sweep is scheduled again.
+- the smoke DAG (config/smoke.yaml, in a copy of the repository) SIGKILLed with its jobs in the middle of an
+  optimize job's sweep (its warm start written, its front not), unlocked and resumed: the tables are
+  byte-identical to an uninterrupted run;
+- a truncated and touched front (the output of an optimize job that the catalog reads) of a finished smoke
+  run: the next run fails in ``catalog`` naming the file, and so does the one after it (it must not say
+  "Nothing to be done"); once the file is removed its optimize job is scheduled again.
 
 The first three use the committed stand-in body (no PDS files); the DAG tests need the PDS files (skipped
 without them) and take up to half an hour on two busy cores (three smoke runs, one killed midway).
@@ -265,16 +266,19 @@ def smoke_done(tmp_path_factory):
 
 
 def test_smoke_dag_sigkilled_and_resumed_gives_identical_tables(smoke_done, tmp_path):
-    """SIGKILL to Snakemake and its jobs (the whole process group) while the second sweep job runs; the lock
-    is left behind (a plain rerun is refused); after --unlock the rerun completes and every table equals
-    the uninterrupted run's byte for byte."""
+    """SIGKILL to Snakemake and its jobs (the whole process group) while the second optimize job sweeps (-j1:
+    the second warm start file is written, that job's front is not); the lock is left behind (a plain rerun
+    is refused); after --unlock the rerun redoes the cut-off job whole and every table equals the
+    uninterrupted run's byte for byte."""
     root = _copy_repo(tmp_path / "repo")
     proc = _snakemake(root, popen=True)
+    results = root / "results"
     try:
-        while proc.poll() is None and len(list((root / "logs" / "sweep").glob("*/*.log"))) < 2:
+        while proc.poll() is None and len(list((results / "warmstart").glob("*/*.parquet"))) < 2:
             time.sleep(0.5)
-        assert proc.poll() is None, "the DAG ended before the second sweep job started"
-        time.sleep(3.0)  # inside the job: imports and the first SCP iterations
+        assert proc.poll() is None, "the DAG ended before the second optimize job reached its sweep"
+        time.sleep(3.0)  # inside the sweep: solver imports, loading, the first SCP iterations
+        assert len(list((results / "pareto").glob("*/*.parquet"))) == 1, "not killed inside the second job"
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
@@ -289,20 +293,22 @@ def test_smoke_dag_sigkilled_and_resumed_gives_identical_tables(smoke_done, tmp_
     assert [k for k in ref if ref[k] != got[k]] == []
 
 
-def test_truncated_sweep_file_fails_every_rerun_until_replaced(smoke_done, tmp_path):
-    """A sweep file of the finished run cut in half and touched: the next run fails in select naming it,
-    the run after that fails the same way (it used to say "Nothing to be done" and exit 0); with the file
-    removed, the dry run schedules its sweep job again."""
+def test_truncated_front_fails_every_rerun_until_replaced(smoke_done, tmp_path):
+    """A front of the finished run cut in half and touched: the next run fails in catalog naming it, the run
+    after that fails the same way (Snakemake deleted the catalog, so it must not say "Nothing to be done"
+    and exit 0); with the file removed, the dry run schedules its optimize job again.  (The sweep files are
+    no longer read by another job of this DAG: warm start, sweep and selection are one job.)"""
     root = tmp_path / "repo"
     shutil.copytree(smoke_done, root, symlinks=True)
-    bad = root / "results" / "sweep" / "M01" / "seed0" / "tf1.50.parquet"
+    bad = root / "results" / "pareto" / "M01" / "seed0.parquet"
     bad.write_bytes(bad.read_bytes()[: bad.stat().st_size // 2])
     os.utime(bad)
-    name = "results/sweep/M01/seed0/tf1.50.parquet: not a readable Parquet table"
+    name = "results/pareto/M01/seed0.parquet: not a readable Parquet table"
     for attempt in (1, 2):
         r = _snakemake(root)
         out = r.stdout + r.stderr
-        assert r.returncode != 0 and "Error in rule select" in out and name in out, (attempt, out[-3000:])
+        assert r.returncode != 0 and "Error in rule catalog" in out and name in out, (attempt, out[-3000:])
     bad.unlink()
     dry = _snakemake(root, *_CORE_TARGETS, "-n")
-    assert dry.returncode == 0 and "rule sweep:" in dry.stdout, dry.stdout[-3000:]
+    assert dry.returncode == 0 and "rule optimize:" in dry.stdout, dry.stdout[-3000:]
+    assert "wildcards: mission=M01, seed=0" in dry.stdout, dry.stdout[-3000:]

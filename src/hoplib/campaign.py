@@ -60,6 +60,8 @@ __all__ = [
     "compute_sweep",
     "run_sweep",
     "run_selection",
+    "ChainFiles",
+    "run_chain",
     "build_catalog",
 ]
 
@@ -483,12 +485,17 @@ def run_selection(
     method: str,
     front_out: str | os.PathLike,
     selected_out: str | os.PathLike,
+    job_timing: dict[str, float] | None = None,
 ) -> dict:
     """Utopia-point selection (:func:`hoplib.selection.select_utopia`, paper Eq. utopia) over one
     (mission, seed) sweep: writes the front with a ``selected`` flag and a copy of the selected trajectory
-    (with its metadata).  spacecraft: masses kg.  Returns the selected file's metadata."""
+    (with its metadata).  spacecraft: masses kg.  Returns the selected file's metadata.
+
+    job_timing: the timing (s) of the job this selection is a step of; ``select_s`` (this selection up to
+    its writes) is set in it, in place, and the dict is stored in the front's metadata (``job_timing``)."""
     from hoplib.selection import select_utopia
 
+    t0 = time.perf_counter()
     if method != "utopia":
         raise ValueError(f"selection.method {method!r} is not supported (only 'utopia')")
     front, metas = front_table(sweep_files)
@@ -503,6 +510,8 @@ def run_selection(
     sel = metas[k]
     log.info("%s seed %s: selected t_f = %.2f h (fuel %.4f kg, %s)", sel["mission"], sel["seed"], sel["tf_h"],
              sel["fuel_kg"], sel["status"])
+    timing = job_timing if job_timing is not None else {}
+    timing["select_s"] = time.perf_counter() - t0
     write_parquet(
         front,
         front_out,
@@ -513,11 +522,67 @@ def run_selection(
             "selected_index": k,
             "method": method,
             "source": str(sweep_files[k]),
+            "job_timing": dict(timing),
         },
         FRONT_UNITS,
     )
     copy_file(sweep_files[k], selected_out)
     return sel
+
+
+# ----------------------------------------------------------------------------------------- the chain
+@dataclass(frozen=True)
+class ChainFiles:
+    """The files of one (mission, seed) chain: the warm start (written by the chain, or read when the chain
+    is given one), one trajectory per flight time (t_f order), the front and the selected trajectory."""
+
+    warmstart: str | os.PathLike
+    sweep: Sequence[str | os.PathLike]
+    front: str | os.PathLike
+    selected: str | os.PathLike
+
+
+_SWEEP_TIMING = ("import_s", "load_s", "sweep_s", "first_iteration_extra_s", "iter_s", "solver_s", "n_solves")
+
+
+def run_chain(
+    job: MissionJob,
+    files: ChainFiles,
+    tf_grid_h: Sequence[float],
+    sections: Mapping[str, Mapping[str, Any]],
+    timing: Mapping[str, float] | None = None,
+    warm_start: bool = True,
+) -> dict[str, float]:
+    """Warm start, t_f sweep and utopia selection of one (mission, seed) in one process, to the same files
+    (and numbers) as :func:`run_warmstart`, :func:`run_sweep` and :func:`run_selection` one after the other.
+
+    sections: the ``warmstart``, ``scp`` and ``selection`` config slices by those names.  warm_start: True
+    computes the BO warm start at ``tf_grid_h[0]`` h on ``scp.gravity_source`` gravity into
+    ``files.warmstart``; False reads the one there (a sweep in another formulation from the same warm start).
+    timing: ``startup_s``, the process start-up (:func:`script_session`).  Returns the job timing (s): the
+    steps ``startup_s``, ``warmstart_s`` (nan when read), ``sweep_step_s``, ``select_s``; within them the
+    library's warm start ``bo_s`` and the sweep's :func:`run_sweep` timing (``sweep_s`` the library's sweep);
+    logged, and stored in the front's metadata (``job_timing``).
+    """
+    jt: dict[str, float] = {"startup_s": float((timing or {}).get("startup_s", float("nan"))),
+                            "warmstart_s": float("nan"), "bo_s": float("nan")}
+    t0 = time.perf_counter()
+    if warm_start:
+        ws_meta = run_warmstart(job, tf_grid_h[0], sections["warmstart"], sections["scp"]["gravity_source"],
+                                files.warmstart, init="bo")
+        jt.update(warmstart_s=time.perf_counter() - t0, bo_s=float(ws_meta["wall_s"]))
+    t1 = time.perf_counter()
+    metas = run_sweep(job, files.warmstart, tf_grid_h, sections["scp"], list(files.sweep), timing)
+    jt["sweep_step_s"] = time.perf_counter() - t1
+    jt.update({k: float(metas[0]["job_timing"][k]) for k in _SWEEP_TIMING})
+    run_selection(list(files.sweep), job.spacecraft, sections["selection"]["method"], files.front,
+                  files.selected, jt)
+    log.info(
+        "%s seed %d job timing: start-up %.2f s, warm start %.2f s (BO %.2f s), sweep %.2f s (library sweep "
+        "%.2f s), select %.3f s", job.mission["id"], job.seed, jt["startup_s"], jt["warmstart_s"], jt["bo_s"],
+        jt["sweep_step_s"], jt["sweep_s"], jt["select_s"],
+    )
+    return jt
 
 
 # ------------------------------------------------------------------------------------------- catalog

@@ -95,12 +95,11 @@ def pareto_files():
 
 
 def chain_files(missions, seeds):
-    """Every file of the per-(mission, seed) chains: warm start, sweep (one file per t_f), front, selection.
+    """Every file of the per-(mission, seed) chains: warm start, sweep (one file per t_f), front, selection
+    (the outputs of rule optimize).
 
-    The default target requests them all (no extra jobs: each one feeds the tables) so that a missing one
-    is rebuilt.  Snakemake deletes the outputs of a failed job, and it does not rebuild a missing
-    intermediate whose consumers look up to date: after a select failed on a corrupt sweep file, the next
-    run would otherwise say "Nothing to be done" with the corrupt file still in place."""
+    The default target requests them all (no extra jobs: the tables need every chain) so that a missing one
+    is rebuilt even when the tables look up to date: its optimize job runs again."""
     return [
         f
         for m in missions

@@ -1,37 +1,12 @@
-# Warm start -> t_f sweep (one job per (mission, seed), one file per t_f) -> Pareto selection -> catalog.
+# Warm start -> t_f sweep (one file per t_f) -> Pareto selection, one job per (mission, seed) -> catalog.
 
 
-rule warmstart:
-    """Physics-informed BO warm start of one (mission, seed) at the first flight time of the grid."""
-    input:
-        shape_inputs(),
-        grid_input(),
-    output:
-        "results/warmstart/{mission}/seed{seed}.parquet",
-    params:
-        mission=mission_slice,
-        tf_h=TF_H[0],
-        warmstart=config["warmstart"],
-        spacecraft=config["spacecraft"],
-        body=config["body"],
-        gravity_source=config["scp"]["gravity_source"],
-    log:
-        "logs/warmstart/{mission}/seed{seed}.log",
-    benchmark:
-        "benchmarks/warmstart/{mission}/seed{seed}.tsv"
-    threads: 1
-    resources:
-        mem_mb=grid_mem_mb(),
-        runtime=30,
-    conda:
-        "../envs/hoplib.yaml"
-    script:
-        "../scripts/warmstart.py"
-
-
-rule sweep:
-    """SCP over the whole t_f grid of one (mission, seed), each solve warm-started from the previous one.
-    One job per sweep so the solver set-up (imports, DPP compile) is paid once per nine solves."""
+rule optimize:
+    """Warm start, t_f sweep and Pareto selection of one (mission, seed) in one process: BO warm start at the
+    first t_f of the grid (paper Sec. III-A), SCP over the whole grid, each solve warm-started from the
+    previous one (Sec. III-B), utopia-point selection (Sec. III-C).  One job per chain, so the start-up
+    (imports, numba cache loads, shape and surface-index set-up) is paid once, not three times.  The job
+    reruns as a whole: a change to any of its config slices redoes the warm start too."""
     input:
         shape_inputs(),
         solve_shape_inputs(),
@@ -39,51 +14,31 @@ rule sweep:
         shape=SHAPE,
         clearance=CLEARANCE_SHAPE,
         audit=AUDIT_SHAPE,
+    output:
         warmstart="results/warmstart/{mission}/seed{seed}.parquet",
-    output:
-        [f"results/sweep/{{mission}}/seed{{seed}}/tf{t}.parquet" for t in TF_TAGS],
-    params:
-        mission=mission_slice,
-        tf_grid_h=TF_H,
-        scp=config["scp"],
-        spacecraft=config["spacecraft"],
-        body=config["body"],
-    log:
-        "logs/sweep/{mission}/seed{seed}.log",
-    benchmark:
-        "benchmarks/sweep/{mission}/seed{seed}.tsv"
-    threads: 1
-    resources:
-        mem_mb=grid_mem_mb(),
-        runtime=120,
-    conda:
-        "../envs/hoplib.yaml"
-    script:
-        "../scripts/sweep.py"
-
-
-rule select:
-    """Utopia-point flight-time selection over one (mission, seed) sweep (paper Sec. III-C)."""
-    input:
-        lambda w: sweep_files(w.mission, w.seed),
-    output:
+        sweep=[f"results/sweep/{{mission}}/seed{{seed}}/tf{t}.parquet" for t in TF_TAGS],
         front="results/pareto/{mission}/seed{seed}.parquet",
         selected="results/selected/{mission}/seed{seed}.parquet",
     params:
-        spacecraft=config["spacecraft"],
+        mission=mission_slice,
+        tf_grid_h=TF_H,
+        warmstart=config["warmstart"],
+        scp=config["scp"],
         selection=config["selection"],
+        spacecraft=config["spacecraft"],
+        body=config["body"],
     log:
-        "logs/select/{mission}/seed{seed}.log",
+        "logs/optimize/{mission}/seed{seed}.log",
     benchmark:
-        "benchmarks/select/{mission}/seed{seed}.tsv"
+        "benchmarks/optimize/{mission}/seed{seed}.tsv"
     threads: 1
     resources:
-        mem_mb=1000,
-        runtime=10,
+        mem_mb=grid_mem_mb(),
+        runtime=160,
     conda:
         "../envs/hoplib.yaml"
     script:
-        "../scripts/select.py"
+        "../scripts/optimize.py"
 
 
 rule catalog:

@@ -40,11 +40,12 @@ rule tables:
 
 
 rule benchmark_report:
-    """Where the campaign's time goes: the benchmark files of every other job, per rule, and the
-    start-up overhead share of the sweep jobs (benchmark wall time vs the library's own timing)."""
+    """Where the campaign's time goes: the benchmark files of every other job, per rule; the optimize jobs
+    per step (warm start, sweep, select) and their start-up overhead share (benchmark wall time vs the
+    library's own timing in the fronts' metadata)."""
     input:
         catalog="results/catalog.parquet",
-        sweeps=lambda w: [f for m in MISSIONS for s in SEEDS for f in sweep_files(m, s)],
+        fronts=pareto_files(),
         # run last, so that every other job's benchmark file exists
         after=lambda w: ["results/tables/table3.csv"] + STUDY_TARGETS,
     output:

@@ -7,8 +7,9 @@ STUDY_TARGETS.extend(["results/safety.parquet", "results/tables/safety.md", "res
                       "results/tables/sites.md"])
 
 
-rule paper_sweep:
-    """The t_f sweep of one (mission, ablation seed) in the paper formulation (scp.formulation: paper)."""
+rule paper_optimize:
+    """The t_f sweep and utopia selection of one (mission, ablation seed) in the paper formulation
+    (scp.formulation: paper), from that chain's warm start; one process, as rule optimize."""
     input:
         shape_inputs(),
         solve_shape_inputs(),
@@ -18,49 +19,28 @@ rule paper_sweep:
         audit=AUDIT_SHAPE,
         warmstart="results/warmstart/{mission}/seed{seed}.parquet",
     output:
-        [f"results/paper_formulation/sweep/{{mission}}/seed{{seed}}/tf{t}.parquet" for t in TF_TAGS],
+        sweep=[f"results/paper_formulation/sweep/{{mission}}/seed{{seed}}/tf{t}.parquet" for t in TF_TAGS],
+        front="results/paper_formulation/pareto/{mission}/seed{seed}.parquet",
+        selected="results/paper_formulation/selected/{mission}/seed{seed}.parquet",
     params:
         mission=mission_slice,
         tf_grid_h=TF_H,
         scp=PAPER_SCP,
+        selection=config["selection"],
         spacecraft=config["spacecraft"],
         body=config["body"],
     log:
-        "logs/paper_sweep/{mission}/seed{seed}.log",
+        "logs/paper_optimize/{mission}/seed{seed}.log",
     benchmark:
-        "benchmarks/paper_sweep/{mission}/seed{seed}.tsv"
+        "benchmarks/paper_optimize/{mission}/seed{seed}.tsv"
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),
-        runtime=120,
+        runtime=130,
     conda:
         "../envs/hoplib.yaml"
     script:
-        "../scripts/sweep.py"
-
-
-rule paper_select:
-    """Utopia selection of the paper-formulation sweep."""
-    input:
-        lambda w: [f"results/paper_formulation/sweep/{w.mission}/seed{w.seed}/tf{t}.parquet" for t in TF_TAGS],
-    output:
-        front="results/paper_formulation/pareto/{mission}/seed{seed}.parquet",
-        selected="results/paper_formulation/selected/{mission}/seed{seed}.parquet",
-    params:
-        spacecraft=config["spacecraft"],
-        selection=config["selection"],
-    log:
-        "logs/paper_select/{mission}/seed{seed}.log",
-    benchmark:
-        "benchmarks/paper_select/{mission}/seed{seed}.tsv"
-    threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=10,
-    conda:
-        "../envs/hoplib.yaml"
-    script:
-        "../scripts/select.py"
+        "../scripts/optimize.py"
 
 
 rule safety:

@@ -224,7 +224,7 @@ _DESCR = {
     "table3": "Table III: per-mission results across seeds",
     "summary": "Sec. IV-A catalog figures beside the paper",
     "benchmarks": "wall time per rule",
-    "overhead": "sweep start-up overhead",
+    "overhead": "optimize-job steps and start-up overhead",
     "montecarlo": "closed-loop Monte Carlo per (mission, seed)",
     "montecarlo_summary": "closed-loop Monte Carlo beside the paper (Sec. IV-D)",
     "ablation": "warm-start ablation per mission (Sec. IV-B)",

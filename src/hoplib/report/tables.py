@@ -465,78 +465,89 @@ def benchmark_table(bench_dir: str | os.PathLike) -> pd.DataFrame:
     return g.sort_values("total_s", ascending=False)[cols].reset_index(drop=True)
 
 
-def overhead_table(bench_dir: str | os.PathLike, sweep_files: Sequence[str | os.PathLike]) -> pd.DataFrame:
-    """Per sweep job: benchmark wall time vs the library's own timing in the outputs' metadata.
+OPTIMIZE_RULE = "optimize"  # the rule of the per-(mission, seed) chain jobs (workflow/rules/optimize.smk)
+_OVERHEAD_KEYS = ("startup_s", "warmstart_s", "bo_s", "sweep_step_s", "import_s", "load_s", "sweep_s",
+                  "first_iteration_extra_s", "iter_s", "solver_s", "select_s")
+_STEPS = (("start-up", "startup_s", "process start to the script body: interpreter, Snakemake preamble, "
+           "hoplib imports"),
+          ("warm start", "warmstart_s", "shape and gravity, BO warm start, its file"),
+          ("sweep", "sweep_step_s", "solver imports, shape/grid/surface indexes, the t_f sweep, its files"),
+          ("select", "select_s", "front from the sweep files, utopia selection"),
+          ("other", "other_s", "the rest of the wall time: the selection's writes, exit, job wrapper"))
 
-    Columns (s): ``bench_s`` (Snakemake, whole job), ``startup_s`` (process start to script body:
-    interpreter, preamble, hoplib imports), ``import_s`` (the solver stack), ``load_s`` (shape,
-    gravity, warm start), ``sweep_s`` (the library's t_f sweep, including one-time solver set-up and numba
-    JIT/cache loads, estimated by ``first_iteration_extra_s``), ``iter_s`` (sum of the SCP
-    iterations' own timing), ``solver_s`` (sum of the conic solves); ``overhead_s = bench_s - sweep_s``
-    (start-up, imports, loading, writing, exit) and its share of ``bench_s``.
+
+def overhead_table(bench_dir: str | os.PathLike, front_files: Sequence[str | os.PathLike]) -> pd.DataFrame:
+    """Per optimize job (one (mission, seed) chain): benchmark wall time vs the library's own timing in the
+    front's metadata (``job_timing``, :func:`hoplib.campaign.run_chain`).
+
+    Columns (s): ``bench_s`` (Snakemake, whole job); the steps ``startup_s`` (process start to script
+    body: interpreter, preamble, hoplib imports), ``warmstart_s``, ``sweep_step_s``, ``select_s`` and
+    ``other_s`` (bench_s less the steps); within them ``bo_s`` (the library's BO warm start), ``import_s``
+    (the solver stack), ``load_s`` (shape, gravity, warm start), ``sweep_s`` (the library's t_f sweep,
+    including one-time solver set-up and numba JIT/cache loads, estimated by ``first_iteration_extra_s``),
+    ``iter_s`` (sum of the SCP iterations' own timing), ``solver_s`` (sum of the conic solves);
+    ``overhead_s = bench_s - bo_s - sweep_s`` (start-up, imports, loading, writing, selection, exit) and
+    its share of ``bench_s``.  A front without ``job_timing`` gives nan.
     """
-    KEYS = ("startup_s", "import_s", "load_s", "sweep_s", "first_iteration_extra_s", "iter_s", "solver_s")  # noqa: N806
-    jobs: dict[tuple[str, int], dict] = {}
-    for f in sweep_files:
+    rows = []
+    for f in front_files:
         _, md = read_parquet(f)
-        key = (md["mission"], int(md["seed"]))
-        if key in jobs:
-            continue
+        mission, seed = md["mission"], int(md["seed"])
         jt = dict(md.get("job_timing", {}))
-        bf = Path(bench_dir) / "sweep" / key[0] / f"seed{key[1]}.tsv"
+        bf = Path(bench_dir) / OPTIMIZE_RULE / mission / f"seed{seed}.tsv"
         bench = float(pd.read_csv(bf, sep="\t").iloc[-1]["s"]) if bf.is_file() else float("nan")
-        jobs[key] = {
-            "mission": key[0],
-            "seed": key[1],
-            "bench_s": bench,
-            **{k: float(jt.get(k, float("nan"))) for k in KEYS},
-        }
-    df = pd.DataFrame(
-        list(jobs.values()),
-        columns=["mission", "seed", "bench_s", *KEYS],
-    )
-    df["overhead_s"] = df["bench_s"] - df["sweep_s"]
+        rows.append({"mission": mission, "seed": seed, "bench_s": bench,
+                     **{k: float(jt.get(k, float("nan"))) for k in _OVERHEAD_KEYS}})
+    df = pd.DataFrame(rows, columns=["mission", "seed", "bench_s", *_OVERHEAD_KEYS])
+    steps = df[["startup_s", "warmstart_s", "sweep_step_s", "select_s"]].fillna(0.0).sum(axis=1)
+    df["other_s"] = df["bench_s"] - steps
+    df["overhead_s"] = df["bench_s"] - df["bo_s"].fillna(0.0) - df["sweep_s"]
     df["overhead_pct"] = df["overhead_s"] / df["bench_s"] * 100
     return df
 
 
+def step_table(overhead: pd.DataFrame) -> pd.DataFrame:
+    """The optimize jobs' wall time per step (:func:`overhead_table`): jobs, total and mean s, share of the
+    jobs' benchmark wall time (%), what the step holds."""
+    bench = float(overhead["bench_s"].sum())
+    rows = [{"step": name, "jobs": int(overhead[col].notna().sum()), "total_s": float(overhead[col].sum()),
+             "mean_s": float(overhead[col].mean()) if len(overhead) else float("nan"),
+             "share_pct": float(overhead[col].sum()) / bench * 100 if bench > 0 else float("nan"),
+             "holds": what} for name, col, what in _STEPS]
+    return pd.DataFrame(rows)
+
+
 def write_benchmark_report(
     bench_dir: str | os.PathLike,
-    sweep_files: Sequence[str | os.PathLike],
+    front_files: Sequence[str | os.PathLike],
     csv_out: str | os.PathLike,
     md_out: str | os.PathLike,
     overhead_out: str | os.PathLike,
 ) -> None:
-    """``benchmarks.csv`` / ``.md`` (per rule) and ``overhead.csv`` (per sweep job), with totals in the md."""
+    """``benchmarks.csv`` / ``.md`` (per rule; the md also per step of the optimize jobs) and
+    ``overhead.csv`` (per optimize job, from the fronts' ``job_timing``), with totals in the md."""
     bt = benchmark_table(bench_dir)
-    ov = overhead_table(bench_dir, sweep_files)
+    ov = overhead_table(bench_dir, front_files)
     _atomic_text(csv_out, bt.to_csv(index=False, float_format="%.6g"))
     _atomic_text(overhead_out, ov.to_csv(index=False, float_format="%.6g"))
-    tot = ov[
-        [
-            "bench_s",
-            "startup_s",
-            "import_s",
-            "load_s",
-            "sweep_s",
-            "first_iteration_extra_s",
-            "iter_s",
-            "solver_s",
-            "overhead_s",
-        ]
-    ].sum()
+    tot = ov[["bench_s", "bo_s", "sweep_s", "iter_s", "solver_s", "first_iteration_extra_s", "import_s",
+              "load_s", "overhead_s"]].sum()
     share = tot["overhead_s"] / tot["bench_s"] * 100 if tot["bench_s"] > 0 else float("nan")
     text = (
         "# Where the campaign's time goes\n\nPer rule, from the Snakemake benchmark files:\n\n"
         + _md_table(bt)
+        + f"\nPer step of the {len(ov)} {OPTIMIZE_RULE} jobs (warm start, sweep and selection of one "
+        "(mission, seed) in one process; the library's own timing in the fronts' metadata):\n\n"
+        + _md_table(step_table(ov))
     )
     text += (
-        f"\nSweep jobs ({len(ov)}): benchmark wall {tot['bench_s']:.1f} s, of which the library's sweep "
-        f"{tot['sweep_s']:.1f} s (SCP iterations {tot['iter_s']:.1f} s, conic solves "
-        f"{tot['solver_s']:.1f} s; first iteration beyond the median, one-time set-up and JIT loads, "
-        f"{tot['first_iteration_extra_s']:.1f} s); process start-up {tot['startup_s']:.1f} s, solver imports "
-        f"{tot['import_s']:.1f} s, loading inputs {tot['load_s']:.1f} s. Outside the library's sweep: "
-        f"{tot['overhead_s']:.1f} s = {share:.1f}% of the sweep jobs' wall time (per job: overhead.csv).\n"
+        f"\nOf the {OPTIMIZE_RULE} jobs' benchmark wall {tot['bench_s']:.1f} s, the library's BO warm starts "
+        f"took {tot['bo_s']:.1f} s and its sweeps {tot['sweep_s']:.1f} s (SCP iterations "
+        f"{tot['iter_s']:.1f} s, conic solves {tot['solver_s']:.1f} s; first iteration beyond the median, "
+        f"one-time set-up and JIT loads, {tot['first_iteration_extra_s']:.1f} s); solver imports "
+        f"{tot['import_s']:.1f} s, loading sweep inputs {tot['load_s']:.1f} s. Outside the library's warm "
+        f"start and sweep: {tot['overhead_s']:.1f} s = {share:.1f}% of the jobs' wall time (per job: "
+        "overhead.csv).\n"
     )
     _atomic_text(md_out, text)
-    log.info("benchmarks: %d rules; sweep overhead %.1f%%", len(bt), share)
+    log.info("benchmarks: %d rules; optimize-job overhead %.1f%%", len(bt), share)

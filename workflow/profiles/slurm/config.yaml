@@ -29,15 +29,14 @@ set-resources:
     runtime: 240
 # One SLURM job per group instead of one per rule: every job costs 5-9 s of Snakemake start-up plus the
 # scheduler's round trip, so the short steps ride along with their neighbours.  A group job holds the
-# connected jobs of its group: `chain` = warm start -> t_f sweep -> selection of one (mission, seed);
-# `body` = data provisioning + gravity grid; `report` = catalog + tables + benchmark report.
-# group-components packs that many connected chains into one SLURM job (raise it for many short missions).
+# connected jobs of its group: `body` = data provisioning + gravity grid; `report` = catalog + tables.
+# The warm start -> t_f sweep -> selection chain of one (mission, seed) is already one job (rule optimize);
+# group `chain` with group-components packs that many of them into one SLURM job (raise it for many short
+# missions: they then run one after another in that job).
 groups:
   - provision_data=body
   - gravity_grid=body
-  - warmstart=chain
-  - sweep=chain
-  - select=chain
+  - optimize=chain
   - catalog=report
   - tables=report
 group-components:
