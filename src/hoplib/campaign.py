@@ -1,4 +1,5 @@
-"""Campaign orchestration: the steps the workflow scripts (and the CLI) call, one function per rule.
+"""Campaign orchestration: the steps the workflow scripts (and the CLI) call, one function per step; the
+per-(mission, seed) job (rule optimize) runs warm start, sweep and selection in turn (:func:`run_chain`).
 
 Each step reads its inputs, calls the numerical library, and writes its outputs with :mod:`hoplib.io`
 (atomic Parquet, units and run metadata in the schema).  No numerics live here beyond bookkeeping

@@ -32,7 +32,7 @@ set-resources:
 # connected jobs of its group: `body` = data provisioning + gravity grid; `report` = catalog + tables.
 # The warm start -> t_f sweep -> selection chain of one (mission, seed) is already one job (rule optimize);
 # group `chain` with group-components packs that many of them into one SLURM job (raise it for many short
-# missions: they then run one after another in that job).
+# missions).
 groups:
   - provision_data=body
   - gravity_grid=body
