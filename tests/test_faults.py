@@ -210,12 +210,14 @@ TABLES_EXCLUDED = {"benchmarks.csv", "benchmarks.md", "overhead.csv"}  # wall-cl
 
 
 def _core_targets() -> list[str]:
-    """The optimization part of the smoke DAG: every chain file (warm start, sweep points, front, selection)
-    and the tables built from them; the studies are left out to keep the killed-and-resumed runs short."""
+    """The optimization part of the smoke DAG as the default target lists it: every chain file (warm start,
+    sweep points, front, selection), the catalog and the tables built from them; the studies are left out to
+    keep the killed-and-resumed runs short."""
     cfg = yaml.safe_load((REPO / "config" / "smoke.yaml").read_text())
     from hoplib.campaign import tf_tag
 
-    out = ["results/tables/table3.csv", "results/tables/summary.csv"]
+    out = ["results/catalog.parquet", "results/sweep_points.parquet", "results/tables/table3.csv",
+           "results/tables/summary.csv"]
     for m in cfg["missions"]:
         for s in cfg["seeds"]:
             out += [f"results/warmstart/{m}/seed{s}.parquet", f"results/pareto/{m}/seed{s}.parquet",

@@ -115,10 +115,14 @@ def chain_files(missions, seeds):
 
 def all_targets():
     """Default target: the tables (the whole campaign), or only the per-(mission, seed) results of a
-    partial rerun (missions_only / seeds_only), so that nothing else is touched; with every chain file."""
+    partial rerun (missions_only / seeds_only), so that nothing else is touched; with every chain file and
+    the catalog (a missing intermediate whose consumers look up to date is not rebuilt: after the catalog
+    failed on a corrupt front, the next run would otherwise say "Nothing to be done")."""
     if PARTIAL:
         return chain_files(TARGET_MISSIONS, TARGET_SEEDS)
     return [
+        "results/catalog.parquet",
+        "results/sweep_points.parquet",
         "results/tables/table3.csv",
         "results/tables/summary.csv",
         "results/tables/benchmarks.csv",
