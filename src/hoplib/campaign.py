@@ -578,11 +578,11 @@ def run_chain(
     jt.update({k: float(metas[0]["job_timing"][k]) for k in _SWEEP_TIMING})
     run_selection(list(files.sweep), job.spacecraft, sections["selection"]["method"], files.front,
                   files.selected, jt)
-    log.info(
-        "%s seed %d job timing: start-up %.2f s, warm start %.2f s (BO %.2f s), sweep %.2f s (library sweep "
-        "%.2f s), select %.3f s", job.mission["id"], job.seed, jt["startup_s"], jt["warmstart_s"], jt["bo_s"],
-        jt["sweep_step_s"], jt["sweep_s"], jt["select_s"],
-    )
+    ws = (f"warm start {jt['warmstart_s']:.2f} s (BO {jt['bo_s']:.2f} s)" if warm_start
+          else f"warm start read from {files.warmstart}")
+    log.info("%s seed %d job timing: start-up %.2f s, %s, sweep %.2f s (library sweep %.2f s), select %.3f s",
+             job.mission["id"], job.seed, jt["startup_s"], ws, jt["sweep_step_s"], jt["sweep_s"],
+             jt["select_s"])
     return jt
 
 
