@@ -188,7 +188,7 @@ portfolio:                          # multi-start portfolio (beyond the paper)
   seeds: null
 
 # Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
-#   snakemake --config missions_only='[M02]' --forcerun warmstart
+#   snakemake --config missions_only='[M02]' --forcerun optimize
 # Left unset (null) here: the default target is the whole campaign.
 missions_only: null
 seeds_only: null
