@@ -3,6 +3,7 @@ files as the three steps run one after the other, and the job timing per step in
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -99,3 +100,90 @@ def test_run_chain_from_a_given_warm_start_reads_it(setup, tmp_path):
     for fa, fb in zip(_all(first)[1:], _all(again)[1:], strict=True):
         _same(fa, fb)
     assert math.isnan(jt["warmstart_s"]) and math.isnan(jt["bo_s"]) and math.isnan(jt["startup_s"])
+
+
+def _nudged_warmstart(src, dst, seed: int, dp1_km: float) -> None:
+    """A copy of the warm start file ``src`` as seed ``seed``'s, its control point moved by dp1_km in x."""
+    from hoplib.io import write_parquet
+
+    df, md = read_parquet(src)
+    md = {**md, "seed": seed, "p1_km": (np.asarray(md["p1_km"], float) + [dp1_km, 0.0, 0.0]).tolist()}
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    write_parquet(df, dst, md, campaign.WARMSTART_UNITS)
+
+
+def test_run_mission_shares_the_sweep_of_seeds_with_the_same_warm_start(setup, tmp_path):
+    """Rule optimize runs every seed of a mission in one process.  A seed whose control point differs from
+    seed 0's by 4e-15 km (the last bits Optuna leaves on a box corner) reuses seed 0's sweep: no solves,
+    its files name seed 0 as the solver and carry their own seed, and they equal byte for byte the sweep
+    that seed gets alone (its own chain, as a seeds_only rerun would run it).  A control point 1 m away is
+    solved anew."""
+    cfg, job = setup
+    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
+    s0 = _files(tmp_path / "s0")
+    campaign.run_chain(job, s0, TF_GRID, sections)
+    files = {0: s0}
+    for seed, dp in ((5, 4e-15), (7, 1e-3)):
+        f = _files(tmp_path / f"s{seed}")
+        _nudged_warmstart(s0.warmstart, f.warmstart, seed, dp)
+        files[seed] = f
+    jts = campaign.run_mission(job, {s: files[s] for s in (5, 7)}, TF_GRID, sections, warm_start=False)
+    # seed 5 alone in a fresh process state: the reference it would have without sharing
+    a = _files(tmp_path / "alone")
+    alone = campaign.ChainFiles(files[5].warmstart, a.sweep, a.front, a.selected)
+    campaign.run_chain(dataclasses.replace(job, seed=5), alone, TF_GRID, sections, warm_start=False)
+
+    assert jts[5]["n_solves"] == len(TF_GRID) and jts[7]["n_solves"] == len(TF_GRID)  # 5 first: solved
+    jts2 = campaign.run_mission(job, files, TF_GRID, sections, warm_start=False)
+    assert jts2[0]["n_solves"] == len(TF_GRID) and jts2[5]["n_solves"] == 0
+    assert jts2[7]["n_solves"] == len(TF_GRID)
+    for f5, fa in zip(files[5].sweep, alone.sweep, strict=True):
+        d5, m5 = read_parquet(f5)
+        da, ma = read_parquet(fa)
+        assert m5["sweep_shared_from_seed"] == 0 and ma["sweep_shared_from_seed"] is None
+        assert m5["seed"] == 5 and d5.equals(da)
+        assert m5["fuel_kg"] == ma["fuel_kg"] and m5["iterations"] == ma["iterations"]
+    _, m7 = read_parquet(files[7].sweep[0])
+    assert m7["sweep_shared_from_seed"] is None
+    _, m0 = read_parquet(files[0].sweep[0])
+    d7 = read_parquet(files[7].sweep[0])[0]
+    assert not d7[["x", "y", "z"]].equals(read_parquet(files[0].sweep[0])[0][["x", "y", "z"]])
+    assert m0["seed"] == 0
+
+
+def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_path):
+    """Rule portfolio_run runs the candidates of every seed of a mission in one process.  Two seeds whose
+    selected t_f agree share the straight-line candidate (it does not depend on the seed): seed 1's line
+    row is seed 0's solve (shared_from_seed 0, the same fuel, clearance and mid-arc point), and only
+    distinct starts are solved."""
+    import pandas as pd
+
+    from hoplib.studies import StudyJob
+    from hoplib.studies.portfolio import run_files
+
+    cfg, job = setup
+    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
+    files = {s: _files(tmp_path / f"s{s}") for s in (0, 1)}
+    campaign.run_chain(job, files[0], TF_GRID, sections)
+    _nudged_warmstart(files[0].warmstart, files[1].warmstart, 1, 0.0)  # seed 1's BO found seed 0's point
+    campaign.run_mission(job, {1: files[1]}, TF_GRID, sections, warm_start=False)
+    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
+                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
+                    audit_path=job.audit_path)
+    pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None}
+    out = tmp_path / "portfolio.parquet"
+    run_files(sjob, [files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)],
+              cfg["warmstart"], pcfg, out)
+    df, md = read_parquet(out)
+    assert list(df["seed"]) == [0, 1] and list(df["candidate"]) == ["line", "line"]
+    assert list(df["shared_from_seed"]) == [-1, 0] and md["solves"] == 1
+    cols = ["tf_h", "fuel_kg", "audit_cruise_km", "mid_x", "mid_y", "mid_z", "iterations"]
+    pd.testing.assert_series_equal(df.loc[0, cols], df.loc[1, cols], check_names=False)
+    # seed 1 at another t_f (its own selection moved): nothing to share, two solves
+    _, fm = read_parquet(files[1].front)
+    other = [f for f in files[1].sweep if read_parquet(f)[1]["tf_h"] != fm["selected_tf_h"]][0]
+    campaign.copy_file(other, files[1].selected)
+    run_files(sjob, [files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)],
+              cfg["warmstart"], pcfg, out)
+    df, md = read_parquet(out)
+    assert list(df["shared_from_seed"]) == [-1, -1] and md["solves"] == 2 and df["tf_h"].nunique() == 2

@@ -268,19 +268,19 @@ def smoke_done(tmp_path_factory):
 
 
 def test_smoke_dag_sigkilled_and_resumed_gives_identical_tables(smoke_done, tmp_path):
-    """SIGKILL to Snakemake and its jobs (the whole process group) while the second optimize job sweeps (-j1:
-    the second warm start file is written, that job's front is not); the lock is left behind (a plain rerun
-    is refused); after --unlock the rerun redoes the cut-off job whole and every table equals the
-    uninterrupted run's byte for byte."""
+    """SIGKILL to Snakemake and its jobs (the whole process group) while the second optimize job (M03, its
+    first seed) sweeps (-j1: M01's two seeds done, the third warm start file written, the third front not);
+    the lock is left behind (a plain rerun is refused); after --unlock the rerun redoes the cut-off job
+    whole and every table equals the uninterrupted run's byte for byte."""
     root = _copy_repo(tmp_path / "repo")
     proc = _snakemake(root, popen=True)
     results = root / "results"
     try:
-        while proc.poll() is None and len(list((results / "warmstart").glob("*/*.parquet"))) < 2:
+        while proc.poll() is None and len(list((results / "warmstart").glob("*/*.parquet"))) < 3:
             time.sleep(0.5)
         assert proc.poll() is None, "the DAG ended before the second optimize job reached its sweep"
-        time.sleep(3.0)  # inside the sweep: solver imports, loading, the first SCP iterations
-        assert len(list((results / "pareto").glob("*/*.parquet"))) == 1, "not killed inside the second job"
+        time.sleep(3.0)  # inside the sweep: loading, the first SCP iterations
+        assert len(list((results / "pareto").glob("*/*.parquet"))) == 2, "not killed inside the second job"
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
@@ -313,4 +313,4 @@ def test_truncated_front_fails_every_rerun_until_replaced(smoke_done, tmp_path):
     bad.unlink()
     dry = _snakemake(root, *_CORE_TARGETS, "-n")
     assert dry.returncode == 0 and "rule optimize:" in dry.stdout, dry.stdout[-3000:]
-    assert "wildcards: mission=M01, seed=0" in dry.stdout, dry.stdout[-3000:]
+    assert "wildcards: mission=M01" in dry.stdout, dry.stdout[-3000:]

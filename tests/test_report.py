@@ -163,25 +163,32 @@ def test_write_tables_and_benchmarks(tmp_path):
 
 
 def test_optimize_job_steps_and_overhead(tmp_path):
-    """Per optimize job, from the front's job_timing and the benchmark file, by hand: bench 20 s = start-up 2
-    + warm start 8 + sweep 9 + select 0.5 + other 0.5; library BO 7 s and sweep 6 s -> overhead 7 s = 35 %.
-    A front without job_timing (an earlier run) gives nan, not an error; the md lists each step."""
+    """Per optimize job (one mission, its seeds summed), from the fronts' job_timing and the benchmark file,
+    by hand: bench 20 s = start-up 2 + warm starts 5 + 3 + sweeps 7 + 2 + selects 0.3 + 0.2 + other 0.5;
+    library BO 4.5 + 2.5 s and sweeps 5 + 1 s -> overhead 7 s = 35 %; seed 1's sweep was shared (no
+    solves).  A mission whose front lacks job_timing (an earlier run) gives nan, not an error; the md lists
+    each step."""
     from hoplib.report.tables import overhead_table, step_table, write_benchmark_report
 
     head = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
-    bench = tmp_path / "bench" / "optimize" / "M01"
+    bench = tmp_path / "bench" / "optimize"
     bench.mkdir(parents=True)
-    (bench / "seed0.tsv").write_text(head + "20.0\t0:00:20\t100\t1\t1\t1\t0\t0\t50\t19\n")
-    jt = {"startup_s": 2.0, "warmstart_s": 8.0, "bo_s": 7.0, "sweep_step_s": 9.0, "sweep_s": 6.0,
-          "select_s": 0.5}
-    fronts = [tmp_path / "f0.parquet", tmp_path / "f1.parquet"]
-    write_parquet(pd.DataFrame({"tf_h": [1.5]}), fronts[0], {"mission": "M01", "seed": 0, "job_timing": jt},
-                  {"tf_h": "h"})
-    write_parquet(pd.DataFrame({"tf_h": [1.5]}), fronts[1], {"mission": "M01", "seed": 1}, {"tf_h": "h"})
-    ov = overhead_table(tmp_path / "bench", fronts).set_index("seed")
-    assert ov.loc[0, "other_s"] == pytest.approx(0.5)
-    assert ov.loc[0, "overhead_s"] == pytest.approx(7.0) and ov.loc[0, "overhead_pct"] == pytest.approx(35.0)
-    assert math.isnan(ov.loc[1, "bench_s"]) and math.isnan(ov.loc[1, "sweep_s"])
+    (bench / "M01.tsv").write_text(head + "20.0\t0:00:20\t100\t1\t1\t1\t0\t0\t50\t19\n")
+    jts = [{"startup_s": 2.0, "warmstart_s": 5.0, "bo_s": 4.5, "sweep_step_s": 7.0, "sweep_s": 5.0,
+            "select_s": 0.3, "n_solves": 9},
+           {"startup_s": 0.0, "warmstart_s": 3.0, "bo_s": 2.5, "sweep_step_s": 2.0, "sweep_s": 1.0,
+            "select_s": 0.2, "n_solves": 0}]
+    fronts = [tmp_path / f"f{i}.parquet" for i in range(3)]
+    for i, jt in enumerate(jts):
+        write_parquet(pd.DataFrame({"tf_h": [1.5]}), fronts[i],
+                      {"mission": "M01", "seed": i, "job_timing": jt}, {"tf_h": "h"})
+    write_parquet(pd.DataFrame({"tf_h": [1.5]}), fronts[2], {"mission": "M02", "seed": 0}, {"tf_h": "h"})
+    ov = overhead_table(tmp_path / "bench", fronts).set_index("mission")
+    assert ov.loc["M01", "seeds"] == 2 and ov.loc["M01", "solved"] == 1
+    m1 = ov.loc["M01"]
+    assert m1["warmstart_s"] == pytest.approx(8.0) and m1["other_s"] == pytest.approx(0.5)
+    assert m1["overhead_s"] == pytest.approx(7.0) and m1["overhead_pct"] == pytest.approx(35.0)
+    assert math.isnan(ov.loc["M02", "bench_s"]) and math.isnan(ov.loc["M02", "sweep_s"])
     st = step_table(ov.reset_index()).set_index("step")
     assert list(st.index) == ["start-up", "warm start", "sweep", "select", "other"]
     assert st.loc["warm start", "total_s"] == pytest.approx(8.0) and st.loc["warm start", "jobs"] == 1
@@ -191,6 +198,7 @@ def test_optimize_job_steps_and_overhead(tmp_path):
                            t / "overhead.csv")
     md = (t / "benchmarks.md").read_text()
     assert "Per step of the 2 optimize jobs" in md and "| warm start |" in md and "35.0%" in md
+    assert "3 seeds, 1 sweeps solved" in md
 
 
 def _sweep_file(path, tf_h, m_f, converged, seed=0):

@@ -44,17 +44,18 @@ def _expected(cfg_path: Path) -> tuple[int, int, int]:
 
 @pytest.mark.parametrize("configfile", [None, "config/smoke.yaml"])
 def test_dry_run_job_counts(configfile):
-    """Full: 20 x 10 chains (warm start, sweep of 9 files, selection: one optimize job each); smoke: 2 x 2."""
+    """Full: 20 missions x 10 seeds (warm start, sweep of 9 files, selection per seed: one optimize job per
+    mission); smoke: 2 x 2."""
     args = ["--configfile", configfile] if configfile else []
     n_m, n_s, _ = _expected(REPO / (configfile or "config/config.yaml"))
     c = _job_counts(*args)
-    assert c["optimize"] == n_m * n_s, c
+    assert c["optimize"] == n_m, c
     assert not {"warmstart", "sweep", "select"} & set(c), c  # no separate step jobs
     for rule in ("gravity_grid", "catalog", "tables", "benchmark_report", "all"):
         assert c[rule] == 1, (rule, c)
     assert c["provision_data"] >= 1
     if configfile is None:
-        assert c["optimize"] == 200
+        assert c["optimize"] == 20
 
 
 def test_smoke_is_small_and_complete():
@@ -70,10 +71,14 @@ def test_smoke_is_small_and_complete():
 def test_partial_rerun_restricts_targets():
     """missions_only / seeds_only: only that mission's (and seed's) chain, no catalog or tables."""
     c = _job_counts("--config", "missions_only=[M02]")
-    assert c["optimize"] == 10
+    assert c["optimize"] == 1
     assert "catalog" not in c and "tables" not in c
     c = _job_counts("--config", "missions_only=[M02]", "seeds_only=[3]")
     assert c["optimize"] == 1
+    # the one mission job makes (and deletes before it runs) only seed 3's files
+    out = _snakemake("-n", "-F", "--cores", "1", "--config", "missions_only=[M02]", "seeds_only=[3]")
+    assert "results/selected/M02/seed3.parquet" in out, out[-3000:]
+    assert "results/selected/M02/seed0.parquet" not in out and "results/warmstart/M02/seed4" not in out
 
 
 def test_sweep_outputs_one_file_per_tf():

@@ -28,7 +28,7 @@ import socket
 import sys
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -62,7 +62,9 @@ __all__ = [
     "run_sweep",
     "run_selection",
     "ChainFiles",
+    "SolveShare",
     "run_chain",
+    "run_mission",
     "build_catalog",
 ]
 
@@ -330,8 +332,9 @@ def run_warmstart(
 def compute_sweep(setup: Any, ws: Any, tf_grid_h: Sequence[float], scp_cfg: Mapping[str, Any],
                   spacecraft: Mapping[str, Any], body: Mapping[str, Any], seed: int) -> list:
     """The t_f sweep of :func:`hoplib.sweep.sweep` over ``tf_grid_h`` (h, ascending) of ``setup.mission``
-    (a :class:`hoplib.hopsetup.HopSetup`) from the warm start (its reference resampled on
-    ``scp.n_intervals + 1`` nodes): one HopSolution per flight time."""
+    (a :class:`hoplib.hopsetup.HopSetup`) from the warm start (its control point rounded,
+    :meth:`hoplib.warmstart.WarmStart.canonical`; its reference resampled on ``scp.n_intervals + 1``
+    nodes): one HopSolution per flight time."""
     from hoplib.scp import Reference
     from hoplib.sweep import sweep
 
@@ -339,10 +342,25 @@ def compute_sweep(setup: Any, ws: Any, tf_grid_h: Sequence[float], scp_cfg: Mapp
     if grid != sorted(grid):
         raise ValueError(f"tf_grid_h must be ascending, got {grid}")
     n = int(scp_cfg["n_intervals"])
-    r_ref, _ = ws.reference(n + 1)
+    r_ref, _ = ws.canonical().reference(n + 1)
     problem = setup.problem(grid[0], n, dict(spacecraft), float(body["omega_rad_s"]), int(seed))
     res = sweep(problem, Reference(r_ref, None, None, ws.init), setup.models, dict(scp_cfg), grid)
     return list(res.solutions)
+
+
+@dataclass
+class SolveShare:
+    """What the chains of one mission share inside one process (rule optimize runs all the seeds of a
+    mission): the loaded :class:`hoplib.hopsetup.HopSetup` per (files, config), and the sweep per warm
+    start (:meth:`hoplib.warmstart.WarmStart.start_key`, flight-time grid, config).
+
+    GPSampler puts the BO control point on the same corner of the search box for most seeds of a mission,
+    so most seeds of a mission start the SCP from the same (rounded) reference; their sweep is solved once
+    and written for each seed with its own seed label.  Since every sweep starts from the rounded control
+    point, a shared sweep is bit-identical to the one the seed would get alone (``seeds_only`` reruns)."""
+
+    setups: dict = field(default_factory=dict)
+    sweeps: dict = field(default_factory=dict)  # key -> (seed that solved it, [HopSolution])
 
 
 def _job_timing(sols: list, timing: Mapping[str, float] | None, **measured: float) -> dict:
@@ -388,8 +406,13 @@ def run_sweep(
     scp_cfg: Mapping[str, Any],
     outputs: Sequence[str | os.PathLike],
     timing: Mapping[str, float] | None = None,
+    share: SolveShare | None = None,
 ) -> list[dict]:
     """SCP t_f sweep of one (mission, seed) from its warm start; one trajectory file per flight time.
+
+    share: set-ups and sweeps of the same mission already done in this process (:class:`SolveShare`); a
+    sweep from the same rounded warm start is not solved again (``sweep_shared_from_seed`` in the files'
+    metadata names the seed that solved it; ``n_solves`` 0 in the job timing).
 
     outputs[i] receives the solve at ``tf_grid_h[i]`` (h).  Each file's metadata carries the solve record
     (fuel, iterations, status, Delta-V, clearance, iteration log), the config hash and the job timing
@@ -405,19 +428,35 @@ def run_sweep(
     import hoplib.sweep  # noqa: F401  (solver stack: timed apart from the sweep itself)
 
     import_s = time.perf_counter() - t_imp
+    share = share if share is not None else SolveShare()
     t_load = time.perf_counter()
-    setup = load_setup(job.paths, mission, scp_cfg, body)
+    setup_key = (tuple(sorted((k, str(v)) for k, v in job.paths.items())),
+                 config_hash([dict(mission), dict(scp_cfg), dict(body)]))
+    if setup_key not in share.setups:
+        share.setups[setup_key] = load_setup(job.paths, mission, scp_cfg, body)
+    setup = share.setups[setup_key]
     ms, gdesc = setup.mission, setup.gravity_desc
     ws = read_warmstart(warmstart_path)
     load_s = time.perf_counter() - t_load
     log.info("%s seed %d: loaded shape, %s, warm start (%s) in %.2f s", ms.id, seed, gdesc, ws.init, load_s)
 
-    t_sweep = time.perf_counter()
-    sols = compute_sweep(setup, ws, tf_grid_h, scp_cfg, spacecraft, body, seed)
-    sweep_s = time.perf_counter() - t_sweep
-    jt = _job_timing(sols, timing, import_s=import_s, load_s=load_s, sweep_s=sweep_s)
     chash = config_hash([dict(mission), list(tf_grid_h), dict(scp_cfg), dict(spacecraft), dict(body)])
+    sweep_key = (setup_key, chash, ws.start_key())
+    t_sweep = time.perf_counter()
+    shared_from = None
+    if sweep_key in share.sweeps:
+        shared_from, base = share.sweeps[sweep_key]
+        sols = [replace(s, seed=int(seed)) for s in base]
+        log.info("%s seed %d: warm start %s equals seed %d's after rounding: its sweep is reused", ms.id,
+                 seed, ws.start_key()[1:], shared_from)
+    else:
+        sols = compute_sweep(setup, ws, tf_grid_h, scp_cfg, spacecraft, body, seed)
+        share.sweeps[sweep_key] = (int(seed), sols)
+    sweep_s = time.perf_counter() - t_sweep
+    jt = _job_timing([] if shared_from is not None else sols, timing, import_s=import_s, load_s=load_s,
+                     sweep_s=sweep_s)
     extra = {
+        "sweep_shared_from_seed": shared_from,
         "gravity": gdesc,
         "config_hash": chash,
         "job_timing": jt,
@@ -553,6 +592,7 @@ def run_chain(
     sections: Mapping[str, Mapping[str, Any]],
     timing: Mapping[str, float] | None = None,
     warm_start: bool = True,
+    share: SolveShare | None = None,
 ) -> dict[str, float]:
     """Warm start, t_f sweep and utopia selection of one (mission, seed) in one process, to the same files
     (and numbers) as :func:`run_warmstart`, :func:`run_sweep` and :func:`run_selection` one after the other.
@@ -560,6 +600,7 @@ def run_chain(
     sections: the ``warmstart``, ``scp`` and ``selection`` config slices by those names.  warm_start: True
     computes the BO warm start at ``tf_grid_h[0]`` h on ``scp.gravity_source`` gravity into
     ``files.warmstart``; False reads the one there (a sweep in another formulation from the same warm start).
+    share: what earlier chains of the same mission in this process solved (:class:`SolveShare`).
     timing: ``startup_s``, the process start-up (:func:`script_session`).  Returns the job timing (s): the
     steps ``startup_s``, ``warmstart_s`` (nan when read), ``sweep_step_s``, ``select_s``; within them the
     library's warm start ``bo_s`` and the sweep's :func:`run_sweep` timing (``sweep_s`` the library's sweep);
@@ -573,7 +614,7 @@ def run_chain(
                                 files.warmstart, init="bo")
         jt.update(warmstart_s=time.perf_counter() - t0, bo_s=float(ws_meta["wall_s"]))
     t1 = time.perf_counter()
-    metas = run_sweep(job, files.warmstart, tf_grid_h, sections["scp"], list(files.sweep), timing)
+    metas = run_sweep(job, files.warmstart, tf_grid_h, sections["scp"], list(files.sweep), timing, share)
     jt["sweep_step_s"] = time.perf_counter() - t1
     jt.update({k: float(metas[0]["job_timing"][k]) for k in _SWEEP_TIMING})
     run_selection(list(files.sweep), job.spacecraft, sections["selection"]["method"], files.front,
@@ -584,6 +625,29 @@ def run_chain(
              job.mission["id"], job.seed, jt["startup_s"], ws, jt["sweep_step_s"], jt["sweep_s"],
              jt["select_s"])
     return jt
+
+
+def run_mission(
+    job: MissionJob,
+    files: Mapping[int, ChainFiles],
+    tf_grid_h: Sequence[float],
+    sections: Mapping[str, Mapping[str, Any]],
+    timing: Mapping[str, float] | None = None,
+    warm_start: bool = True,
+) -> dict[int, dict[str, float]]:
+    """The chains (:func:`run_chain`) of one mission for the seeds of ``files`` (seed -> its files), in seed
+    order, in one process: the set-up is loaded once and seeds whose warm starts agree share one sweep
+    (:class:`SolveShare`).  The process start-up (``timing``) is counted in the first seed's job timing.
+    Returns the job timing (s) per seed."""
+    share = SolveShare()
+    out: dict[int, dict[str, float]] = {}
+    for i, seed in enumerate(sorted(files)):
+        t = timing if i == 0 else {"startup_s": 0.0}
+        out[seed] = run_chain(replace(job, seed=int(seed)), files[seed], tf_grid_h, sections, t, warm_start,
+                              share)
+    n_solved = len(share.sweeps)
+    log.info("%s: %d seeds, %d distinct warm starts swept", job.mission["id"], len(files), n_solved)
+    return out
 
 
 # ------------------------------------------------------------------------------------------- catalog

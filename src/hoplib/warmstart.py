@@ -29,7 +29,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -48,7 +48,11 @@ __all__ = [
     "bo_warmstart",
     "line_warmstart",
     "read_warmstart",
+    "P1_DECIMALS",
 ]
+
+#: decimals of a km to which a BO control point is rounded before the SCP starts from it (1 um)
+P1_DECIMALS = 9
 
 #: factor converting km/s^2 into the named acceleration unit used inside J_BO
 ACCEL_UNITS: dict[str, float] = {"km/s^2": 1.0, "m/s^2": 1.0e3, "mm/s^2": 1.0e6}
@@ -341,6 +345,24 @@ class WarmStart:
     accel_unit: str = "m/s^2"
     terms: dict[str, float] = field(default_factory=dict)
     trials: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)), repr=False)
+
+    def canonical(self) -> WarmStart:
+        """This warm start with its control point rounded to :data:`P1_DECIMALS` decimals of a km (1 um).
+
+        BO runs of different seeds that land on the same point of the search box (a corner, as most do)
+        agree only up to the last bits Optuna's parameter transforms leave (15.0 against
+        14.999999999999996 km); rounded, their references are bit-identical, so one solve serves them all
+        (:class:`hoplib.campaign.SolveShare`).  A 1 um move of the control point is ~1e-10 of a hop."""
+        if self.init == "line":
+            return self
+        return replace(self, p1_km=np.round(np.asarray(self.p1_km, float), P1_DECIMALS))
+
+    def start_key(self) -> tuple:
+        """What the SCP reference depends on beyond the mission: the init and the rounded control point
+        (:meth:`canonical`); the end points are the mission's sites."""
+        if self.init == "line":
+            return ("line",)
+        return (self.init, *(float(x) for x in self.canonical().p1_km))
 
     def reference(self, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
         """The same reference resampled on ``n_nodes`` uniform nodes: r (n,3) km, v (n,3) km/s."""

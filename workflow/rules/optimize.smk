@@ -1,12 +1,14 @@
-# Warm start -> t_f sweep (one file per t_f) -> Pareto selection, one job per (mission, seed) -> catalog.
+# Warm start -> t_f sweep (one file per t_f) -> Pareto selection per (mission, seed), one job per mission -> catalog.
 
 
 rule optimize:
-    """Warm start, t_f sweep and Pareto selection of one (mission, seed) in one process: BO warm start at the
-    first t_f of the grid (paper Sec. III-A), SCP over the whole grid, each solve warm-started from the
-    previous one (Sec. III-B), utopia-point selection (Sec. III-C).  One job per chain, so the start-up
-    (imports, numba cache loads, shape and surface-index set-up) is paid once, not three times.  The job
-    reruns as a whole: a change to any of its config slices redoes the warm start too."""
+    """Warm starts, t_f sweeps and Pareto selections of one mission, every seed in one process: per seed a BO
+    warm start at the first t_f of the grid (paper Sec. III-A), SCP over the whole grid, each solve
+    warm-started from the previous one (Sec. III-B), utopia-point selection (Sec. III-C).  Seeds whose BO
+    lands on the same control point (most: GPSampler finds the same box corner) share one sweep
+    (hoplib.campaign.SolveShare); start-up and shape set-up are paid once per mission.  The outputs are
+    those of the seeds in TARGET_SEEDS (seeds_only restricts them); the job reruns as a whole: a change to
+    any of its config slices redoes the warm starts too."""
     input:
         shape_inputs(),
         solve_shape_inputs(),
@@ -15,10 +17,10 @@ rule optimize:
         clearance=CLEARANCE_SHAPE,
         audit=AUDIT_SHAPE,
     output:
-        warmstart="results/warmstart/{mission}/seed{seed}.parquet",
-        sweep=[f"results/sweep/{{mission}}/seed{{seed}}/tf{t}.parquet" for t in TF_TAGS],
-        front="results/pareto/{mission}/seed{seed}.parquet",
-        selected="results/selected/{mission}/seed{seed}.parquet",
+        warmstart=[f"results/warmstart/{{mission}}/seed{s}.parquet" for s in TARGET_SEEDS],
+        sweep=[f"results/sweep/{{mission}}/seed{s}/tf{t}.parquet" for s in TARGET_SEEDS for t in TF_TAGS],
+        front=[f"results/pareto/{{mission}}/seed{s}.parquet" for s in TARGET_SEEDS],
+        selected=[f"results/selected/{{mission}}/seed{s}.parquet" for s in TARGET_SEEDS],
     params:
         mission=mission_slice,
         tf_grid_h=TF_H,
@@ -28,13 +30,13 @@ rule optimize:
         spacecraft=config["spacecraft"],
         body=config["body"],
     log:
-        "logs/optimize/{mission}/seed{seed}.log",
+        "logs/optimize/{mission}.log",
     benchmark:
-        "benchmarks/optimize/{mission}/seed{seed}.tsv"
+        "benchmarks/optimize/{mission}.tsv"
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),
-        runtime=160,
+        runtime=600,
     conda:
         "../envs/hoplib.yaml"
     script:

@@ -11,17 +11,19 @@ for _s in PORTFOLIO_SEEDS:
 
 
 rule portfolio_run:
-    """The portfolio's candidates of one (mission, seed) at the seed's selected t_f, each audited."""
+    """The portfolio's candidates of every portfolio seed of one mission at each seed's selected t_f, each
+    audited; one process per mission, so a start two seeds share (the line, a BO landing on the same
+    control point) is solved once."""
     input:
-        selected="results/selected/{mission}/seed{seed}.parquet",
-        warmstart="results/warmstart/{mission}/seed{seed}.parquet",
+        selected=expand("results/selected/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
+        warmstart=expand("results/warmstart/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
         labels=solve_shape_inputs(),
         shape=SHAPE,
         clearance=CLEARANCE_SHAPE,
         audit=AUDIT_SHAPE,
         grid=grid_input(),
     output:
-        "results/portfolio/{mission}/seed{seed}.parquet",
+        "results/portfolio/{mission}.parquet",
     params:
         mission=mission_slice,
         body=config["body"],
@@ -30,9 +32,9 @@ rule portfolio_run:
         warmstart=config["warmstart"],
         portfolio=config["portfolio"],
     log:
-        "logs/portfolio/{mission}/seed{seed}.log",
+        "logs/portfolio/{mission}.log",
     benchmark:
-        "benchmarks/portfolio/{mission}/seed{seed}.tsv"
+        "benchmarks/portfolio/{mission}.tsv"
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),
@@ -46,7 +48,7 @@ rule portfolio_run:
 rule portfolio:
     """Corridors per mission over every seed and candidate, and the best-of-portfolio catalog."""
     input:
-        runs=expand("results/portfolio/{mission}/seed{seed}.parquet", mission=MISSIONS, seed=PORTFOLIO_SEEDS),
+        runs=expand("results/portfolio/{mission}.parquet", mission=MISSIONS),
         selected=expand("results/selected/{mission}/seed{seed}.parquet", mission=MISSIONS, seed=SEEDS),
     output:
         best="results/portfolio.parquet",

@@ -1,4 +1,5 @@
-"""Rule portfolio_run: the multi-start candidates of one (mission, seed) at its selected t_f."""
+"""Rule portfolio_run: the multi-start candidates of every portfolio seed of one mission, each at the seed's
+selected t_f."""
 
 import os
 
@@ -9,12 +10,17 @@ from hoplib.campaign import script_session  # noqa: E402
 from hoplib.studies import StudyJob  # noqa: E402
 from hoplib.studies.portfolio import run_files  # noqa: E402
 
-with script_session(sm.log[0], f"portfolio {sm.wildcards.mission} seed {sm.wildcards.seed}"):
+
+def _files(x):
+    return [x] if isinstance(x, str) else list(x)
+
+
+with script_session(sm.log[0], f"portfolio {sm.wildcards.mission}"):
     job = StudyJob.from_rule(sm)
     run_files(
         job,
-        selected_file=sm.input.selected,
-        warmstart_file=sm.input.warmstart,
+        selected_files=_files(sm.input.selected),
+        warmstart_files=_files(sm.input.warmstart),
         warmstart_cfg=sm.params.warmstart,
         portfolio_cfg=sm.params.portfolio,
         out=sm.output[0],

@@ -465,7 +465,7 @@ def benchmark_table(bench_dir: str | os.PathLike) -> pd.DataFrame:
     return g.sort_values("total_s", ascending=False)[cols].reset_index(drop=True)
 
 
-OPTIMIZE_RULE = "optimize"  # the rule of the per-(mission, seed) chain jobs (workflow/rules/optimize.smk)
+OPTIMIZE_RULE = "optimize"  # the rule of the per-mission chain jobs (workflow/rules/optimize.smk)
 _OVERHEAD_KEYS = ("startup_s", "warmstart_s", "bo_s", "sweep_step_s", "import_s", "load_s", "sweep_s",
                   "first_iteration_extra_s", "iter_s", "solver_s", "select_s")
 _STEPS = (("start-up", "startup_s", "process start to the script body: interpreter, Snakemake preamble, "
@@ -477,28 +477,42 @@ _STEPS = (("start-up", "startup_s", "process start to the script body: interpret
 
 
 def overhead_table(bench_dir: str | os.PathLike, front_files: Sequence[str | os.PathLike]) -> pd.DataFrame:
-    """Per optimize job (one (mission, seed) chain): benchmark wall time vs the library's own timing in the
-    front's metadata (``job_timing``, :func:`hoplib.campaign.run_chain`).
+    """Per optimize job (the chains of one mission, every seed in one process): benchmark wall time vs the
+    library's own timing in the fronts' metadata (``job_timing``, :func:`hoplib.campaign.run_chain`),
+    summed over the job's seeds.
 
-    Columns (s): ``bench_s`` (Snakemake, whole job); the steps ``startup_s`` (process start to script
-    body: interpreter, preamble, hoplib imports), ``warmstart_s``, ``sweep_step_s``, ``select_s`` and
-    ``other_s`` (bench_s less the steps); within them ``bo_s`` (the library's BO warm start), ``import_s``
-    (the solver stack), ``load_s`` (shape, gravity, warm start), ``sweep_s`` (the library's t_f sweep,
-    including one-time solver set-up and numba JIT/cache loads, estimated by ``first_iteration_extra_s``),
-    ``iter_s`` (sum of the SCP iterations' own timing), ``solver_s`` (sum of the conic solves);
-    ``overhead_s = bench_s - bo_s - sweep_s`` (start-up, imports, loading, writing, selection, exit) and
-    its share of ``bench_s``.  A front without ``job_timing`` gives nan.
+    Columns (s): ``seeds`` (how many fronts), ``solved`` (seeds whose sweep was solved, not shared);
+    ``bench_s`` (Snakemake, whole job, ``<bench_dir>/optimize/<mission>.tsv``); the steps ``startup_s``
+    (process start to script body: interpreter, preamble, hoplib imports), ``warmstart_s``,
+    ``sweep_step_s``, ``select_s`` and ``other_s`` (bench_s less the steps); within them ``bo_s`` (the
+    library's BO warm starts), ``import_s`` (the solver stack), ``load_s`` (shape, gravity, warm start),
+    ``sweep_s`` (the library's t_f sweeps, including one-time solver set-up and numba JIT/cache loads,
+    estimated by ``first_iteration_extra_s``), ``iter_s`` (sum of the SCP iterations' own timing),
+    ``solver_s`` (sum of the conic solves); ``overhead_s = bench_s - bo_s - sweep_s`` (start-up, imports,
+    loading, writing, selection, exit) and its share of ``bench_s``.  A job whose fronts lack
+    ``job_timing`` gives nan.
     """
-    rows = []
+    per_front = []
     for f in front_files:
         _, md = read_parquet(f)
-        mission, seed = md["mission"], int(md["seed"])
         jt = dict(md.get("job_timing", {}))
-        bf = Path(bench_dir) / OPTIMIZE_RULE / mission / f"seed{seed}.tsv"
+        row = {"mission": md["mission"], "seed": int(md["seed"]),
+               **{k: float(jt.get(k, float("nan"))) for k in _OVERHEAD_KEYS}}
+        row["solved"] = float(jt.get("n_solves", float("nan"))) > 0
+        per_front.append(row)
+    cols = ["mission", "seeds", "solved", "bench_s", *_OVERHEAD_KEYS]
+    rows = []
+    for mission, g in pd.DataFrame(per_front, columns=["mission", "seed", "solved", *_OVERHEAD_KEYS]).groupby(
+            "mission", sort=True):
+        bf = Path(bench_dir) / OPTIMIZE_RULE / f"{mission}.tsv"
         bench = float(pd.read_csv(bf, sep="\t").iloc[-1]["s"]) if bf.is_file() else float("nan")
-        rows.append({"mission": mission, "seed": seed, "bench_s": bench,
-                     **{k: float(jt.get(k, float("nan"))) for k in _OVERHEAD_KEYS}})
-    df = pd.DataFrame(rows, columns=["mission", "seed", "bench_s", *_OVERHEAD_KEYS])
+        sums = {k: float(g[k].sum(min_count=len(g))) for k in _OVERHEAD_KEYS if k not in
+                ("warmstart_s", "bo_s", "first_iteration_extra_s")}
+        for k in ("warmstart_s", "bo_s", "first_iteration_extra_s"):  # nan when read / not solved
+            sums[k] = float(g[k].sum(min_count=1))
+        rows.append({"mission": mission, "seeds": len(g), "solved": int(g["solved"].sum()), "bench_s": bench,
+                     **sums})
+    df = pd.DataFrame(rows, columns=cols)
     steps = df[["startup_s", "warmstart_s", "sweep_step_s", "select_s"]].fillna(0.0).sum(axis=1)
     df["other_s"] = df["bench_s"] - steps
     df["overhead_s"] = df["bench_s"] - df["bo_s"].fillna(0.0) - df["sweep_s"]
@@ -536,8 +550,10 @@ def write_benchmark_report(
     text = (
         "# Where the campaign's time goes\n\nPer rule, from the Snakemake benchmark files:\n\n"
         + _md_table(bt)
-        + f"\nPer step of the {len(ov)} {OPTIMIZE_RULE} jobs (warm start, sweep and selection of one "
-        "(mission, seed) in one process; the library's own timing in the fronts' metadata):\n\n"
+        + f"\nPer step of the {len(ov)} {OPTIMIZE_RULE} jobs (warm start, sweep and selection of every seed "
+        f"of one mission in one process; {int(ov['seeds'].sum())} seeds, {int(ov['solved'].sum())} sweeps "
+        "solved, the others shared with a seed of the same warm start; the library's own timing in the "
+        "fronts' metadata):\n\n"
         + _md_table(step_table(ov))
     )
     text += (

@@ -43,7 +43,7 @@ RUN_UNITS = {
     "mission": "", "seed": "", "candidate": "", "tf_h": "h", "fuel_kg": "kg", "status": "", "converged": "",
     "iterations": "1", "audit_cruise_km": "km (dense flown, audit shape)", "replay_miss_km": "km",
     "found": "", "mid_x": "km", "mid_y": "km", "mid_z": "km", "p1_x": "km", "p1_y": "km", "p1_z": "km",
-    "wall_s": "s", "formulation": "",
+    "wall_s": "s", "formulation": "", "shared_from_seed": "",
 }
 CORRIDOR_UNITS = {
     "mission": "", "corridor": "", "found": "1", "seeds": "", "candidates": "", "fuel_kg": "kg",
@@ -97,7 +97,8 @@ def candidate_row(sol: Any, mission_id: str, seed: int, candidate: str, p1: Sequ
             "fuel_kg": float(get("fuel_kg")), "status": str(get("status", "")), "converged": converged,
             "iterations": int(get("iterations", 0)), "audit_cruise_km": clr, "replay_miss_km": miss,
             "found": found, "mid_x": mid[0], "mid_y": mid[1], "mid_z": mid[2], "p1_x": p[0], "p1_y": p[1],
-            "p1_z": p[2], "wall_s": float(wall_s), "formulation": str(get("formulation", ""))}
+            "p1_z": p[2], "wall_s": float(wall_s), "formulation": str(get("formulation", "")),
+            "shared_from_seed": -1}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -140,12 +141,16 @@ def primary_row(selected: Any, scp: Mapping[str, Any], p1: Sequence[float] | Non
 
 
 def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarray, st: PortfolioSettings,
-                   warmstart_cfg: Mapping[str, Any]) -> list[dict]:
+                   warmstart_cfg: Mapping[str, Any], memo: dict | None = None) -> list[dict]:
     """Rows (:data:`RUN_UNITS`) of every candidate of ``st`` for one (mission, seed).
 
     setup: :class:`hoplib.hopsetup.HopSetup`; job: :class:`hoplib.studies.StudyJob` (config slices);
     primary: the seed's selected trajectory (:class:`hoplib.io.Trajectory`); ws: the seed's BO warm start
-    (:class:`hoplib.warmstart.WarmStart`, at the first grid time); trials: its BO history (n, 4)."""
+    (:class:`hoplib.warmstart.WarmStart`, at the first grid time); trials: its BO history (n, 4).
+    Every candidate starts from its rounded control point (:meth:`hoplib.warmstart.WarmStart.canonical`).
+    memo: solves of earlier seeds of the same mission in this process, by (warm-start key, t_f); a
+    candidate whose start another seed already solved reuses that solve (``shared_from_seed`` names the
+    seed; ``wall_s`` is then this seed's own cost, its BO only)."""
     from hoplib.hops import compute_warmstart, solve_single
 
     scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
@@ -164,12 +169,21 @@ def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarr
         for j, p1 in enumerate(distinct_minima(trials, st.gp_minima, st.min_separation_km)):
             starts.append((f"gp_minimum_{j + 1}", lambda p1=p1: dataclasses.replace(
                 ws, p1_km=np.asarray(p1, float), tf_s=tf_h * 3600.0, init="bo")))
+    memo = {} if memo is None else memo
     for name, make in starts:
         t0 = time.perf_counter()
-        w = make()
-        sol = solve_single(setup, w, tf_h, scp, sc, body, seed)
-        rows.append(candidate_row(sol, mid, seed, name, None if w.init == "line" else w.p1_km, floor, rtol,
-                                  time.perf_counter() - t0))
+        w = make().canonical()
+        key = (w.start_key(), round(tf_h, 9))
+        src = memo.get(key)
+        if src is None:
+            sol = solve_single(setup, w, tf_h, scp, sc, body, seed)
+            memo[key] = (seed, sol)
+        else:
+            sol = src[1]
+        row = candidate_row(sol, mid, seed, name, None if w.init == "line" else w.p1_km, floor, rtol,
+                            time.perf_counter() - t0)
+        row["shared_from_seed"] = -1 if src is None else int(src[0])
+        rows.append(row)
     return rows
 
 
@@ -223,23 +237,35 @@ def best_of_portfolio(df: Any, corr: Any) -> Any:
     return pd.DataFrame(out, columns=list(PORTFOLIO_UNITS))
 
 
-def run_files(job: Any, selected_file: Any, warmstart_file: Any, warmstart_cfg: Mapping[str, Any],
-              portfolio_cfg: Mapping[str, Any], out: Any) -> list[dict]:
-    """Workflow step: the candidates of one (mission, seed); writes their rows (:data:`RUN_UNITS`)."""
+def run_files(job: Any, selected_files: Sequence[Any], warmstart_files: Sequence[Any],
+              warmstart_cfg: Mapping[str, Any], portfolio_cfg: Mapping[str, Any], out: Any) -> list[dict]:
+    """Workflow step: the candidates of every seed of one mission (``selected_files`` and
+    ``warmstart_files`` in the same seed order), in one process, a start already solved for another seed
+    at the same t_f reused (:func:`run_candidates`); writes their rows (:data:`RUN_UNITS`)."""
     import pandas as pd
 
     from hoplib.io import read_parquet, read_trajectory, write_parquet
     from hoplib.warmstart import read_warmstart
 
+    if len(selected_files) != len(warmstart_files):
+        raise ValueError(f"{len(selected_files)} selected files for {len(warmstart_files)} warm starts")
     st = PortfolioSettings.from_config(portfolio_cfg)
     setup = job.setup()
-    primary = read_trajectory(selected_file)
-    ws = read_warmstart(warmstart_file)
-    _, md = read_parquet(warmstart_file)
-    trials = np.asarray(md.get("trials") or np.zeros((0, 4)), float).reshape(-1, 4)
-    rows = run_candidates(setup, job, primary, ws, trials, st, warmstart_cfg)
+    rows: list[dict] = []
+    memo: dict = {}
+    seeds = []
+    for sel_f, ws_f in zip(selected_files, warmstart_files, strict=True):
+        primary = read_trajectory(sel_f)
+        ws = read_warmstart(ws_f)
+        if int(ws.seed if ws.seed is not None else primary.meta["seed"]) != int(primary.meta["seed"]):
+            raise ValueError(f"{ws_f} is seed {ws.seed}'s warm start, {sel_f} is seed "
+                             f"{primary.meta['seed']}'s hop")
+        _, md = read_parquet(ws_f)
+        trials = np.asarray(md.get("trials") or np.zeros((0, 4)), float).reshape(-1, 4)
+        rows += run_candidates(setup, job, primary, ws, trials, st, warmstart_cfg, memo)
+        seeds.append(int(primary.meta["seed"]))
     write_parquet(pd.DataFrame(rows, columns=list(RUN_UNITS)), out,
-                  {"mission": setup.mission.id, "seed": int(primary.meta["seed"])}, RUN_UNITS)
+                  {"mission": setup.mission.id, "seeds": seeds, "solves": len(memo)}, RUN_UNITS)
     return rows
 
 

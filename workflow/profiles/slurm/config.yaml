@@ -30,9 +30,9 @@ set-resources:
 # One SLURM job per group instead of one per rule: every job costs 5-9 s of Snakemake start-up plus the
 # scheduler's round trip, so the short steps ride along with their neighbours.  A group job holds the
 # connected jobs of its group: `body` = data provisioning + gravity grid; `report` = catalog + tables.
-# The warm start -> t_f sweep -> selection chain of one (mission, seed) is already one job (rule optimize);
-# group `chain` with group-components packs that many of them into one SLURM job (raise it for many short
-# missions).
+# The warm start -> t_f sweep -> selection chains of one mission (all its seeds) are already one job (rule
+# optimize); group `chain` with group-components packs that many missions into one SLURM job (raise it for
+# many short missions).
 groups:
   - provision_data=body
   - gravity_grid=body
