@@ -113,17 +113,16 @@ def _nudged_warmstart(src, dst, seed: int, dp1_km: float) -> None:
 
 
 def test_run_mission_shares_the_sweep_of_seeds_with_the_same_warm_start(setup, tmp_path):
-    """Rule optimize runs every seed of a mission in one process.  A seed whose control point differs from
-    seed 0's by 4e-15 km (the last bits Optuna leaves on a box corner) reuses seed 0's sweep: no solves,
-    its files name seed 0 as the solver and carry their own seed, and they equal byte for byte the sweep
-    that seed gets alone (its own chain, as a seeds_only rerun would run it).  A control point 1 m away is
-    solved anew."""
+    """Rule optimize runs every seed of a mission in one process.  A seed whose BO found seed 0's control
+    point reuses seed 0's sweep: no solves, its files name seed 0 as the solver and carry their own seed,
+    and they equal the sweep that seed gets alone (its own chain, as a seeds_only rerun would run it).  A
+    control point 1 m away is solved anew."""
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
     s0 = _files(tmp_path / "s0")
     campaign.run_chain(job, s0, TF_GRID, sections)
     files = {0: s0}
-    for seed, dp in ((5, 4e-15), (7, 1e-3)):
+    for seed, dp in ((5, 0.0), (7, 1e-3)):
         f = _files(tmp_path / f"s{seed}")
         _nudged_warmstart(s0.warmstart, f.warmstart, seed, dp)
         files[seed] = f

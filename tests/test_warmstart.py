@@ -23,6 +23,7 @@ from hoplib.warmstart import (
     jbo,
     line_warmstart,
     required_control,
+    snap_to_box,
     straight_line,
 )
 
@@ -263,6 +264,18 @@ def test_bo_is_reproducible_per_seed(core_catalog, core_gravity, core_shape, cfg
     assert not np.array_equal(a.trials[:, :3], c.trials[:, :3])
     assert np.all(np.abs(a.trials[:, :3]) <= 15.0)
     assert a.j_bo == pytest.approx(a.trials[:, 3].min(), rel=1e-12)
+
+
+def test_snap_to_box_puts_the_bits_optuna_loses_back_on_the_face():
+    """Optuna returns the box bound 15 as 14.999999999999996 for some seeds (observed on M02, seeds 2, 4, 8
+    of the paper config): snapped to the face, so that seeds on the same corner hold the same point;
+    interior coordinates and the given array stay as they are."""
+    p = np.array([14.999999999999996, -14.999999999999996, 3.2])
+    got = snap_to_box(p, 15.0)
+    assert got.tolist() == [15.0, -15.0, 3.2]
+    assert p[0] == 14.999999999999996  # not modified in place
+    assert snap_to_box([14.9999, -14.99, 0.0], 15.0).tolist() == [14.9999, -14.99, 0.0]
+    assert snap_to_box([15.0, -15.0, 15.0], 15.0).tolist() == [15.0, -15.0, 15.0]
 
 
 def test_bo_reference_beats_straight_line_on_m02(catalog, gravity, shape, cfg):

@@ -332,9 +332,8 @@ def run_warmstart(
 def compute_sweep(setup: Any, ws: Any, tf_grid_h: Sequence[float], scp_cfg: Mapping[str, Any],
                   spacecraft: Mapping[str, Any], body: Mapping[str, Any], seed: int) -> list:
     """The t_f sweep of :func:`hoplib.sweep.sweep` over ``tf_grid_h`` (h, ascending) of ``setup.mission``
-    (a :class:`hoplib.hopsetup.HopSetup`) from the warm start (its control point rounded,
-    :meth:`hoplib.warmstart.WarmStart.canonical`; its reference resampled on ``scp.n_intervals + 1``
-    nodes): one HopSolution per flight time."""
+    (a :class:`hoplib.hopsetup.HopSetup`) from the warm start (its reference resampled on
+    ``scp.n_intervals + 1`` nodes): one HopSolution per flight time."""
     from hoplib.scp import Reference
     from hoplib.sweep import sweep
 
@@ -342,7 +341,7 @@ def compute_sweep(setup: Any, ws: Any, tf_grid_h: Sequence[float], scp_cfg: Mapp
     if grid != sorted(grid):
         raise ValueError(f"tf_grid_h must be ascending, got {grid}")
     n = int(scp_cfg["n_intervals"])
-    r_ref, _ = ws.canonical().reference(n + 1)
+    r_ref, _ = ws.reference(n + 1)
     problem = setup.problem(grid[0], n, dict(spacecraft), float(body["omega_rad_s"]), int(seed))
     res = sweep(problem, Reference(r_ref, None, None, ws.init), setup.models, dict(scp_cfg), grid)
     return list(res.solutions)
@@ -354,10 +353,11 @@ class SolveShare:
     mission): the loaded :class:`hoplib.hopsetup.HopSetup` per (files, config), and the sweep per warm
     start (:meth:`hoplib.warmstart.WarmStart.start_key`, flight-time grid, config).
 
-    GPSampler puts the BO control point on the same corner of the search box for most seeds of a mission,
-    so most seeds of a mission start the SCP from the same (rounded) reference; their sweep is solved once
-    and written for each seed with its own seed label.  Since every sweep starts from the rounded control
-    point, a shared sweep is bit-identical to the one the seed would get alone (``seeds_only`` reruns)."""
+    GPSampler puts the BO control point on the same corner of the search box for most seeds of a mission
+    (:func:`hoplib.warmstart.snap_to_box`), so most seeds of a mission start the SCP from the same
+    reference; their sweep is solved once and written for each seed with its own seed label.  The key is
+    the exact control point, so a shared sweep is bit-identical to the one the seed would get alone (a
+    ``seeds_only`` rerun)."""
 
     setups: dict = field(default_factory=dict)
     sweeps: dict = field(default_factory=dict)  # key -> (seed that solved it, [HopSolution])
@@ -411,7 +411,7 @@ def run_sweep(
     """SCP t_f sweep of one (mission, seed) from its warm start; one trajectory file per flight time.
 
     share: set-ups and sweeps of the same mission already done in this process (:class:`SolveShare`); a
-    sweep from the same rounded warm start is not solved again (``sweep_shared_from_seed`` in the files'
+    sweep from the same warm start is not solved again (``sweep_shared_from_seed`` in the files'
     metadata names the seed that solved it; ``n_solves`` 0 in the job timing).
 
     outputs[i] receives the solve at ``tf_grid_h[i]`` (h).  Each file's metadata carries the solve record
@@ -447,8 +447,8 @@ def run_sweep(
     if sweep_key in share.sweeps:
         shared_from, base = share.sweeps[sweep_key]
         sols = [replace(s, seed=int(seed)) for s in base]
-        log.info("%s seed %d: warm start %s equals seed %d's after rounding: its sweep is reused", ms.id,
-                 seed, ws.start_key()[1:], shared_from)
+        log.info("%s seed %d: warm start %s equals seed %d's: its sweep is reused", ms.id, seed,
+                 ws.start_key()[1:], shared_from)
     else:
         sols = compute_sweep(setup, ws, tf_grid_h, scp_cfg, spacecraft, body, seed)
         share.sweeps[sweep_key] = (int(seed), sols)

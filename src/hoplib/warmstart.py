@@ -29,7 +29,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -48,11 +48,11 @@ __all__ = [
     "bo_warmstart",
     "line_warmstart",
     "read_warmstart",
-    "P1_DECIMALS",
+    "snap_to_box",
 ]
 
-#: decimals of a km to which a BO control point is rounded before the SCP starts from it (1 um)
-P1_DECIMALS = 9
+#: relative distance to a face of the control box below which a BO result is put on the face exactly
+SNAP_REL = 1e-9
 
 #: factor converting km/s^2 into the named acceleration unit used inside J_BO
 ACCEL_UNITS: dict[str, float] = {"km/s^2": 1.0, "m/s^2": 1.0e3, "mm/s^2": 1.0e6}
@@ -129,6 +129,21 @@ def _check_tf(tf_s: float) -> float:
 
 
 # ----------------------------------------------------------------------------------------- kinematics
+def snap_to_box(p1_km: Any, b_km: float) -> np.ndarray:
+    """``p1_km`` (3,) km with each coordinate within ``SNAP_REL * b_km`` of a face of the box
+    ``[-b_km, b_km]^3`` put on that face exactly.
+
+    GPSampler puts the optimum on a face or corner of the box for most missions, but its parameter
+    transforms return the bound only up to the last bits (14.999999999999996 for 15.0), which differs
+    from seed to seed.  Snapped, the seeds that found the same corner hold the same control point, and
+    their SCP runs are one run (:class:`hoplib.campaign.SolveShare`)."""
+    p = np.asarray(p1_km, float).copy()
+    tol = SNAP_REL * float(b_km)
+    for sign in (-1.0, 1.0):
+        p[np.abs(p - sign * b_km) <= tol] = sign * float(b_km)
+    return p
+
+
 def bezier_design(n_nodes: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Bernstein matrices of the quadratic Bezier on ``n_nodes`` uniform tau in [0, 1].
 
@@ -346,23 +361,13 @@ class WarmStart:
     terms: dict[str, float] = field(default_factory=dict)
     trials: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)), repr=False)
 
-    def canonical(self) -> WarmStart:
-        """This warm start with its control point rounded to :data:`P1_DECIMALS` decimals of a km (1 um).
-
-        BO runs of different seeds that land on the same point of the search box (a corner, as most do)
-        agree only up to the last bits Optuna's parameter transforms leave (15.0 against
-        14.999999999999996 km); rounded, their references are bit-identical, so one solve serves them all
-        (:class:`hoplib.campaign.SolveShare`).  A 1 um move of the control point is ~1e-10 of a hop."""
-        if self.init == "line":
-            return self
-        return replace(self, p1_km=np.round(np.asarray(self.p1_km, float), P1_DECIMALS))
-
     def start_key(self) -> tuple:
-        """What the SCP reference depends on beyond the mission: the init and the rounded control point
-        (:meth:`canonical`); the end points are the mission's sites."""
+        """What the SCP reference depends on beyond the mission: the init and (for a Bezier) the exact
+        control point; the end points are the mission's sites.  Two warm starts with the same key give
+        bit-identical references, so one solve serves both (:class:`hoplib.campaign.SolveShare`)."""
         if self.init == "line":
             return ("line",)
-        return (self.init, *(float(x) for x in self.canonical().p1_km))
+        return (self.init, *(float(x) for x in self.p1_km))
 
     def reference(self, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
         """The same reference resampled on ``n_nodes`` uniform nodes: r (n,3) km, v (n,3) km/s."""
@@ -479,7 +484,7 @@ def bo_warmstart(leg: WarmStartLeg, gravity: Any, surface: Any, settings: Any, s
     trials = np.asarray(history, dtype=float).reshape(-1, 4)
     best = int(np.argmin(trials[:, 3]))
     clear_tol = float(st.clear_tol_km)
-    return _finish(cost, trials[best, :3], "bo", t0, len(trials), seed, trials, clear_tol)
+    return _finish(cost, snap_to_box(trials[best, :3], b), "bo", t0, len(trials), seed, trials, clear_tol)
 
 
 def read_warmstart(path: Any) -> WarmStart:

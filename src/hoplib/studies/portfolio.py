@@ -147,11 +147,13 @@ def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarr
     setup: :class:`hoplib.hopsetup.HopSetup`; job: :class:`hoplib.studies.StudyJob` (config slices);
     primary: the seed's selected trajectory (:class:`hoplib.io.Trajectory`); ws: the seed's BO warm start
     (:class:`hoplib.warmstart.WarmStart`, at the first grid time); trials: its BO history (n, 4).
-    Every candidate starts from its rounded control point (:meth:`hoplib.warmstart.WarmStart.canonical`).
     memo: solves of earlier seeds of the same mission in this process, by (warm-start key, t_f); a
     candidate whose start another seed already solved reuses that solve (``shared_from_seed`` names the
     seed; ``wall_s`` is then this seed's own cost, its BO only)."""
     from hoplib.hops import compute_warmstart, solve_single
+    from hoplib.warmstart import snap_to_box
+
+    box = float(warmstart_cfg["control_box_km"])
 
     scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
     seed, tf_h, mid = int(primary.meta["seed"]), float(primary.meta["tf_h"]), setup.mission.id
@@ -168,11 +170,11 @@ def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarr
     if "gp_minima" in st.candidates:
         for j, p1 in enumerate(distinct_minima(trials, st.gp_minima, st.min_separation_km)):
             starts.append((f"gp_minimum_{j + 1}", lambda p1=p1: dataclasses.replace(
-                ws, p1_km=np.asarray(p1, float), tf_s=tf_h * 3600.0, init="bo")))
+                ws, p1_km=snap_to_box(p1, box), tf_s=tf_h * 3600.0, init="bo")))
     memo = {} if memo is None else memo
     for name, make in starts:
         t0 = time.perf_counter()
-        w = make().canonical()
+        w = make()
         key = (w.start_key(), round(tf_h, 9))
         src = memo.get(key)
         if src is None:
