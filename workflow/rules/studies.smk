@@ -190,16 +190,17 @@ rule seeds:
 
 
 rule perturbation_run:
-    """Target perturbation (Sec. IV-D) of one (mission, seed): perturbation.n_targets mini-SCPs."""
+    """Target perturbation (Sec. IV-D) of every study seed of one mission: perturbation.n_targets mini-SCPs
+    per seed, in one process (start-up and shape set-up once per mission)."""
     input:
-        selected="results/selected/{mission}/seed{seed}.parquet",
+        selected=lambda w: expand("results/selected/{m}/seed{s}.parquet", m=w.mission, s=STUDY_SEEDS),
         labels=solve_shape_inputs(),
         shape=SHAPE,
         clearance=CLEARANCE_SHAPE,
         audit=AUDIT_SHAPE,
         grid=grid_input(),
     output:
-        "results/perturbation/{mission}/seed{seed}.parquet",
+        "results/perturbation/{mission}.parquet",
     params:
         mission=mission_slice,
         body=config["body"],
@@ -207,13 +208,13 @@ rule perturbation_run:
         scp=config["scp"],
         perturbation=config["perturbation"],
     log:
-        "logs/perturbation/{mission}/seed{seed}.log",
+        "logs/perturbation/{mission}.log",
     benchmark:
-        "benchmarks/perturbation/{mission}/seed{seed}.tsv"
+        "benchmarks/perturbation/{mission}.tsv"
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),
-        runtime=60,
+        runtime=120,
     conda:
         "../envs/hoplib.yaml"
     script:
@@ -222,7 +223,7 @@ rule perturbation_run:
 
 rule perturbation:
     input:
-        expand("results/perturbation/{mission}/seed{seed}.parquet", mission=STUDY_MISSIONS, seed=STUDY_SEEDS),
+        expand("results/perturbation/{mission}.parquet", mission=STUDY_MISSIONS),
     output:
         "results/perturbation.parquet",
         "results/perturbation_runs.parquet",

@@ -1,10 +1,10 @@
-"""Rule perturbation_run: displaced arrival targets of one (mission, seed), each re-optimized."""
+"""Rule perturbation_run: displaced arrival targets of every study seed of one mission, each re-optimized."""
 
 from hoplib.campaign import script_session
 from hoplib.studies import StudyJob
 from hoplib.studies.perturbation import run_file
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
-with script_session(sm.log[0], f"perturbation {sm.wildcards.mission} seed {sm.wildcards.seed}"):
+with script_session(sm.log[0], f"perturbation {sm.wildcards.mission}"):
     job = StudyJob.from_rule(sm)
-    run_file(job, selected_file=sm.input.selected, pert_cfg=sm.params.perturbation, out=sm.output[0])
+    run_file(job, selected_files=list(sm.input.selected), pert_cfg=sm.params.perturbation, out=sm.output[0])

@@ -15,6 +15,7 @@ Units: km, s, kg; fuel deviations reported in g.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from typing import Any
 
@@ -148,20 +149,25 @@ def summarize_perturbations(df) -> Any:
     return pd.DataFrame(out, columns=list(SUMMARY_UNITS))
 
 
-def run_file(job, selected_file, pert_cfg: Mapping[str, Any], out) -> object:
-    """Workflow step: the perturbation study (``perturbation`` config section ``pert_cfg``) of one selected
-    (mission, seed) trajectory of the mission of ``job`` (:class:`hoplib.studies.StudyJob`); writes the
-    per-target table ``out``."""
+def run_file(job, selected_files, pert_cfg: Mapping[str, Any], out) -> object:
+    """Workflow step: the perturbation study (``perturbation`` config section ``pert_cfg``) of the selected
+    trajectories ``selected_files`` (a path or a list: the seeds of the mission of ``job``, a
+    :class:`hoplib.studies.StudyJob`), in one process on one set-up; writes the per-target table ``out``
+    (one row per (seed, target))."""
     import pandas as pd
 
     from hoplib.io import write_parquet
     from hoplib.studies import read_trajectory
 
+    files = [selected_files] if isinstance(selected_files, str | os.PathLike) else list(selected_files)
     setup = job.setup()
-    tr = read_trajectory(selected_file)
-    rows = perturb_solution(tr, setup, job, pert_cfg)
+    rows, nominal = [], {}
+    for f in files:
+        tr = read_trajectory(f)
+        rows += perturb_solution(tr, setup, job, pert_cfg)
+        nominal[str(tr.seed)] = tr.fuel_kg
     df = pd.DataFrame(rows, columns=list(PERTURB_UNITS))
-    write_parquet(df, out, {"settings": dict(pert_cfg), "nominal_fuel_kg": tr.fuel_kg}, PERTURB_UNITS)
+    write_parquet(df, out, {"settings": dict(pert_cfg), "nominal_fuel_kg": nominal}, PERTURB_UNITS)
     return df
 
 
