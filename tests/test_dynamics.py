@@ -133,6 +133,53 @@ def test_batch_propagation_equals_single():
         assert np.allclose(Rb[:, i], Ri, rtol=0, atol=1e-13)
 
 
+class _PointByPoint:
+    """A gravity object with ``field`` only, evaluating the point kernel in Python, point by point."""
+
+    def __init__(self, grav):
+        self.grav = grav
+
+    def field(self, P):
+        P = np.atleast_2d(P)
+        g, J = np.empty((len(P), 3)), np.empty((len(P), 3, 3))
+        for i, p in enumerate(P):
+            self.grav.kernel(*self.grav.kernel_args, p[0], p[1], p[2], g[i], J[i])
+        return g, J
+
+
+@pytest.mark.parametrize("hold,control,dense", [("foh", "acceleration", True), ("foh", "thrust", False),
+                                                ("zoh", "acceleration", False), ("zoh", "thrust", True)])
+def test_compiled_kernel_loop_equals_python_stages(shape, hold, control, dense, monkeypatch):
+    """Reference: the generic stage-by-stage RK4 (Python, one ``field`` call per stage) on the same
+    point kernel; the compiled single-trajectory loop must give the same numbers."""
+    from hoplib import dynamics
+    from hoplib.gravity import PolyhedralGravity
+
+    calls = []
+    compiled = dynamics._propagate_kernel
+
+    def counted(*args):
+        calls.append(1)
+        return compiled(*args)
+
+    monkeypatch.setattr(dynamics, "_propagate_kernel", counted)
+
+    grav = PolyhedralGravity(shape)
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1500.0, 16)
+    u = rng.uniform(-1, 1, size=(len(t), 3)) * 3e-5 * (250.0 if control == "thrust" else 1.0)
+    prop = Propagation(OMEGA, V_EX, substeps=3, hold=hold, control=control, dense=dense)
+    r0, v0 = np.array([19.0, 2.0, 1.0]), np.array([-1e-3, 2e-3, 1e-4])
+    fast = propagate(r0, v0, 250.0, t, u, grav, prop)
+    slow = propagate(r0, v0, 250.0, t, u, _PointByPoint(grav), prop)
+    assert fast[0].shape == ((len(t) - 1) * 3 + 1 if dense else len(t), 3)
+    assert len(calls) == 1  # the compiled loop ran for the kernel-carrying gravity, not for the wrapper
+    for a, b in zip(fast, slow, strict=True):
+        assert np.allclose(a, b, rtol=1e-14, atol=1e-15)
+    two = propagate(np.stack([r0, r0 + 0.5]), np.stack([v0, v0]), 250.0, t, u, grav, prop)
+    assert np.array_equal(two[0][:, 0], fast[0])
+
+
 def test_hold_interpolate_and_errors():
     """Reference: hand-computed FOH / ZOH values."""
     t = np.array([0.0, 10.0, 20.0])

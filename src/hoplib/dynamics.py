@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
+from numba import njit
 
 __all__ = [
     "GravityField",
@@ -75,22 +76,81 @@ def hold_interpolate(t_nodes: np.ndarray, values: np.ndarray, hold: str = "foh")
     return f
 
 
-class _KernelField:
-    """``field`` through an njit single-point kernel: for a few points, this avoids the per-call
-    overhead of a batched (threaded) ``field`` (0.2 ms against ~10 ms per point on the exact
-    1708-face polyhedron)."""
-
-    def __init__(self, gravity: Any) -> None:
-        self.kernel = gravity.kernel
-        self.args = tuple(gravity.kernel_args)
-
-    def field(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        P = np.atleast_2d(P)
-        g = np.empty((len(P), 3))
-        J = np.empty((len(P), 3, 3))
-        for i in range(len(P)):
-            self.kernel(*self.args, float(P[i, 0]), float(P[i, 1]), float(P[i, 2]), g[i], J[i])
-        return g, J
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _propagate_kernel(kernel, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
+                      R, V, M):  # pragma: no cover - compiled
+    """Single-trajectory RK4 of :func:`propagate` in one compiled loop: the gravity point kernel
+    ``kernel(*kargs, x, y, z, g_out, J_out)`` is called directly (no Python call per stage).  Same
+    arithmetic, stage by stage, as :func:`_rk4_interval`; fills R, V (n_out,3) and M (n_out,)."""
+    g = np.empty(3)
+    J = np.empty((3, 3))
+    ks = np.empty((4, 7))
+    x = np.empty(7)
+    y = np.empty(7)
+    ust = np.empty((3, 3))
+    for c in range(3):
+        x[c] = r0[c]
+        x[3 + c] = v0[c]
+    x[6] = m0
+    for c in range(3):
+        R[0, c] = x[c]
+        V[0, c] = x[3 + c]
+    M[0] = x[6]
+    n_int = t_nodes.shape[0] - 1
+    w2 = omega * omega
+    out = 0
+    for k in range(n_int):
+        dt = (t_nodes[k + 1] - t_nodes[k]) / substeps
+        for j in range(substeps):
+            if foh:
+                s0 = j / substeps
+                s1 = (j + 1) / substeps
+                for c in range(3):
+                    ust[0, c] = (1 - s0) * u_nodes[k, c] + s0 * u_nodes[k + 1, c]
+                    ust[2, c] = (1 - s1) * u_nodes[k, c] + s1 * u_nodes[k + 1, c]
+            else:
+                for c in range(3):
+                    ust[0, c] = u_nodes[k, c]
+                    ust[2, c] = u_nodes[k, c]
+            for c in range(3):
+                ust[1, c] = 0.5 * (ust[0, c] + ust[2, c])
+            for st in range(4):
+                if st == 0:
+                    for i in range(7):
+                        y[i] = x[i]
+                    ui = 0
+                elif st < 3:
+                    for i in range(7):
+                        y[i] = x[i] + 0.5 * dt * ks[st - 1, i]
+                    ui = 1
+                else:
+                    for i in range(7):
+                        y[i] = x[i] + dt * ks[2, i]
+                    ui = 2
+                kernel(*kargs, y[0], y[1], y[2], g, J)
+                if thrust:
+                    a0 = ust[ui, 0] / y[6]
+                    a1 = ust[ui, 1] / y[6]
+                    a2 = ust[ui, 2] / y[6]
+                else:
+                    a0 = ust[ui, 0]
+                    a1 = ust[ui, 1]
+                    a2 = ust[ui, 2]
+                ks[st, 0] = y[3]
+                ks[st, 1] = y[4]
+                ks[st, 2] = y[5]
+                ks[st, 3] = (2.0 * omega * y[4] + w2 * y[0]) + g[0] + a0
+                ks[st, 4] = (-2.0 * omega * y[3] + w2 * y[1]) + g[1] + a1
+                ks[st, 5] = 0.0 + g[2] + a2
+                ks[st, 6] = -y[6] * np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) / v_ex
+            for i in range(7):
+                x[i] = x[i] + dt / 6.0 * (ks[0, i] + 2 * ks[1, i] + 2 * ks[2, i] + ks[3, i])
+            if dense or j == substeps - 1:
+                out += 1
+                for c in range(3):
+                    R[out, c] = x[c]
+                    V[out, c] = x[3 + c]
+                M[out] = x[6]
 
 
 @dataclass(frozen=True)
@@ -174,17 +234,15 @@ def propagate(
     Returns r (N+1, [n_traj,] 3) km, v (same) km/s, m (N+1, [n_traj]) kg at the nodes, or with
     prop.dense=True at every RK4 step end (N*substeps+1 rows, the nodes at every substeps-th row).
     Gravity is evaluated for all trajectories at once (one ``field`` call per RK4 stage); for up to
-    four trajectories a gravity object's njit point kernel (``kernel``/``kernel_args``) is used
-    instead when it has one (same values, less call overhead).
+    four trajectories, when the gravity object has an njit point kernel (``kernel``/``kernel_args``),
+    each trajectory is integrated instead by one compiled loop calling that kernel (the same
+    arithmetic stage by stage, without a Python call per stage).
     """
     t_nodes = np.asarray(t_nodes, float)
     u_nodes = np.asarray(u_nodes, float)
     if u_nodes.shape != (len(t_nodes), 3):
         raise ValueError(f"u_nodes must be (N+1,3) = ({len(t_nodes)},3), got {u_nodes.shape}")
     single = np.ndim(r0) == 1
-    if np.ndim(r0) == 1 or len(np.atleast_2d(r0)) <= 4:
-        if hasattr(gravity, "kernel") and hasattr(gravity, "kernel_args"):
-            gravity = _KernelField(gravity)
     r = np.atleast_2d(np.asarray(r0, float)).copy()
     v = np.atleast_2d(np.asarray(v0, float)).copy()
     m = np.broadcast_to(np.asarray(m0, float), (len(r),)).copy()
@@ -194,6 +252,17 @@ def propagate(
     R = np.empty((n_out,) + r.shape)
     V = np.empty_like(R)
     M = np.empty((n_out, len(r)))
+    if len(r) <= 4 and hasattr(gravity, "kernel") and hasattr(gravity, "kernel_args"):
+        kargs = tuple(gravity.kernel_args)
+        for i in range(len(r)):
+            Ri, Vi, Mi = np.empty((n_out, 3)), np.empty((n_out, 3)), np.empty(n_out)
+            _propagate_kernel(gravity.kernel, kargs, r[i], v[i], float(m[i]), t_nodes, u_nodes,
+                              float(prop.omega_rad_s), float(prop.v_ex_kms), int(substeps),
+                              prop.hold == "foh", prop.control == "thrust", bool(dense), Ri, Vi, Mi)
+            R[:, i], V[:, i], M[:, i] = Ri, Vi, Mi
+        if single:
+            return R[:, 0], V[:, 0], M[:, 0]
+        return R, V, M
     R[0], V[0], M[0] = r, v, m
     state = (r, v, m)
     for k in range(n_int):
