@@ -4,12 +4,13 @@ The PDS shape models are found through HOPLIB_DATA_DIR (":"-separated), falling 
 beside the repository; HOPLIB_TESTS_NO_PDS=1 hides them all (to check what runs without the data).
 Tests of the NEAR numbers (``shape``, ``data_dir``) skip without them.  The core tests (kernels vs oracles,
 geometry vs brute force, SCP properties, mesh checks) take ``core_shape``: the paper's mesh when present, else
-the committed stand-in tests/data/standin_eros320.tab (a generated body, see tests/data/make_standin.py), so
-they run anywhere.
+the stand-in tests/data/standin_eros320.tab (a generated body, written here by tests/data/make_standin.py
+before collection; not tracked), so they run anywhere.
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
 
@@ -19,6 +20,16 @@ from hoplib.body import Shape, load_shape
 
 REPO = Path(__file__).resolve().parents[1]
 STANDIN = REPO / "tests" / "data" / "standin_eros320.tab"
+
+
+def _write_standin() -> None:
+    spec = importlib.util.spec_from_file_location("make_standin", REPO / "tests" / "data" / "make_standin.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.ensure(STANDIN)
+
+
+_write_standin()
 
 
 def pytest_report_header(config) -> str:

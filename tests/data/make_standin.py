@@ -1,4 +1,4 @@
-"""Write tests/data/standin_eros320.tab: a stand-in body for the tests that run without the NEAR PDS files.
+"""Generate tests/data/standin_eros320.tab: a stand-in body for the tests that run without the NEAR PDS files.
 
 The mesh is generated, not derived from any NEAR data: an icosahedron subdivided twice (162 vertices,
 320 plates) projected on the unit sphere, each vertex direction u scaled radially by
@@ -12,7 +12,9 @@ diagonal stretch keeps it so.
 Written in the PDS plate-model format that hoplib.body.load_shape reads (``v x y z`` km, then ``f i j k``,
 0-based), with this provenance in '#' comment lines at the top.
 
-    python tests/data/make_standin.py          # rewrites the file; the output is deterministic
+    python tests/data/make_standin.py          # writes the file; the output is deterministic
+
+The file is not tracked: tests/conftest.py writes it (``ensure``) before the tests are collected.
 """
 
 from __future__ import annotations
@@ -64,14 +66,29 @@ def standin() -> tuple[np.ndarray, np.ndarray]:
     return u * r[:, None] * np.array(SEMI_AXES_KM), f
 
 
-def main() -> None:
+def text() -> str:
+    """The file's content: provenance comments, then ``v`` and ``f`` lines."""
     v, f = standin()
     head = [line.strip() for line in (__doc__ or "").strip().splitlines()]
     lines = [f"# {h}".rstrip() for h in head]
     lines += [f"v {x:16.9E} {y:16.9E} {z:16.9E}" for x, y, z in v]
     lines += [f"f {a:6d} {b:6d} {c:6d}" for a, b, c in f]
-    OUT.write_text("\n".join(lines) + "\n")
-    print(f"{OUT.name}: {len(v)} vertices, {len(f)} plates")
+    return "\n".join(lines) + "\n"
+
+
+def ensure(path: Path = OUT) -> Path:
+    """Write the stand-in to ``path`` unless it already holds exactly this content; returns path."""
+    want = text()
+    if not path.is_file() or path.read_text() != want:
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(want)
+        tmp.replace(path)
+    return path
+
+
+def main() -> None:
+    ensure()
+    print(f"{OUT.name}: written")
 
 
 if __name__ == "__main__":
