@@ -14,10 +14,12 @@ log time against log size, :func:`growth_exponent`):
 3. the campaign's per-mission job time against the number of sites: the paper's five sites (20 ordered
    missions) against ten (90): five more sites by farthest-point sampling on the vertices of
    ``data.shape`` from the paper's five (:func:`extend_sites`; deterministic, no random choice).  Estimator
-   (stated in the table): job time = missions x seeds x (flight times x mean per-solve time + mean BO warm
-   start + per-job overhead), the per-solve time measured (safe, N = 300, straight line, middle flight
-   time of ``tf_grid_h``) on the 20 paper missions and on a fixed random sample (``--seed``) of the 70
-   missions that touch a new site, combined as a stratified mean; the fixed per-campaign jobs are left out.
+   (stated in the table): job time = missions x (per-job overhead + seeds x (flight times x mean per-solve
+   time + mean BO warm start)), one ``optimize`` job per mission as the pipeline runs it, no shared sweeps
+   assumed (an upper bound: seeds with the same control point share one), the per-solve time measured
+   (safe, N = 300, straight line, middle flight time of ``tf_grid_h``) on the 20 paper missions and on a
+   fixed random sample (``--seed``) of the 70 missions that touch a new site, combined as a stratified
+   mean; the fixed per-campaign jobs are left out.
 
 ``--quick``: fewer repeats, one mission, smaller samples.  Shapes are found through ``data.search_path_env``
 (HOPLIB_DATA_DIR) or downloaded and verified; gravity is ``scp.gravity_source`` (``--grid`` for the grid
@@ -177,19 +179,21 @@ def stratified_mean(strata: Sequence[Stratum], field: str = "solve_s") -> tuple[
 
 def campaign_job_time(strata: Sequence[Stratum], seeds: int, flight_times: int, per_job_s: float,
                       warmstart_s: tuple[float, float]) -> dict[str, float]:
-    """Estimated time (s) of the per-(mission, seed) jobs of a campaign over the strata's missions:
-    missions x seeds x (flight_times x mean per-solve time + mean warm start + per_job_s), with its standard
-    error; warmstart_s: (mean, s.e.) of one warm start, s.  Also returns the missions and the means (s)."""
+    """Estimated time (s) of the per-mission ``optimize`` jobs of a campaign over the strata's missions:
+    missions x (per_job_s + seeds x (flight_times x mean per-solve time + mean warm start)), with its
+    standard error; per_job_s: one job's start-up and set-up, s; warmstart_s: (mean, s.e.) of one warm
+    start, s.  No shared sweeps assumed.  Also returns the missions and the means (s); ``per_mission_s``
+    is one mission's job (all its seeds)."""
     missions = sum(s.total for s in strata)
     solve, solve_se = stratified_mean(strata)
     its, its_se = stratified_mean(strata, "iterations")
     ws, ws_se = warmstart_s
-    per_mission = flight_times * solve + ws + per_job_s
-    se = math.hypot(flight_times * solve_se, ws_se)
+    per_mission = per_job_s + seeds * (flight_times * solve + ws)
+    se = seeds * math.hypot(flight_times * solve_se, ws_se)
     return {"missions": missions, "solve_s": solve, "solve_se_s": solve_se, "iterations": its,
             "iterations_se": its_se, "warmstart_s": ws,
-            "warmstart_se_s": ws_se, "per_mission_s": per_mission, "job_s": missions * seeds * per_mission,
-            "job_se_s": missions * seeds * se}
+            "warmstart_se_s": ws_se, "per_mission_s": per_mission, "job_s": missions * per_mission,
+            "job_se_s": missions * se}
 
 
 def _pm(value: float, se: float, digits: int = 2) -> str:
@@ -214,7 +218,7 @@ def campaign_table(sites: Sequence[int], estimates: Sequence[Mapping[str, float]
         ("mean BO warm start, s (+- s.e.; pooled)",
          [_pm(e["warmstart_s"], e["warmstart_se_s"]) for e in estimates],
          [e["warmstart_s"] for e in estimates]),
-        (f"per (mission, seed): {flight_times} solves + warm start + {per_job_s:.1f} s overhead, s",
+        (f"per mission job: {per_job_s:.1f} s overhead + {seeds} x ({flight_times} solves + warm start), s",
          [f"{e['per_mission_s']:.1f}" for e in estimates], [e["per_mission_s"] for e in estimates]),
         (f"campaign job time ({seeds} seeds), h (+- s.e.)",
          [_pm(e["job_s"] / 3600, e["job_se_s"] / 3600) for e in estimates], [e["job_s"] for e in estimates]),
@@ -485,7 +489,7 @@ def _part_sites(ctx: _Ctx, plan: Plan) -> str:
                       tuple(by_id[m]["iterations"] for m in ids))
               for ids, total in ((old_ids, len(old)), (new_ids, len(new)))]
     ws = mean_se([r["warmstart_s"] for r in rows if np.isfinite(r["warmstart_s"])])
-    per_job = 3 * _startup_s() + ctx.load_s
+    per_job = _startup_s() + ctx.load_s
     seeds, n_tf = len(ctx.cfg["seeds"]), len(ctx.cfg["tf_grid_h"])
     est = [campaign_job_time(strata[:k], seeds, n_tf, per_job, ws) for k in (1, 2)]
     first = f"{len(old_ids)} of {len(old)}"
@@ -507,8 +511,10 @@ def _sites_text(ctx: _Ctx, plan: Plan, sites: Mapping[str, Any], rows: list[dict
         f"Sites: the paper's {', '.join(list(sites)[:n_old])} and {len(extra)} more by farthest-point "
         f"sampling on the vertices of {ctx.cfg['data']['shape']} from the paper's sites (straight-line "
         f"distance, deterministic): {new_sites} km.",
-        "Estimator: campaign job time = missions x seeds x (flight times x mean per-solve time + mean BO "
-        "warm start + per-job overhead).  Per-solve time: `solve_hop` (safe, "
+        "Estimator: campaign job time = missions x (per-job overhead + seeds x (flight times x mean "
+        "per-solve time + mean BO warm start)): one `optimize` job per mission running all its seeds, as "
+        "the pipeline does, with no shared sweeps (an upper bound: seeds whose BO lands on the same control "
+        "point share one sweep).  Per-solve time: `solve_hop` (safe, "
         f"N = {ctx.cfg['scp']['n_intervals']}, straight-line reference, t_f = {tf[len(tf) // 2]:g} h, the "
         f"middle of tf_grid_h) on the paper missions measured and on a fixed random sample (seed "
         f"{plan.seed}) of the missions touching a new site; the 10-site mean is the stratified mean "
@@ -519,9 +525,9 @@ def _sites_text(ctx: _Ctx, plan: Plan, sites: Mapping[str, Any], rows: list[dict
         f"BO warm start: `compute_warmstart` as the pipeline runs it (t_f {tf[0]:g} h, seed 0) on "
         f"{plan.warmstarts} missions spread over the run, one mean for every mission (its "
         "cost is n_trials evaluations of a cost of fixed size).  "
-        f"Per-job overhead ({per_job:.1f} s): three job start-ups per (mission, seed) (warm start, sweep, "
-        "selection: a fresh interpreter importing the solver stack, measured once) plus the sweep job's "
-        f"shape loading ({ctx.load_s:.1f} s).  Left out: the fixed "
+        f"Per-job overhead ({per_job:.1f} s): one job start-up per mission (a fresh interpreter importing "
+        "the solver stack, measured once) plus the job's shape and gravity loading "
+        f"({ctx.load_s:.1f} s).  Left out: the fixed "
         "per-campaign jobs (data provisioning, gravity grid, catalog, tables, studies), the selection's own "
         f"work and the scheduler's.  {conv} of {len(rows)} measured solves converged from the straight line "
         "(the others' time counts as measured).",
