@@ -156,13 +156,13 @@ def test_compiled_kernel_loop_equals_python_stages(shape, hold, control, dense, 
     from hoplib.gravity import PolyhedralGravity
 
     calls = []
-    compiled = dynamics._propagate_kernel
+    compiled = dynamics._propagate_polyhedron
 
     def counted(*args):
         calls.append(1)
         return compiled(*args)
 
-    monkeypatch.setattr(dynamics, "_propagate_kernel", counted)
+    monkeypatch.setattr(dynamics, "_propagate_polyhedron", counted)
 
     grav = PolyhedralGravity(shape)
     rng = np.random.default_rng(3)

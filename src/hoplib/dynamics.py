@@ -23,6 +23,9 @@ from typing import Any, Protocol
 import numpy as np
 from numba import njit
 
+from hoplib.gravity import point_field
+from hoplib.gravity_grid import grid_point
+
 __all__ = [
     "GravityField",
     "rotating_acceleration",
@@ -76,12 +79,15 @@ def hold_interpolate(t_nodes: np.ndarray, values: np.ndarray, hold: str = "foh")
     return f
 
 
-@njit(cache=True, fastmath=False, error_model="numpy")
-def _propagate_kernel(kernel, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
-                      R, V, M):  # pragma: no cover - compiled
+@njit(fastmath=False, error_model="numpy", inline="always")
+def _propagate_body(kernel, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
+                    R, V, M):  # pragma: no cover - compiled
     """Single-trajectory RK4 of :func:`propagate` in one compiled loop: the gravity point kernel
     ``kernel(*kargs, x, y, z, g_out, J_out)`` is called directly (no Python call per stage).  Same
-    arithmetic, stage by stage, as :func:`_rk4_interval`; fills R, V (n_out,3) and M (n_out,)."""
+    arithmetic, stage by stage, as :func:`_rk4_interval`; fills R, V (n_out,3) and M (n_out,).
+    Not cached itself (a dispatcher in a signature changes its cache key in every process, numba
+    issue 6264): the cached specializations below fix the kernel as a global, and inline this body
+    (called, not inlined, a kernel passed as an argument makes them uncacheable "dynamic globals")."""
     g = np.empty(3)
     J = np.empty((3, 3))
     ks = np.empty((4, 7))
@@ -151,6 +157,47 @@ def _propagate_kernel(kernel, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, 
                     R[out, c] = x[c]
                     V[out, c] = x[3 + c]
                 M[out] = x[6]
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _propagate_polyhedron(kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
+                          R, V, M):  # pragma: no cover - compiled
+    _propagate_body(point_field, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust,
+                    dense, R, V, M)
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _propagate_grid(kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
+                    R, V, M):  # pragma: no cover - compiled
+    _propagate_body(grid_point, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust,
+                    dense, R, V, M)
+
+
+def _compiled_propagator(kernel: Any) -> Callable | None:
+    """The cached compiled single-trajectory propagator for a gravity point kernel (the exact
+    polyhedron's, the gravity grid's), else None."""
+    if kernel is point_field:
+        return _propagate_polyhedron
+    if kernel is grid_point:
+        return _propagate_grid
+    return None
+
+
+class _KernelField:
+    """``field`` through an njit single-point kernel, point by point: for a few points and a kernel
+    without a compiled propagator, this avoids the per-call overhead of a batched (threaded) ``field``."""
+
+    def __init__(self, gravity: Any) -> None:
+        self.kernel = gravity.kernel
+        self.args = tuple(gravity.kernel_args)
+
+    def field(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        P = np.atleast_2d(P)
+        g = np.empty((len(P), 3))
+        J = np.empty((len(P), 3, 3))
+        for i in range(len(P)):
+            self.kernel(*self.args, float(P[i, 0]), float(P[i, 1]), float(P[i, 2]), g[i], J[i])
+        return g, J
 
 
 @dataclass(frozen=True)
@@ -233,10 +280,11 @@ def propagate(
     dense); stage times fall on the hold's exact values.
     Returns r (N+1, [n_traj,] 3) km, v (same) km/s, m (N+1, [n_traj]) kg at the nodes, or with
     prop.dense=True at every RK4 step end (N*substeps+1 rows, the nodes at every substeps-th row).
-    Gravity is evaluated for all trajectories at once (one ``field`` call per RK4 stage); for up to
-    four trajectories, when the gravity object has an njit point kernel (``kernel``/``kernel_args``),
-    each trajectory is integrated instead by one compiled loop calling that kernel (the same
-    arithmetic stage by stage, without a Python call per stage).
+    Gravity is evaluated for all trajectories at once (one ``field`` call per RK4 stage).  For up to
+    four trajectories on the exact polyhedron or the gravity grid (their njit point kernels), each
+    trajectory is integrated instead by one cached compiled loop calling the kernel (the same
+    arithmetic stage by stage, without a Python call per stage); another object with a point kernel
+    (``kernel``/``kernel_args``) is evaluated point by point through it.
     """
     t_nodes = np.asarray(t_nodes, float)
     u_nodes = np.asarray(u_nodes, float)
@@ -252,17 +300,21 @@ def propagate(
     R = np.empty((n_out,) + r.shape)
     V = np.empty_like(R)
     M = np.empty((n_out, len(r)))
-    if len(r) <= 4 and hasattr(gravity, "kernel") and hasattr(gravity, "kernel_args"):
+    few = len(r) <= 4 and hasattr(gravity, "kernel") and hasattr(gravity, "kernel_args")
+    compiled = _compiled_propagator(gravity.kernel) if few else None
+    if compiled is not None:
         kargs = tuple(gravity.kernel_args)
         for i in range(len(r)):
             Ri, Vi, Mi = np.empty((n_out, 3)), np.empty((n_out, 3)), np.empty(n_out)
-            _propagate_kernel(gravity.kernel, kargs, r[i], v[i], float(m[i]), t_nodes, u_nodes,
-                              float(prop.omega_rad_s), float(prop.v_ex_kms), int(substeps),
-                              prop.hold == "foh", prop.control == "thrust", bool(dense), Ri, Vi, Mi)
+            compiled(kargs, r[i], v[i], float(m[i]), t_nodes, u_nodes, float(prop.omega_rad_s),
+                     float(prop.v_ex_kms), int(substeps), prop.hold == "foh", prop.control == "thrust",
+                     bool(dense), Ri, Vi, Mi)
             R[:, i], V[:, i], M[:, i] = Ri, Vi, Mi
         if single:
             return R[:, 0], V[:, 0], M[:, 0]
         return R, V, M
+    if few:
+        gravity = _KernelField(gravity)
     R[0], V[0], M[0] = r, v, m
     state = (r, v, m)
     for k in range(n_int):

@@ -38,9 +38,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from hoplib.body import G_KM3_KG_S2, Shape
+from hoplib.geometry import _bounded_kernel
+from hoplib.gravity import point_field
+from hoplib.gravity_grid import grid_point
+from hoplib.studies.montecarlo import _fly_one, register_compiled
 
 __all__ = [
     "TruthModel",
@@ -239,6 +243,34 @@ def _tube_add(P, D, DJ, x, y, z, g, J):
         J[i, 2] += j2
 
 
+@njit(cache=True)
+def _tube_finish(s, dx, dy, w2, P, D, DJ, xs, ys, zs, u, g, J):  # pragma: no cover - compiled
+    """The truth field from the design field g, J (filled at the shifted point xs, ys, zs km): plus the
+    tube shape difference, times s, minus the centrifugal change; returns U (km^2/s^2)."""
+    if P.shape[0] > 1:
+        _tube_add(P, D, DJ, xs, ys, zs, g, J)
+    for i in range(3):
+        g[i] *= s
+        for k in range(3):
+            J[i, k] *= s
+    g[0] -= w2 * dx
+    g[1] -= w2 * dy
+    return s * u
+
+
+@njit(cache=True)
+def _exact_finish(s, dx, dy, w2, u, u2, u1, g, J, g2, J2, g1, J1):  # pragma: no cover - compiled
+    """The truth field from the design field (g, J, u) and the two polyhedra's (2: truth shape, 1: design
+    shape) at the shifted point; returns U (km^2/s^2)."""
+    for i in range(3):
+        g[i] = s * (g[i] + g2[i] - g1[i])
+        for k in range(3):
+            J[i, k] = s * (J[i, k] + J2[i, k] - J1[i, k])
+    g[0] -= w2 * dx
+    g[1] -= w2 * dy
+    return s * (u + u2 - u1)
+
+
 @njit
 def _truth_tube(s, dx, dy, dz, w2, P, D, DJ, bk, *rest):
     """Truth field with the tube shape difference.  rest = (*design kernel args, x, y, z, g_out, J_out):
@@ -249,15 +281,7 @@ def _truth_tube(s, dx, dy, dz, w2, P, D, DJ, bk, *rest):
     ys = rest[-4] - dy
     zs = rest[-3] - dz
     u = bk(*rest[:-5], xs, ys, zs, g, J)
-    if P.shape[0] > 1:
-        _tube_add(P, D, DJ, xs, ys, zs, g, J)
-    for i in range(3):
-        g[i] *= s
-        for k in range(3):
-            J[i, k] *= s
-    g[0] -= w2 * dx
-    g[1] -= w2 * dy
-    return s * u
+    return _tube_finish(s, dx, dy, w2, P, D, DJ, xs, ys, zs, u, g, J)
 
 
 @njit
@@ -276,13 +300,61 @@ def _truth_exact(s, dx, dy, dz, w2, k2, v2, f2, e2, E2, n2, r2, k1, v1, f1, e1, 
     J1 = np.empty((3, 3))
     u2 = k2(v2, f2, e2, E2, n2, r2, xs, ys, zs, g2, J2)
     u1 = k1(v1, f1, e1, E1, n1, r1, xs, ys, zs, g1, J1)
-    for i in range(3):
-        g[i] = s * (g[i] + g2[i] - g1[i])
-        for k in range(3):
-            J[i, k] = s * (J[i, k] + J2[i, k] - J1[i, k])
-    g[0] -= w2 * dx
-    g[1] -= w2 * dy
-    return s * (u + u2 - u1)
+    return _exact_finish(s, dx, dy, w2, u, u2, u1, g, J, g2, J2, g1, J1)
+
+
+# Cached specializations for the design field the pipeline flies (the gravity grid): the design and
+# shape kernels are globals, not arguments, so no dispatcher is in a signature (see
+# montecarlo._mc_kernel); same arithmetic as the generic kernels above.
+@njit(cache=True)
+def _truth_tube_grid(s, dx, dy, dz, w2, P, D, DJ, *rest):  # pragma: no cover - compiled
+    """:func:`_truth_tube` on the gravity grid design field."""
+    g = rest[-2]
+    J = rest[-1]
+    xs = rest[-5] - dx
+    ys = rest[-4] - dy
+    zs = rest[-3] - dz
+    u = grid_point(*rest[:-5], xs, ys, zs, g, J)
+    return _tube_finish(s, dx, dy, w2, P, D, DJ, xs, ys, zs, u, g, J)
+
+
+@njit(cache=True)
+def _truth_exact_grid(s, dx, dy, dz, w2, v2, f2, e2, E2, n2, r2, v1, f1, e1, E1, n1, r1,
+                      *rest):  # pragma: no cover - compiled
+    """:func:`_truth_exact` with polyhedron kernels for both shapes, on the gravity grid design field."""
+    g = rest[-2]
+    J = rest[-1]
+    xs = rest[-5] - dx
+    ys = rest[-4] - dy
+    zs = rest[-3] - dz
+    u = grid_point(*rest[:-5], xs, ys, zs, g, J)
+    g2 = np.empty(3)
+    J2 = np.empty((3, 3))
+    g1 = np.empty(3)
+    J1 = np.empty((3, 3))
+    u2 = point_field(v2, f2, e2, E2, n2, r2, xs, ys, zs, g2, J2)
+    u1 = point_field(v1, f1, e1, E1, n1, r1, xs, ys, zs, g1, J1)
+    return _exact_finish(s, dx, dy, w2, u, u2, u1, g, J, g2, J2, g1, J1)
+
+
+@njit(parallel=True, cache=True)
+def _mc_tube_grid_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
+                          r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
+    for i in prange(r0.shape[0]):
+        _fly_one(_truth_tube_grid, gargs, _bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
+                 tmax, substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
+
+
+@njit(parallel=True, cache=True)
+def _mc_exact_grid_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
+                           r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
+    for i in prange(r0.shape[0]):
+        _fly_one(_truth_exact_grid, gargs, _bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
+                 tmax, substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
+
+
+register_compiled(_truth_tube_grid, _bounded_kernel, _mc_tube_grid_surface)
+register_compiled(_truth_exact_grid, _bounded_kernel, _mc_exact_grid_surface)
 
 
 @njit
@@ -387,22 +459,22 @@ def truth_gravity(truth: ResolvedTruth, design, omega_rad_s: float, tube=None, e
         for grav in (truth.shape_gravity, truth.design_exact):
             if len(grav.kernel_args) != 6:
                 raise ValueError("the exact shape difference needs hoplib.gravity.PolyhedralGravity kernels")
-            parts += [grav.kernel, *grav.kernel_args]
-        return TruthGravity(
-            _truth_exact,
-            (*common, *parts, design.kernel, *design.kernel_args),
-            f"{truth.model.name} (exact shape difference)",
-        )
+            parts.append((grav.kernel, *grav.kernel_args))
+        name = f"{truth.model.name} (exact shape difference)"
+        if design.kernel is grid_point and all(p[0] is point_field for p in parts):
+            args = (*common, *parts[0][1:], *parts[1][1:], *design.kernel_args)
+            return TruthGravity(_truth_exact_grid, args, name)
+        return TruthGravity(_truth_exact, (*common, *parts[0], *parts[1], design.kernel, *design.kernel_args),
+                            name)
     P, D, DJ = tube if tube is not None else _EMPTY_TUBE
     if truth.shape_gravity is not None and len(P) < 2:
         raise ValueError(
             f"truth model {truth.model.name}: a shape change needs a reference tube or exact=True"
         )
-    return TruthGravity(
-        _truth_tube,
-        (*common, P, D, DJ, design.kernel, *design.kernel_args),
-        f"{truth.model.name} (tube shape difference)",
-    )
+    name = f"{truth.model.name} (tube shape difference)"
+    if design.kernel is grid_point:
+        return TruthGravity(_truth_tube_grid, (*common, P, D, DJ, *design.kernel_args), name)
+    return TruthGravity(_truth_tube, (*common, P, D, DJ, design.kernel, *design.kernel_args), name)
 
 
 # -------------------------------------------------------------------------------------------- flying

@@ -36,6 +36,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from hoplib.geometry import _bounded_kernel
+from hoplib.gravity import point_field
+from hoplib.gravity_grid import grid_point
+
 __all__ = [
     "TrackerSettings",
     "TrackingProblem",
@@ -228,69 +232,110 @@ def _accel(gk, gargs, omega, kp, kv, tmax, xi, ref, x, g, J, a):
     a[5] = g[2] + c2
 
 
-# Not cached: it takes the gravity and surface kernels as arguments, and concurrent cache writes of such
-# specializations race in numba (KeyError in caching.save, seen with two Monte Carlo jobs at once).
-@njit(parallel=True)
-def _mc_kernel(gk, gargs, sk, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
-               r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):
-    """Fly every run (prange).  r0 (runs,3) km initial positions, xi (runs, steps) noise,
-    cruise (steps,) bool mask of audited step ends.  Outputs per run: final r km, final v km/s,
-    min cruise clearance km (inf if not audited), fraction of saturated steps."""
-    nruns = r0.shape[0]
+@njit(inline="always")  # inlined: see _mc_kernel
+def _fly_one(gk, gargs, sk, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
+             r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i):  # pragma: no cover - compiled
+    """Fly run i (RK4 at h/substeps s, PD tracker on the reference) and write its outputs."""
     n = R.shape[0] - 1
     nsteps = n * substeps
     dt = h / substeps
-    for i in prange(nruns):
-        x = np.empty(6)
-        xs = np.empty(6)
-        k1 = np.empty(6)
-        k2 = np.empty(6)
-        k3 = np.empty(6)
-        k4 = np.empty(6)
-        g = np.empty(3)
-        J = np.empty((3, 3))
-        rf = np.empty(10)
-        x[0] = r0[i, 0]
-        x[1] = r0[i, 1]
-        x[2] = r0[i, 2]
-        x[3] = V[0, 0]
-        x[4] = V[0, 1]
-        x[5] = V[0, 2]
-        mc = np.inf
-        nsat = 0
-        for j in range(nsteps):
-            t = t0 + j * dt
-            e = xi[i, j]
-            _ref_eval(t0, h, R, V, U, Z, t, rf)
-            # saturation flag (stage 1 command)
-            c0 = (kp * (rf[0] - x[0]) + kv * (rf[3] - x[3]) + rf[6]) * (1.0 + e)
-            c1 = (kp * (rf[1] - x[1]) + kv * (rf[4] - x[4]) + rf[7]) * (1.0 + e)
-            c2 = (kp * (rf[2] - x[2]) + kv * (rf[5] - x[5]) + rf[8]) * (1.0 + e)
-            if math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) > tmax / rf[9]:
-                nsat += 1
-            _accel(gk, gargs, omega, kp, kv, tmax, e, rf, x, g, J, k1)
-            _ref_eval(t0, h, R, V, U, Z, t + 0.5 * dt, rf)
-            for q in range(6):
-                xs[q] = x[q] + 0.5 * dt * k1[q]
-            _accel(gk, gargs, omega, kp, kv, tmax, e, rf, xs, g, J, k2)
-            for q in range(6):
-                xs[q] = x[q] + 0.5 * dt * k2[q]
-            _accel(gk, gargs, omega, kp, kv, tmax, e, rf, xs, g, J, k3)
-            _ref_eval(t0, h, R, V, U, Z, t + dt, rf)
-            for q in range(6):
-                xs[q] = x[q] + dt * k3[q]
-            _accel(gk, gargs, omega, kp, kv, tmax, e, rf, xs, g, J, k4)
-            for q in range(6):
-                x[q] += dt / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
-            if audit and cruise[j]:
-                c = sk(*sargs, x[0], x[1], x[2], cutoff)
-                if c < mc:
-                    mc = c
-        for q in range(3):
-            r_end[i, q] = x[q]
-            v_end[i, q] = x[3 + q]
-        min_clr[i] = mc
-        sat_frac[i] = nsat / nsteps
+    x = np.empty(6)
+    xs = np.empty(6)
+    k1 = np.empty(6)
+    k2 = np.empty(6)
+    k3 = np.empty(6)
+    k4 = np.empty(6)
+    g = np.empty(3)
+    J = np.empty((3, 3))
+    rf = np.empty(10)
+    x[0] = r0[i, 0]
+    x[1] = r0[i, 1]
+    x[2] = r0[i, 2]
+    x[3] = V[0, 0]
+    x[4] = V[0, 1]
+    x[5] = V[0, 2]
+    mc = np.inf
+    nsat = 0
+    for j in range(nsteps):
+        t = t0 + j * dt
+        e = xi[i, j]
+        _ref_eval(t0, h, R, V, U, Z, t, rf)
+        # saturation flag (stage 1 command)
+        c0 = (kp * (rf[0] - x[0]) + kv * (rf[3] - x[3]) + rf[6]) * (1.0 + e)
+        c1 = (kp * (rf[1] - x[1]) + kv * (rf[4] - x[4]) + rf[7]) * (1.0 + e)
+        c2 = (kp * (rf[2] - x[2]) + kv * (rf[5] - x[5]) + rf[8]) * (1.0 + e)
+        if math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) > tmax / rf[9]:
+            nsat += 1
+        _accel(gk, gargs, omega, kp, kv, tmax, e, rf, x, g, J, k1)
+        _ref_eval(t0, h, R, V, U, Z, t + 0.5 * dt, rf)
+        for q in range(6):
+            xs[q] = x[q] + 0.5 * dt * k1[q]
+        _accel(gk, gargs, omega, kp, kv, tmax, e, rf, xs, g, J, k2)
+        for q in range(6):
+            xs[q] = x[q] + 0.5 * dt * k2[q]
+        _accel(gk, gargs, omega, kp, kv, tmax, e, rf, xs, g, J, k3)
+        _ref_eval(t0, h, R, V, U, Z, t + dt, rf)
+        for q in range(6):
+            xs[q] = x[q] + dt * k3[q]
+        _accel(gk, gargs, omega, kp, kv, tmax, e, rf, xs, g, J, k4)
+        for q in range(6):
+            x[q] += dt / 6.0 * (k1[q] + 2.0 * k2[q] + 2.0 * k3[q] + k4[q])
+        if audit and cruise[j]:
+            c = sk(*sargs, x[0], x[1], x[2], cutoff)
+            if c < mc:
+                mc = c
+    for q in range(3):
+        r_end[i, q] = x[q]
+        v_end[i, q] = x[3 + q]
+    min_clr[i] = mc
+    sat_frac[i] = nsat / nsteps
+
+
+# Generic: takes the gravity and surface kernels as arguments, so it is not cached (a dispatcher in a
+# signature changes its cache key in every process, numba issue 6264; concurrent writes of such
+# entries also raced, KeyError in caching.save).  The kernels the pipeline flies have the cached
+# specializations below (kernels fixed as globals, only plain arrays and numbers in the signature),
+# registered in _COMPILED and picked by :func:`simulate`; they inline _fly_one (a kernel passed to a
+# called, not inlined, function makes the caller uncacheable: "dynamic globals").
+@njit(parallel=True)
+def _mc_kernel(gk, gargs, sk, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
+               r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover - compiled
+    """Fly every run (prange).  r0 (runs,3) km initial positions, xi (runs, steps) noise,
+    cruise (steps,) bool mask of audited step ends.  Outputs per run: final r km, final v km/s,
+    min cruise clearance km (inf if not audited), fraction of saturated steps."""
+    for i in prange(r0.shape[0]):
+        _fly_one(gk, gargs, sk, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
+                 r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
+
+
+@njit(parallel=True, cache=True)
+def _mc_grid_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
+                     r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
+    """:func:`_mc_kernel` on the gravity grid, audited on a SurfaceIndex (cached)."""
+    for i in prange(r0.shape[0]):
+        _fly_one(grid_point, gargs, _bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax,
+                 substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
+
+
+@njit(parallel=True, cache=True)
+def _mc_polyhedron_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
+                           r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
+    """:func:`_mc_kernel` on the exact polyhedron, audited on a SurfaceIndex (cached)."""
+    for i in prange(r0.shape[0]):
+        _fly_one(point_field, gargs, _bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax,
+                 substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
+
+
+#: (gravity kernel, surface kernel) -> cached specialization of _mc_kernel without the two kernels
+_COMPILED: dict = {(grid_point, _bounded_kernel): _mc_grid_surface,
+                   (point_field, _bounded_kernel): _mc_polyhedron_surface}
+
+
+def register_compiled(gravity_kernel, surface_kernel, compiled) -> None:
+    """Register a cached specialization ``compiled(gargs, sargs, audit, ...)`` of the Monte Carlo
+    kernel for a (gravity kernel, surface kernel) pair (as :mod:`hoplib.studies.model_error` does
+    for its truth fields)."""
+    _COMPILED[(gravity_kernel, surface_kernel)] = compiled
 
 
 def mission_number(mission_id: str) -> int:
@@ -372,6 +417,7 @@ def simulate(ref: Reference, gravity, problem: TrackingProblem, dr0: np.ndarray,
         sk, sargs, audit = _no_surface, (), False
     else:
         sk, sargs, audit = surface.bounded_kernel, surface.kernel_args, True
+        sk = getattr(sk, "__func__", sk)  # a class attribute read through the instance is a bound method
     cruise = cruise_mask(ref, settings.substeps, problem.glide_radius_km)
     r0 = ref.r[0][None, :] + dr0
     runs = len(dr0)
@@ -379,10 +425,14 @@ def simulate(ref: Reference, gravity, problem: TrackingProblem, dr0: np.ndarray,
     v_end = np.empty((runs, 3))
     mclr = np.empty(runs)
     sat = np.empty(runs)
-    _mc_kernel(gravity.kernel, tuple(gravity.kernel_args), sk, tuple(sargs), audit, ref.t0_s, ref.h_s,
-               ref.r, ref.v, ref.u, ref.z, float(omega_rad_s), settings.kp_s2, settings.kv_s,
-               float(thrust_max_kN), int(settings.substeps), r0, xi, cruise,
-               float(settings.audit_threshold_km), r_end, v_end, mclr, sat)
+    rest = (audit, ref.t0_s, ref.h_s, ref.r, ref.v, ref.u, ref.z, float(omega_rad_s), settings.kp_s2,
+            settings.kv_s, float(thrust_max_kN), int(settings.substeps), r0, xi, cruise,
+            float(settings.audit_threshold_km), r_end, v_end, mclr, sat)
+    compiled = _COMPILED.get((gravity.kernel, sk))
+    if compiled is not None:
+        compiled(tuple(gravity.kernel_args), tuple(sargs), *rest)
+    else:
+        _mc_kernel(gravity.kernel, tuple(gravity.kernel_args), sk, tuple(sargs), *rest)
     miss = np.linalg.norm(r_end - ref.r[-1], axis=1) * 1e3
     verr = np.linalg.norm(v_end - ref.v[-1], axis=1) * 1e6
     return {"r_end": r_end, "v_end": v_end, "miss_m": miss, "vterm_mms": verr,
