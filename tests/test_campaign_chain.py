@@ -186,3 +186,21 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
               cfg["warmstart"], pcfg, out)
     df, md = read_parquet(out)
     assert list(df["shared_from_seed"]) == [-1, -1] and md["solves"] == 2 and df["tf_h"].nunique() == 2
+
+
+def test_warm_starts_of_a_mission_load_shape_and_gravity_once(setup, tmp_path):
+    """Seeds of one mission in one process reuse the shape, gravity and mission of the first seed's warm
+    start; the warm start written equals the one computed from freshly loaded inputs."""
+    cfg, job = setup
+    share = campaign.SolveShare()
+    src = cfg["scp"]["gravity_source"]
+    for seed in (0, 1):
+        campaign.run_warmstart(dataclasses.replace(job, seed=seed), TF_GRID[0], cfg["warmstart"], src,
+                               tmp_path / f"shared{seed}.parquet", share=share)
+    assert len(share.warm_inputs) == 1
+    campaign.run_warmstart(dataclasses.replace(job, seed=1), TF_GRID[0], cfg["warmstart"], src,
+                           tmp_path / "fresh1.parquet")
+    d_shared, m_shared = read_parquet(tmp_path / "shared1.parquet")
+    d_fresh, m_fresh = read_parquet(tmp_path / "fresh1.parquet")
+    assert d_shared.equals(d_fresh)
+    assert m_shared["p1_km"] == m_fresh["p1_km"] and m_shared["j_bo"] == m_fresh["j_bo"]

@@ -286,18 +286,28 @@ def run_warmstart(
     gravity_source: str,
     out: str | os.PathLike,
     init: str = "bo",
+    share: SolveShare | None = None,
 ) -> dict:
     """Warm start (``init``: "bo" or "line") of one (mission, seed) at flight time ``tf_h`` (h) on the
     ``gravity_source`` gravity ("grid" | "exact"); writes the reference nodes and its diagnostics
-    (P1 km, J_BO, penetration km, clears, wall s) to ``out``.  Returns the metadata."""
+    (P1 km, J_BO, penetration km, clears, wall s) to ``out``.  Returns the metadata.  share: the shape,
+    gravity and mission loaded by an earlier seed of the mission in this process (:class:`SolveShare`)."""
     from hoplib.body import load_shape
     from hoplib.geometry import signed_clearance
 
     mission, seed, spacecraft, body = job.mission, job.seed, job.spacecraft, job.body
-    shape = load_shape(job.shape_path)
-    gravity, gdesc = load_gravity(gravity_source, shape, float(body["density_kg_m3"]), job.grid_path)
+    key = (str(job.shape_path), str(job.grid_path), gravity_source, float(body["density_kg_m3"]),
+           config_hash([dict(mission), dict(body)]))
+    if share is None or key not in share.warm_inputs:
+        shape = load_shape(job.shape_path)
+        gravity, gdesc = load_gravity(gravity_source, shape, float(body["density_kg_m3"]), job.grid_path)
+        loaded = (shape, gravity, gdesc, mission_from_sites(shape, mission, body))
+        if share is not None:
+            share.warm_inputs[key] = loaded
+    else:
+        loaded = share.warm_inputs[key]
+    shape, gravity, gdesc, ms = loaded
     log.info("gravity: %s", gdesc)
-    ms = mission_from_sites(shape, mission, body)
     sections = {"warmstart": warmstart_cfg, "spacecraft": spacecraft, "body": body}
     ws = compute_warmstart(shape, gravity, ms, seed, init, tf_h, sections)
     tf_s = float(tf_h) * 3600.0
@@ -350,8 +360,9 @@ def compute_sweep(setup: Any, ws: Any, tf_grid_h: Sequence[float], scp_cfg: Mapp
 @dataclass
 class SolveShare:
     """What the chains of one mission share inside one process (rule optimize runs all the seeds of a
-    mission): the loaded :class:`hoplib.hopsetup.HopSetup` per (files, config), and the sweep per warm
-    start (:meth:`hoplib.warmstart.WarmStart.start_key`, flight-time grid, config).
+    mission): the warm start's shape and gravity and the loaded :class:`hoplib.hopsetup.HopSetup` per
+    (files, config), and the sweep per warm start (:meth:`hoplib.warmstart.WarmStart.start_key`,
+    flight-time grid, config).
 
     GPSampler puts the BO control point on the same corner of the search box for most seeds of a mission
     (:func:`hoplib.warmstart.snap_to_box`), so most seeds of a mission start the SCP from the same
@@ -361,6 +372,7 @@ class SolveShare:
 
     setups: dict = field(default_factory=dict)
     sweeps: dict = field(default_factory=dict)  # key -> (seed that solved it, [HopSolution])
+    warm_inputs: dict = field(default_factory=dict)  # (files, config) -> (shape, gravity, its text, Mission)
 
 
 def _job_timing(sols: list, timing: Mapping[str, float] | None, **measured: float) -> dict:
@@ -611,7 +623,7 @@ def run_chain(
     t0 = time.perf_counter()
     if warm_start:
         ws_meta = run_warmstart(job, tf_grid_h[0], sections["warmstart"], sections["scp"]["gravity_source"],
-                                files.warmstart, init="bo")
+                                files.warmstart, init="bo", share=share)
         jt.update(warmstart_s=time.perf_counter() - t0, bo_s=float(ws_meta["wall_s"]))
     t1 = time.perf_counter()
     metas = run_sweep(job, files.warmstart, tf_grid_h, sections["scp"], list(files.sweep), timing, share)
