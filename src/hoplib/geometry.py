@@ -407,9 +407,11 @@ class SurfaceIndex:
       |phi| < cutoff, otherwise a value v of the right sign with cutoff <= |v| <= |phi|.
     """
 
-    kernel = _signed_kernel
-    facet_kernel = _facet_query
-    bounded_kernel = _bounded_kernel
+    # staticmethod: read through an instance, a dispatcher class attribute would be a bound method (not
+    # the kernel itself, e.g. for montecarlo's lookup of its cached specializations)
+    kernel = staticmethod(_signed_kernel)
+    facet_kernel = staticmethod(_facet_query)
+    bounded_kernel = staticmethod(_bounded_kernel)
 
     def __init__(self, shape: Shape, grid_cells: int = 128) -> None:
         if not isinstance(shape, Shape):

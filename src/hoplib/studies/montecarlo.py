@@ -417,7 +417,6 @@ def simulate(ref: Reference, gravity, problem: TrackingProblem, dr0: np.ndarray,
         sk, sargs, audit = _no_surface, (), False
     else:
         sk, sargs, audit = surface.bounded_kernel, surface.kernel_args, True
-        sk = getattr(sk, "__func__", sk)  # a class attribute read through the instance is a bound method
     cruise = cruise_mask(ref, settings.substeps, problem.glide_radius_km)
     r0 = ref.r[0][None, :] + dr0
     runs = len(dr0)
