@@ -192,8 +192,10 @@ tour:                               # tour planner (hoplib.tour); the paper's fi
 
 portfolio:                          # multi-start portfolio (beyond the paper): more warm starts per (mission, seed)
   enabled: true                     # false: the paper's protocol alone (Table III is the paper-protocol catalog either way)
-  candidates: [line, bo_at_selected, gp_minima]   # solved at each seed's selected t_f, each audited
+  candidates: [line, bo_at_selected, gp_minima, reverse, sobol]   # solved at each seed's selected t_f, each audited
   gp_minima: 2                      # distinct low-J trials of the seed's BO history (besides its best)
+  sobol_points: 128                 # sobol: seed-scrambled design over the BO box, J_BO at t* on each ...
+  sobol_minima: 3                   # ... its best point and distinct minima solved
   min_separation_km: 3.0            # ... whose control points are at least this far apart
   corridor_km: 1.5                  # corridors: mid-arc points within this distance (single linkage)
   seeds: null                       # seeds that run the candidates (null: every seed)

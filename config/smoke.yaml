@@ -181,8 +181,10 @@ tour:                               # tour planner: only M01 (P1->P2) and M03 (P
 
 portfolio:                          # multi-start portfolio (beyond the paper)
   enabled: true
-  candidates: [line, gp_minima]     # paper config: also bo_at_selected (a BO run per (mission, seed); CI time)
+  candidates: [line, gp_minima, reverse, sobol]   # paper config: also bo_at_selected (a BO run per (mission, seed); CI time); reverse: no smoke mission has one
   gp_minima: 1
+  sobol_points: 64
+  sobol_minima: 1
   min_separation_km: 3.0
   corridor_km: 1.5
   seeds: null

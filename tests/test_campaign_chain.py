@@ -204,3 +204,41 @@ def test_warm_starts_of_a_mission_load_shape_and_gravity_once(setup, tmp_path):
     d_fresh, m_fresh = read_parquet(tmp_path / "fresh1.parquet")
     assert d_shared.equals(d_fresh)
     assert m_shared["p1_km"] == m_fresh["p1_km"] and m_shared["j_bo"] == m_fresh["j_bo"]
+
+
+def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(setup, tmp_path):
+    """Candidate reverse: the reverse mission's selected hop (B -> A), flown backwards, is the reference of
+    one solve of A -> B at the forward seed's selected t_f; the row equals that solve done by hand, and a
+    hop that is not the reverse mission's (the forward hop itself) is refused by name."""
+    from hoplib.hops import solve_single
+    from hoplib.io import read_trajectory
+    from hoplib.studies import StudyJob
+    from hoplib.studies.portfolio import reverse_start, run_files
+
+    cfg, job = setup
+    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
+    fwd, back = _files(tmp_path / "fwd"), _files(tmp_path / "back")
+    campaign.run_chain(job, fwd, TF_GRID, sections)
+    m = job.mission
+    rjob = dataclasses.replace(job, mission={**m, "id": "M02", "origin": m["target"], "target": m["origin"]})
+    campaign.run_chain(rjob, back, TF_GRID, sections)
+    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
+                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
+                    audit_path=job.audit_path)
+    pcfg = {**cfg["portfolio"], "candidates": ["reverse"], "seeds": None}
+    out = tmp_path / "portfolio.parquet"
+    run_files(sjob, [fwd.selected], [fwd.warmstart], cfg["warmstart"], pcfg, out,
+              reverse_files=[back.selected])
+    df, md = read_parquet(out)
+    assert list(df["candidate"]) == ["reverse"] and md["solves"] == 1
+    setup_ = sjob.setup()
+    tf_h = read_trajectory(fwd.selected).meta["tf_h"]
+    st = reverse_start(read_trajectory(back.selected), setup_.mission.origin.position,
+                       setup_.mission.target.position, tf_h)
+    sol = solve_single(setup_, st, tf_h, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+    assert df.loc[0, "tf_h"] == pytest.approx(tf_h, abs=1e-12)
+    assert df.loc[0, "fuel_kg"] == sol.fuel_kg and df.loc[0, "converged"] == sol.converged
+    assert df.loc[0, "iterations"] == sol.iterations
+    with pytest.raises(ValueError, match="does not end at this mission's origin"):
+        run_files(sjob, [fwd.selected], [fwd.warmstart], cfg["warmstart"], pcfg, out,
+                  reverse_files=[fwd.selected])

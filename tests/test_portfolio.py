@@ -100,3 +100,71 @@ def test_a_candidate_must_beat_the_primary_by_more_than_solver_noise():
     corr, lab = corridors(pd.DataFrame(rows), 1.5)
     best = best_of_portfolio(lab, corr).set_index("mission")
     assert best.loc["M03", "candidate"] == "primary" and best.loc["M04", "candidate"] == "line"
+
+
+def test_reverse_mission_is_the_same_sites_the_other_way(config):
+    from hoplib.studies.portfolio import reverse_mission
+
+    missions = config["missions"]
+    assert missions["M01"] == ["P1", "P2"] and reverse_mission(missions, "M01") == "M20"
+    assert reverse_mission(missions, "M20") == "M01" and reverse_mission(missions, "M04") == "M14"
+    # every one of the paper's 20 missions has its reverse (10 pairs of sites both ways)
+    assert all(reverse_mission(missions, m) is not None for m in missions)
+    assert reverse_mission({"M01": ["P1", "P2"], "M03": ["P1", "P4"]}, "M01") is None
+
+
+def test_reverse_start_flies_the_path_backwards_between_this_missions_sites():
+    from types import SimpleNamespace
+
+    from hoplib.studies.portfolio import reverse_start
+
+    a, b = np.array([1.0, 0, 0]), np.array([0, 3.0, 0])
+    path = np.array([b, [1.0, 2.0, 5.0], [0.5, 0.5, 2.0], a])  # the reverse mission: b -> a
+    st = reverse_start(SimpleNamespace(r=path), a, b, 2.0)
+    assert st.init == "reverse" and st.tf_s == pytest.approx(7200.0) and st.p1_km is None
+    r, v = st.reference(4)
+    assert v is None and np.array_equal(r, path[::-1])
+    # resampled uniformly in the node index: 7 nodes put the old nodes at 0, 2, 4, 6
+    r7, _ = st.reference(7)
+    assert np.allclose(r7[::2], path[::-1]) and np.allclose(r7[1], 0.5 * (path[3] + path[2]))
+    # equal paths share one solve, another path does not
+    assert st.start_key() == reverse_start(SimpleNamespace(r=path.copy()), a, b, 2.0).start_key()
+    other = path.copy()
+    other[1, 2] += 1e-9
+    assert st.start_key() != reverse_start(SimpleNamespace(r=other), a, b, 2.0).start_key()
+    with pytest.raises(ValueError, match="origin"):  # the forward hop itself is not a reverse hop
+        reverse_start(SimpleNamespace(r=path[::-1]), a, b, 2.0)
+
+
+def test_sobol_points_are_the_designs_best_and_distinct_minima():
+    from scipy.stats import qmc
+
+    from hoplib.studies.portfolio import sobol_points
+
+    c = np.array([3.0, -2.0, 7.0])
+    calls = []
+
+    def cost(p):
+        calls.append(p)
+        return float(np.sum((np.asarray(p) - c) ** 2))
+
+    got = sobol_points(cost, 15.0, 4, 64, 3, 3.0)
+    assert len(calls) == 64 and got.shape == (3, 3)
+    design = qmc.scale(qmc.Sobol(3, scramble=True, seed=4).random(64), [-15.0] * 3, [15.0] * 3)
+    d = np.linalg.norm(design - c, axis=1)
+    assert np.array_equal(got[0], design[np.argmin(d)])  # the best design point first
+    assert np.all(np.abs(got) <= 15.0)
+    assert min(np.linalg.norm(got[i] - got[j]) for i in range(3) for j in range(i)) >= 3.0
+    # the next ones: the cheapest design points at least 3 km from those already taken
+    far = [p for p in design[np.argsort(d)] if np.linalg.norm(p - got[0]) >= 3.0]
+    assert np.array_equal(got[1], far[0])
+    assert np.array_equal(sobol_points(cost, 15.0, 4, 64, 3, 3.0), got)  # the same seed, the same points
+    assert not np.array_equal(sobol_points(cost, 15.0, 5, 64, 3, 3.0)[0], got[0])  # another seed, another
+    assert sobol_points(cost, 15.0, 4, 64, 0, 3.0).shape == (0, 3)
+
+
+def test_portfolio_settings_check_the_sobol_design(config):
+    with pytest.raises(ValueError, match="power of 2"):
+        PortfolioSettings.from_config({**config["portfolio"], "sobol_points": 100})
+    with pytest.raises(ValueError, match="sobol_minima"):
+        PortfolioSettings.from_config({**config["portfolio"], "sobol_points": 8, "sobol_minima": 9})

@@ -7,6 +7,7 @@ import yaml
 
 from hoplib.campaign import tf_tag
 from hoplib.config import validate_config
+from hoplib.studies.portfolio import reverse_mission
 
 # cross-field checks the JSON schema cannot express (sites of every mission exist, t_f ascending, masses)
 validate_config(config)
@@ -131,3 +132,13 @@ def all_targets():
         "results/tables/summary.csv",
         "results/tables/benchmarks.csv",
     ] + STUDY_TARGETS + chain_files(MISSIONS, SEEDS)
+
+
+def portfolio_reverse_files(wildcards):
+    """Rule portfolio_run, candidate reverse: the selected hops of the mission flying the same two sites
+    the other way round, one per portfolio seed (PORTFOLIO_SEEDS: portfolio.smk); none when the
+    candidate is off or the config has no reverse mission."""
+    if "reverse" not in config["portfolio"]["candidates"]:
+        return []
+    rev = reverse_mission(config["missions"], wildcards.mission)
+    return [] if rev is None else [f"results/selected/{rev}/seed{s}.parquet" for s in PORTFOLIO_SEEDS]

@@ -17,6 +17,7 @@ rule portfolio_run:
     input:
         selected=expand("results/selected/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
         warmstart=expand("results/warmstart/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
+        reverse_hops=portfolio_reverse_files,
         labels=solve_shape_inputs(),
         shape=SHAPE,
         clearance=CLEARANCE_SHAPE,

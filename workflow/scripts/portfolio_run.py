@@ -24,4 +24,5 @@ with script_session(sm.log[0], f"portfolio {sm.wildcards.mission}"):
         warmstart_cfg=sm.params.warmstart,
         portfolio_cfg=sm.params.portfolio,
         out=sm.output[0],
+        reverse_files=_files(sm.input.reverse_hops),
     )

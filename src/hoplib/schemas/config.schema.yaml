@@ -286,10 +286,12 @@ properties:
       candidates:
         type: array
         uniqueItems: true
-        items: {type: string, enum: [line, bo_at_selected, gp_minima]}
-        default: [line, bo_at_selected, gp_minima]
-        description: "line: the straight chord; bo_at_selected: a new BO warm start at the selected t_f; gp_minima: distinct low-J trials of the seed's own BO history"
+        items: {type: string, enum: [line, bo_at_selected, gp_minima, reverse, sobol]}
+        default: [line, bo_at_selected, gp_minima, reverse, sobol]
+        description: "line: the straight chord; bo_at_selected: a new BO warm start at the selected t_f; gp_minima: distinct low-J trials of the seed's own BO history; reverse: the reverse mission's selected hop of the seed, flown backwards; sobol: distinct low-J points of a seed-scrambled Sobol design over the BO box"
       gp_minima: {type: integer, minimum: 0, default: 2, description: "number of distinct BO trials (besides the best) solved"}
+      sobol_points: {type: integer, minimum: 1, default: 128, description: "candidate sobol: Sobol design size (a power of 2), J_BO evaluated at the selected t_f on each"}
+      sobol_minima: {type: integer, minimum: 0, default: 3, description: "candidate sobol: the design's best point and its distinct minima, this many solved"}
       min_separation_km: {type: number, exclusiveMinimum: 0, default: 3.0, description: "distinct trials: their Bezier control points at least this far apart, km"}
       corridor_km: {type: number, exclusiveMinimum: 0, default: 1.5, description: "corridors: mid-arc points of found hops grouped by single linkage at this distance, km"}
       seeds:

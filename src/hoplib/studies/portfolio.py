@@ -11,6 +11,13 @@ from the candidates of ``portfolio.candidates``:
 - ``gp_minima``: the ``gp_minima`` best trials of the seed's own BO history whose control points lie at
   least ``min_separation_km`` from the best trial's and from each other (distinct minima of the sampled
   objective, one per corridor candidate, not the single best);
+- ``reverse``: the reverse mission's selected hop of the same seed (the same two sites the other way
+  round), its path flown backwards in t* as the reference: the reverse mission's sweep chain and BO
+  explore a different part of the shape, and its corridor is one the forward mission can use;
+- ``sobol``: a seed-scrambled Sobol design of ``sobol_points`` control points over the BO box, J_BO
+  evaluated at t*, its ``sobol_minima`` distinct best points (the best one and ones at least
+  ``min_separation_km`` from it and each other) solved: a space-filling start-up design that depends on
+  the seed by construction;
 
 and ``primary`` is the seed's selected hop itself.  At one flight time a lower fuel is also a lower
 utopia distance, so a candidate that converges cheaper improves the catalog on the catalog's own metric.
@@ -33,9 +40,10 @@ from typing import Any
 import numpy as np
 
 __all__ = ["CANDIDATES", "RUN_UNITS", "PORTFOLIO_UNITS", "CORRIDOR_UNITS", "distinct_minima", "candidate_row",
-           "primary_row", "run_candidates", "corridors", "best_of_portfolio", "run_files", "aggregate_files"]
+           "primary_row", "PathStart", "reverse_start", "sobol_points", "run_candidates", "reverse_mission",
+           "corridors", "best_of_portfolio", "run_files", "aggregate_files"]
 
-CANDIDATES = ("line", "bo_at_selected", "gp_minima")
+CANDIDATES = ("line", "bo_at_selected", "gp_minima", "reverse", "sobol")
 #: kg: a candidate must beat the seed's own selected hop by more than this to replace it (solver noise)
 TIE_KG = 1e-4
 
@@ -104,9 +112,10 @@ def candidate_row(sol: Any, mission_id: str, seed: int, candidate: str, p1: Sequ
 @dataclasses.dataclass(frozen=True)
 class PortfolioSettings:
     """Config ``portfolio``: enabled, candidates (subset of :data:`CANDIDATES`), gp_minima (count),
-    min_separation_km (control points, km), corridor_km (mid-arc clustering threshold, km), seeds (the
-    seeds whose (mission, seed) runs the candidates; None = every seed; every seed's selected hop
-    counts as its ``primary`` candidate regardless)."""
+    sobol_points (design size, 1), sobol_minima (count), min_separation_km (control points, km),
+    corridor_km (mid-arc clustering threshold, km), seeds (the seeds whose (mission, seed) runs the
+    candidates; None = every seed; every seed's selected hop counts as its ``primary`` candidate
+    regardless)."""
 
     enabled: bool
     candidates: tuple[str, ...]
@@ -114,18 +123,25 @@ class PortfolioSettings:
     min_separation_km: float
     corridor_km: float
     seeds: tuple[int, ...] | None
+    sobol_points: int = 128
+    sobol_minima: int = 3
 
     @classmethod
     def from_config(cls, section: Mapping[str, Any]) -> PortfolioSettings:
-        keys = {"enabled", "candidates", "gp_minima", "min_separation_km", "corridor_km", "seeds"}
+        keys = {"enabled", "candidates", "gp_minima", "sobol_points", "sobol_minima", "min_separation_km",
+                "corridor_km", "seeds"}
         if set(section) != keys:
             raise ValueError(f"portfolio: expected keys {sorted(keys)}, got {sorted(section)}")
         bad = [c for c in section["candidates"] if c not in CANDIDATES]
         if bad:
             raise ValueError(f"portfolio.candidates: unknown {bad}; choose from {list(CANDIDATES)}")
+        n_pts, n_min = int(section["sobol_points"]), int(section["sobol_minima"])
+        if n_pts < 1 or n_pts & (n_pts - 1) or not 0 <= n_min <= n_pts:
+            raise ValueError(f"portfolio.sobol_points must be a power of 2 and 0 <= sobol_minima <= it, got "
+                             f"{n_pts}, {n_min}")
         seeds = None if section["seeds"] is None else tuple(int(s) for s in section["seeds"])
         return cls(bool(section["enabled"]), tuple(section["candidates"]), int(section["gp_minima"]),
-                   float(section["min_separation_km"]), float(section["corridor_km"]), seeds)
+                   float(section["min_separation_km"]), float(section["corridor_km"]), seeds, n_pts, n_min)
 
 
 def _floors(scp: Mapping[str, Any]) -> tuple[float, float]:
@@ -140,8 +156,64 @@ def primary_row(selected: Any, scp: Mapping[str, Any], p1: Sequence[float] | Non
     return candidate_row(meta, str(meta["mission"]), int(meta["seed"]), "primary", p1, floor, rtol, 0.0)
 
 
+@dataclasses.dataclass(frozen=True)
+class PathStart:
+    """An SCP reference that is a flown path rather than a Bezier: r (n,3) km from the mission's origin to
+    its target (any node count: resampled uniformly in time), flown in tf_s s; init: its label."""
+
+    r: np.ndarray
+    tf_s: float
+    init: str
+    p1_km = None
+
+    def start_key(self) -> tuple:
+        """(init, digest of the path): two equal paths give bit-identical references (one solve)."""
+        import hashlib
+
+        return (self.init, hashlib.sha1(np.ascontiguousarray(self.r, float).tobytes()).hexdigest())
+
+    def reference(self, n_nodes: int) -> tuple[np.ndarray, None]:
+        """r (n_nodes,3) km, linear in the node index (uniform in time); v None (finite differences)."""
+        r = np.asarray(self.r, float)
+        if len(r) == n_nodes:
+            return r.copy(), None
+        s, t = np.linspace(0.0, 1.0, len(r)), np.linspace(0.0, 1.0, n_nodes)
+        return np.column_stack([np.interp(t, s, r[:, k]) for k in range(3)]), None
+
+
+def reverse_start(reverse_hop: Any, origin_km: Sequence[float], target_km: Sequence[float], tf_h: float,
+                  tol_km: float = 1e-6) -> PathStart:
+    """The reverse mission's hop (:class:`hoplib.io.Trajectory` or anything with ``r`` (n,3) km) flown
+    backwards in tf_h h, as a reference from origin_km to target_km ((3,) km; the mission's sites): its
+    end points must be those sites the other way round (within tol_km), else ValueError."""
+    r = np.asarray(reverse_hop.r, float)[::-1].copy()
+    for name, got, want in (("origin", r[0], origin_km), ("target", r[-1], target_km)):
+        if np.linalg.norm(got - np.asarray(want, float)) > tol_km:
+            raise ValueError(f"the reverse hop does not end at this mission's {name}: {got} km against "
+                             f"{np.asarray(want, float)} km (a hop of another pair of sites?)")
+    return PathStart(r, float(tf_h) * 3600.0, "reverse")
+
+
+def sobol_points(cost: Any, box_km: float, seed: int, n_points: int, k: int,
+                 min_separation_km: float) -> np.ndarray:
+    """(<=k, 3) km control points: a Sobol design of n_points in [-box_km, box_km]^3 scrambled by seed,
+    J_BO (``cost(P1) -> float``) evaluated on each, and its best point followed by its distinct minima
+    (:func:`distinct_minima`, at least min_separation_km apart)."""
+    from scipy.stats import qmc
+
+    if k == 0:
+        return np.zeros((0, 3))
+    pts = qmc.scale(qmc.Sobol(3, scramble=True, seed=int(seed)).random(int(n_points)), [-box_km] * 3,
+                    [box_km] * 3)
+    J = np.array([float(cost(p)) for p in pts])
+    T = np.column_stack([pts, J])
+    best = pts[int(np.argmin(J))]
+    return np.vstack([best, distinct_minima(T, k - 1, min_separation_km)])
+
+
 def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarray, st: PortfolioSettings,
-                   warmstart_cfg: Mapping[str, Any], memo: dict | None = None) -> list[dict]:
+                   warmstart_cfg: Mapping[str, Any], memo: dict | None = None,
+                   reverse_hop: Any = None) -> list[dict]:
     """Rows (:data:`RUN_UNITS`) of every candidate of ``st`` for one (mission, seed).
 
     setup: :class:`hoplib.hopsetup.HopSetup`; job: :class:`hoplib.studies.StudyJob` (config slices);
@@ -149,7 +221,9 @@ def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarr
     (:class:`hoplib.warmstart.WarmStart`, at the first grid time); trials: its BO history (n, 4).
     memo: solves of earlier seeds of the same mission in this process, by (warm-start key, t_f); a
     candidate whose start another seed already solved reuses that solve (``shared_from_seed`` names the
-    seed; ``wall_s`` is then this seed's own cost, its BO only)."""
+    seed; ``wall_s`` is then this seed's own cost, its BO only).  reverse_hop: the reverse mission's
+    selected hop of this seed (:class:`hoplib.io.Trajectory`; needed by ``reverse``, else ignored; None
+    skips ``reverse`` when the mission has no reverse in the config)."""
     from hoplib.hops import compute_warmstart, solve_single
     from hoplib.warmstart import snap_to_box
 
@@ -170,6 +244,19 @@ def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarr
     if "gp_minima" in st.candidates:
         for j, p1 in enumerate(distinct_minima(trials, st.gp_minima, st.min_separation_km)):
             starts.append((f"gp_minimum_{j + 1}", lambda p1=p1: dataclasses.replace(
+                ws, p1_km=snap_to_box(p1, box), tf_s=tf_h * 3600.0, init="bo")))
+    if "reverse" in st.candidates and reverse_hop is not None:
+        starts.append(("reverse", lambda: reverse_start(reverse_hop, setup.mission.origin.position,
+                                                        setup.mission.target.position, tf_h)))
+    if "sobol" in st.candidates and st.sobol_minima > 0:
+        from hoplib.warmstart import WarmStartLeg
+
+        cm = setup.coarse_mission
+        leg = WarmStartLeg(cm.origin.position, cm.target.position, tf_h * 3600.0, float(body["omega_rad_s"]))
+        cost = leg.cost(setup.models.gravity, setup.shape, dict(warmstart_cfg), sc)
+        for j, p1 in enumerate(sobol_points(cost, box, seed, st.sobol_points, st.sobol_minima,
+                                            st.min_separation_km)):
+            starts.append((f"sobol_{j + 1}", lambda p1=p1: dataclasses.replace(
                 ws, p1_km=snap_to_box(p1, box), tf_s=tf_h * 3600.0, init="bo")))
     memo = {} if memo is None else memo
     for name, make in starts:
@@ -239,11 +326,20 @@ def best_of_portfolio(df: Any, corr: Any) -> Any:
     return pd.DataFrame(out, columns=list(PORTFOLIO_UNITS))
 
 
+def reverse_mission(missions: Mapping[str, Sequence[str]], mission_id: str) -> str | None:
+    """The id of the mission that flies ``mission_id``'s two sites the other way round (config
+    ``missions``: id -> [origin, target]), or None when the config has none."""
+    a, b = missions[mission_id]
+    return next((m for m, (o, t) in missions.items() if (o, t) == (b, a) and m != mission_id), None)
+
+
 def run_files(job: Any, selected_files: Sequence[Any], warmstart_files: Sequence[Any],
-              warmstart_cfg: Mapping[str, Any], portfolio_cfg: Mapping[str, Any], out: Any) -> list[dict]:
-    """Workflow step: the candidates of every seed of one mission (``selected_files`` and
-    ``warmstart_files`` in the same seed order), in one process, a start already solved for another seed
-    at the same t_f reused (:func:`run_candidates`); writes their rows (:data:`RUN_UNITS`)."""
+              warmstart_cfg: Mapping[str, Any], portfolio_cfg: Mapping[str, Any], out: Any,
+              reverse_files: Sequence[Any] = ()) -> list[dict]:
+    """Workflow step: the candidates of every seed of one mission (``selected_files``,
+    ``warmstart_files`` and, for ``reverse``, the reverse mission's ``reverse_files`` in the same seed
+    order; empty when the mission has no reverse), in one process, a start already solved for another
+    seed at the same t_f reused (:func:`run_candidates`); writes their rows (:data:`RUN_UNITS`)."""
     import pandas as pd
 
     from hoplib.io import read_parquet, read_trajectory, write_parquet
@@ -252,19 +348,26 @@ def run_files(job: Any, selected_files: Sequence[Any], warmstart_files: Sequence
     if len(selected_files) != len(warmstart_files):
         raise ValueError(f"{len(selected_files)} selected files for {len(warmstart_files)} warm starts")
     st = PortfolioSettings.from_config(portfolio_cfg)
+    reverse_files = list(reverse_files)
+    if reverse_files and len(reverse_files) != len(selected_files):
+        raise ValueError(f"{len(reverse_files)} reverse-mission hops for {len(selected_files)} seeds")
     setup = job.setup()
     rows: list[dict] = []
     memo: dict = {}
     seeds = []
-    for sel_f, ws_f in zip(selected_files, warmstart_files, strict=True):
+    for i, (sel_f, ws_f) in enumerate(zip(selected_files, warmstart_files, strict=True)):
         primary = read_trajectory(sel_f)
+        rev = read_trajectory(reverse_files[i]) if reverse_files else None
+        if rev is not None and int(rev.meta["seed"]) != int(primary.meta["seed"]):
+            raise ValueError(f"{reverse_files[i]} is seed {rev.meta['seed']}'s hop, {sel_f} is seed "
+                             f"{primary.meta['seed']}'s")
         ws = read_warmstart(ws_f)
         if int(ws.seed if ws.seed is not None else primary.meta["seed"]) != int(primary.meta["seed"]):
             raise ValueError(f"{ws_f} is seed {ws.seed}'s warm start, {sel_f} is seed "
                              f"{primary.meta['seed']}'s hop")
         _, md = read_parquet(ws_f)
         trials = np.asarray(md.get("trials") or np.zeros((0, 4)), float).reshape(-1, 4)
-        rows += run_candidates(setup, job, primary, ws, trials, st, warmstart_cfg, memo)
+        rows += run_candidates(setup, job, primary, ws, trials, st, warmstart_cfg, memo, rev)
         seeds.append(int(primary.meta["seed"]))
     write_parquet(pd.DataFrame(rows, columns=list(RUN_UNITS)), out,
                   {"mission": setup.mission.id, "seeds": seeds, "solves": len(memo)}, RUN_UNITS)
