@@ -239,6 +239,16 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     assert df.loc[0, "tf_h"] == pytest.approx(tf_h, abs=1e-12)
     assert df.loc[0, "fuel_kg"] == sol.fuel_kg and df.loc[0, "converged"] == sol.converged
     assert df.loc[0, "iterations"] == sol.iterations
+    # with sobol on too: the design's best point at the seed's t_f is one more solve, a Bezier in the box
+    pcfg2 = {**pcfg, "candidates": ["reverse", "sobol"], "sobol_points": 8, "sobol_minima": 1}
+    run_files(sjob, [fwd.selected], [fwd.warmstart], cfg["warmstart"], pcfg2, out,
+              reverse_files=[back.selected])
+    df2, md2 = read_parquet(out)
+    assert list(df2["candidate"]) == ["reverse", "sobol_1"] and md2["solves"] == 2
+    assert df2.loc[0, "fuel_kg"] == sol.fuel_kg
+    p1 = df2.loc[1, ["p1_x", "p1_y", "p1_z"]].to_numpy(float)
+    assert np.all(np.abs(p1) <= cfg["warmstart"]["control_box_km"])
+    assert df2.loc[1, "tf_h"] == df.loc[0, "tf_h"]
     with pytest.raises(ValueError, match="does not end at this mission's origin"):
         run_files(sjob, [fwd.selected], [fwd.warmstart], cfg["warmstart"], pcfg, out,
                   reverse_files=[fwd.selected])
