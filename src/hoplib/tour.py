@@ -260,11 +260,10 @@ class TrajectoryReference:
     init: str = "catalog"
 
     def reference(self, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
-        r = np.asarray(self.r, float)
-        s_old = np.linspace(0.0, 1.0, len(r))
-        s_new = np.linspace(0.0, 1.0, int(n_nodes))
-        rn = np.stack([np.interp(s_new, s_old, r[:, i]) for i in range(3)], axis=1)
-        v = np.gradient(rn, s_new * self.tf_s, axis=0)
+        from hoplib.warmstart import resample_path
+
+        rn = resample_path(self.r, n_nodes)
+        v = np.gradient(rn, np.linspace(0.0, 1.0, int(n_nodes)) * self.tf_s, axis=0)
         return rn, v
 
 

@@ -40,6 +40,7 @@ __all__ = [
     "WarmStartLeg",
     "BezierCost",
     "bezier_curve",
+    "resample_path",
     "bezier_design",
     "required_control",
     "clearance_penalty",
@@ -172,6 +173,15 @@ def bezier_curve(
     P = np.stack([_point3(P0, "P0"), _point3(P1, "P1"), _point3(P2, "P2")])
     _, B, dB, ddB = bezier_design(n_nodes)
     return B @ P, dB @ P, ddB @ P
+
+
+def resample_path(r: Any, n_nodes: int) -> np.ndarray:
+    """A path r (M,3) km whose nodes are uniform in time, resampled on n_nodes nodes uniform in time
+    (linear in normalised time; M == n_nodes returns the nodes themselves).  Returns (n_nodes,3) km."""
+    r = np.asarray(r, float)
+    s_old = np.linspace(0.0, 1.0, len(r))
+    s_new = np.linspace(0.0, 1.0, int(n_nodes))
+    return np.stack([np.interp(s_new, s_old, r[:, i]) for i in range(3)], axis=1)
 
 
 def straight_line(r0: Any, rf: Any, tf_s: float, n: int) -> tuple[np.ndarray, np.ndarray]:

@@ -173,12 +173,11 @@ class PathStart:
         return (self.init, hashlib.sha1(np.ascontiguousarray(self.r, float).tobytes()).hexdigest())
 
     def reference(self, n_nodes: int) -> tuple[np.ndarray, None]:
-        """r (n_nodes,3) km, linear in the node index (uniform in time); v None (finite differences)."""
-        r = np.asarray(self.r, float)
-        if len(r) == n_nodes:
-            return r.copy(), None
-        s, t = np.linspace(0.0, 1.0, len(r)), np.linspace(0.0, 1.0, n_nodes)
-        return np.column_stack([np.interp(t, s, r[:, k]) for k in range(3)]), None
+        """r (n_nodes,3) km (:func:`hoplib.warmstart.resample_path`, as the tour's
+        :class:`hoplib.tour.TrajectoryReference`); v None (the SCP's finite differences)."""
+        from hoplib.warmstart import resample_path
+
+        return resample_path(self.r, n_nodes), None
 
 
 def reverse_start(reverse_hop: Any, origin_km: Sequence[float], target_km: Sequence[float], tf_h: float,
