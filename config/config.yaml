@@ -200,6 +200,10 @@ portfolio:                          # multi-start portfolio (beyond the paper): 
   corridor_km: 1.5                  # corridors: mid-arc points within this distance (single linkage)
   seeds: null                       # seeds that run the candidates (null: every seed)
 
+corridor_sweep:                     # beyond the paper (hoplib.studies.corridor_sweep): each portfolio corridor over the t_f grid
+  enabled: true
+  selection: selected_tf            # best-of-portfolio: selected_tf (cheapest at the seeds' selected t_f) | utopia (utopia point of the multi-start front)
+
 # Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
 #   snakemake --config missions_only='[M02]' --forcerun optimize
 # Left unset (null) here: the default target is the whole campaign.

@@ -252,3 +252,63 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     with pytest.raises(ValueError, match="does not end at this mission's origin"):
         run_files(sjob, [fwd.selected], [fwd.warmstart], cfg["warmstart"], pcfg, out,
                   reverse_files=[fwd.selected])
+
+
+def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
+    """Rule corridor_sweep: a corridor whose cheapest found hop is a candidate (here the straight line) is
+    solved again from the same start (the run file's fuel, to 1e-9 kg) and swept over the other grid
+    times, each row equal to a solve chained by hand (rescaled reference, same audit); a corridor whose
+    cheapest hop is the seed's selected one takes that seed's own sweep.  A run file that the config does
+    not reproduce is refused by name."""
+    from hoplib.io import read_trajectory, write_parquet
+    from hoplib.scp import Reference, solve_hop
+    from hoplib.studies import StudyJob
+    from hoplib.studies.corridor_sweep import SWEEP_UNITS, sweep_files
+    from hoplib.studies.portfolio import RUN_UNITS, run_files
+    from hoplib.sweep import rescale_reference
+
+    cfg, job = setup
+    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
+    files = _files(tmp_path / "s0")
+    campaign.run_chain(job, files, TF_GRID, sections)
+    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
+                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
+                    audit_path=job.audit_path)
+    pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6}
+    run = tmp_path / "portfolio.parquet"
+    run_files(sjob, [files.selected], [files.warmstart], cfg["warmstart"], pcfg, run)
+    cand, _ = read_parquet(run)
+    assert bool(cand.loc[0, "found"]), "the stand-in line hop must be found for this test to mean anything"
+    out = tmp_path / "sweep.parquet"
+    df = sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
+                     TF_GRID, out)
+    assert list(df.columns) == list(SWEEP_UNITS) and read_parquet(out)[0].equals(df)
+    sel = read_trajectory(files.selected)
+    t_star = float(sel.meta["tf_h"])
+    other = [t for t in TF_GRID if t != t_star]
+    line = df[df["start_candidate"] == "line"]
+    assert list(line["candidate"]) == ["corridor_sweep"] * len(other)
+    assert list(line["tf_h"]) == pytest.approx(other)
+    # by hand: the line start at t*, then one chained solve to the other time
+    setup_ = sjob.setup()
+    ws = campaign.compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
+                                    t_star, {"warmstart": cfg["warmstart"], "spacecraft": cfg["spacecraft"],
+                                     "body": cfg["body"]})
+    sol = campaign.solve_single(setup_, ws, t_star, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+    assert sol.fuel_kg == cand.loc[0, "fuel_kg"]
+    r, v, z = rescale_reference(sol, other[0] * 3600.0)
+    prob = setup_.problem(other[0], N, cfg["spacecraft"], cfg["body"]["omega_rad_s"], 0)
+    hand = solve_hop(prob, Reference(r, v, z, "corridor+sweep"), setup_.models, cfg["scp"])
+    assert line["fuel_kg"].iloc[0] == hand.fuel_kg and line["iterations"].iloc[0] == hand.iterations
+    # the selected hop's corridor: the seed's own sweep at the other times, as written by the chain
+    prim = df[df["start_candidate"] == "primary"]
+    assert list(prim["candidate"]) == ["catalog_sweep"] * len(other)
+    sweep_fuel = {read_trajectory(f).meta["tf_h"]: read_trajectory(f).meta["fuel_kg"] for f in files.sweep}
+    assert [sweep_fuel[t] for t in prim["tf_h"]] == list(prim["fuel_kg"])
+    # a run file the config does not reproduce
+    bad = cand.copy()
+    bad.loc[0, "fuel_kg"] -= 0.01
+    write_parquet(bad, tmp_path / "bad.parquet", {}, RUN_UNITS)
+    with pytest.raises(ValueError, match="solved again it takes"):
+        sweep_files(sjob, tmp_path / "bad.parquet", [files.selected], [files.warmstart], [files.sweep],
+                    cfg["warmstart"], pcfg, TF_GRID, tmp_path / "bad_sweep.parquet")

@@ -42,6 +42,8 @@ PAPER = config.get("paper") or (yaml.safe_load(Path("config/config.yaml").read_t
 # Multi-start portfolio (workflow/rules/portfolio.smk): its outputs feed the seed study when enabled.
 PORTFOLIO = bool(config["portfolio"]["enabled"])
 PORTFOLIO_FILES = ["results/portfolio.parquet", "results/portfolio_corridors.parquet"] if PORTFOLIO else []
+# Corridor sweeps (workflow/rules/portfolio.smk): each portfolio corridor over the t_f grid.
+CORRIDOR_SWEEP = PORTFOLIO and bool(config["corridor_sweep"]["enabled"])
 
 # Study rules (workflow/rules/studies.smk) append their final outputs here to join the default target.
 STUDY_TARGETS = []

@@ -8,6 +8,8 @@ PORTFOLIO_SEEDS = SEEDS if _ps is None else [int(s) for s in _ps]
 for _s in PORTFOLIO_SEEDS:
     if _s not in SEEDS:
         raise ValueError(f"portfolio.seeds: {_s} is not a seed of this config ({SEEDS})")
+if config["corridor_sweep"]["selection"] == "utopia" and not CORRIDOR_SWEEP:
+    raise ValueError("corridor_sweep.selection utopia needs portfolio.enabled and corridor_sweep.enabled")
 
 
 rule portfolio_run:
@@ -46,11 +48,52 @@ rule portfolio_run:
         "../scripts/portfolio_run.py"
 
 
+rule corridor_sweep:
+    """Every corridor of one mission's portfolio over the whole t_f grid, chained from its cheapest found
+    hop (solved again from the same start); a corridor whose cheapest hop is a seed's selected hop takes
+    that seed's own sweep (config corridor_sweep; hoplib.studies.corridor_sweep)."""
+    input:
+        runs="results/portfolio/{mission}.parquet",
+        selected=expand("results/selected/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
+        warmstart=expand("results/warmstart/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
+        sweeps=expand("results/sweep/{{mission}}/seed{seed}/tf{tag}.parquet", seed=PORTFOLIO_SEEDS, tag=TF_TAGS),
+        reverse_hops=portfolio_reverse_files,
+        labels=solve_shape_inputs(),
+        shape=SHAPE,
+        clearance=CLEARANCE_SHAPE,
+        audit=AUDIT_SHAPE,
+        grid=grid_input(),
+    output:
+        "results/portfolio_sweep/{mission}.parquet",
+    params:
+        mission=mission_slice,
+        body=config["body"],
+        spacecraft=config["spacecraft"],
+        scp=config["scp"],
+        warmstart=config["warmstart"],
+        portfolio=config["portfolio"],
+        tf_grid_h=TF_H,
+    log:
+        "logs/corridor_sweep/{mission}.log",
+    benchmark:
+        "benchmarks/corridor_sweep/{mission}.tsv"
+    threads: 1
+    resources:
+        mem_mb=grid_mem_mb(),
+        runtime=60,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/corridor_sweep.py"
+
+
 rule portfolio:
-    """Corridors per mission over every seed and candidate, and the best-of-portfolio catalog."""
+    """Corridors per mission over every seed and candidate, and the best-of-portfolio catalog; with the
+    corridor sweeps, the multi-start front per mission (results/portfolio_envelope.parquet)."""
     input:
         runs=expand("results/portfolio/{mission}.parquet", mission=MISSIONS),
         selected=expand("results/selected/{mission}/seed{seed}.parquet", mission=MISSIONS, seed=SEEDS),
+        sweeps=expand("results/portfolio_sweep/{mission}.parquet", mission=MISSIONS) if CORRIDOR_SWEEP else [],
     output:
         best="results/portfolio.parquet",
         corridors="results/portfolio_corridors.parquet",
@@ -61,9 +104,15 @@ rule portfolio:
         corridors_csv=report("results/tables/portfolio_corridors.csv", caption="../report/portfolio_corridors.rst",
                              category=CAT_SEEDS, subcategory="Tables"),
         corridors_md="results/tables/portfolio_corridors.md",
+        **(dict(envelope="results/portfolio_envelope.parquet",
+                envelope_csv=report("results/tables/portfolio_envelope.csv", caption="../report/portfolio_envelope.rst",
+                                    category=CAT_SEEDS, subcategory="Tables"),
+                envelope_md="results/tables/portfolio_envelope.md") if CORRIDOR_SWEEP else {}),
     params:
         portfolio=config["portfolio"],
         scp=config["scp"],
+        corridor_sweep=config["corridor_sweep"],
+        masses_kg=[config["spacecraft"]["m_wet_kg"], config["spacecraft"]["m_dry_kg"]],
     log:
         "logs/portfolio.log",
     benchmark:

@@ -13,5 +13,8 @@ with script_session(sm.log[0], "portfolio"):
         portfolio_cfg=sm.params.portfolio,
         scp=sm.params.scp,
         outputs={"best": sm.output.best, "corridors": sm.output.corridors, "runs": sm.output.runs,
-                 "tables_dir": str(Path(sm.output.csv).parent)},
+                 "envelope": sm.output.get("envelope"), "tables_dir": str(Path(sm.output.csv).parent)},
+        sweep_files=list(sm.input.sweeps),
+        corridor_sweep_cfg=sm.params.corridor_sweep,
+        masses_kg=tuple(sm.params.masses_kg),
     )

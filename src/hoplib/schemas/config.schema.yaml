@@ -300,6 +300,14 @@ properties:
         items: {type: integer, minimum: 0}
         uniqueItems: true
         default: null
+  corridor_sweep:
+    description: "corridor sweeps (beyond the paper; needs portfolio.enabled): every portfolio corridor flown over the whole t_f grid from its cheapest found hop, and the mission's multi-start front (results/portfolio_envelope.parquet)"
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      enabled: {type: boolean, default: true, description: "false: no corridor sweeps (the best-of-portfolio catalog is then the cheapest found hop at the seeds' selected t_f)"}
+      selection: {type: string, enum: [selected_tf, utopia], default: selected_tf, description: "best-of-portfolio rule: selected_tf = the cheapest found hop at the seeds' selected t_f (the catalog's flight time); utopia = the paper's utopia point (eq. utopia) of the multi-start front (at each t_f the cheapest found hop of any corridor)"}
   missions_only:
     description: "partial reruns: restrict the per-(mission, seed) targets to these mission ids (null = all)"
     type: ["array", "null"]

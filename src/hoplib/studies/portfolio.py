@@ -212,7 +212,8 @@ def sobol_points(cost: Any, box_km: float, seed: int, n_points: int, k: int,
 
 def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarray, st: PortfolioSettings,
                    warmstart_cfg: Mapping[str, Any], memo: dict | None = None,
-                   reverse_hop: Any = None) -> list[dict]:
+                   reverse_hop: Any = None, only: str | None = None,
+                   solutions: dict | None = None) -> list[dict]:
     """Rows (:data:`RUN_UNITS`) of every candidate of ``st`` for one (mission, seed).
 
     setup: :class:`hoplib.hopsetup.HopSetup`; job: :class:`hoplib.studies.StudyJob` (config slices);
@@ -222,7 +223,9 @@ def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarr
     candidate whose start another seed already solved reuses that solve (``shared_from_seed`` names the
     seed; ``wall_s`` is then this seed's own cost, its BO only).  reverse_hop: the reverse mission's
     selected hop of this seed (:class:`hoplib.io.Trajectory`; needed by ``reverse``, else ignored; None
-    skips ``reverse`` when the mission has no reverse in the config)."""
+    skips ``reverse`` when the mission has no reverse in the config).  only: solve just the candidate of
+    that name (e.g. ``sobol_2``; the others are not started); solutions: filled with candidate name ->
+    its ``HopSolution`` when given."""
     from hoplib.hops import compute_warmstart, solve_single
     from hoplib.warmstart import snap_to_box
 
@@ -259,6 +262,8 @@ def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarr
                 ws, p1_km=snap_to_box(p1, box), tf_s=tf_h * 3600.0, init="bo")))
     memo = {} if memo is None else memo
     for name, make in starts:
+        if only is not None and name != only:
+            continue
         t0 = time.perf_counter()
         w = make()
         key = (w.start_key(), round(tf_h, 9))
@@ -272,6 +277,8 @@ def run_candidates(setup: Any, job: Any, primary: Any, ws: Any, trials: np.ndarr
                             time.perf_counter() - t0)
         row["shared_from_seed"] = -1 if src is None else int(src[0])
         rows.append(row)
+        if solutions is not None:
+            solutions[name] = sol
     return rows
 
 
@@ -374,16 +381,29 @@ def run_files(job: Any, selected_files: Sequence[Any], warmstart_files: Sequence
 
 
 def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfolio_cfg: Mapping[str, Any],
-                    scp: Mapping[str, Any], outputs: Mapping[str, Any]) -> dict:
+                    scp: Mapping[str, Any], outputs: Mapping[str, Any], sweep_files: Sequence[Any] = (),
+                    corridor_sweep_cfg: Mapping[str, Any] | None = None,
+                    masses_kg: tuple[float, float] | None = None) -> dict:
     """Workflow step: corridors and the best-of-portfolio catalog over the candidate run files and every
     seed's selected hop (``primary``); ``outputs``: best, corridors, runs (Parquet paths) and tables_dir
-    (tables portfolio{,_corridors}.{csv,md}).  Returns the summary (totals, kg)."""
+    (tables portfolio{,_corridors}.{csv,md}); with ``sweep_files`` (rule corridor_sweep, one per
+    mission) also envelope (Parquet path; table portfolio_envelope): the corridors' fronts and the
+    mission's multi-start front (:mod:`hoplib.studies.corridor_sweep`).  corridor_sweep_cfg: config
+    ``corridor_sweep`` (None: disabled, selection ``selected_tf``); masses_kg: (m_wet, m_dry) for the
+    utopia distances.  Returns the summary (totals, kg)."""
     from pathlib import Path
 
     import pandas as pd
 
     from hoplib.io import read_trajectory, write_parquet
     from hoplib.studies import concat_tables, write_table
+    from hoplib.studies.corridor_sweep import (
+        ENVELOPE_UNITS,
+        SWEEP_UNITS,
+        CorridorSweepSettings,
+        envelope,
+        utopia_best,
+    )
 
     st = PortfolioSettings.from_config(portfolio_cfg)
     cand, _ = concat_tables(files) if files else (pd.DataFrame(columns=list(RUN_UNITS)), {})
@@ -392,6 +412,22 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
     runs = pd.concat([prim, cand], ignore_index=True)
     corr, runs = corridors(runs, st.corridor_km)
     best = best_of_portfolio(runs, corr)
+    cs = CorridorSweepSettings.from_config(corridor_sweep_cfg or {"enabled": False,
+                                                                  "selection": "selected_tf"})
+    if cs.enabled != bool(sweep_files):
+        raise ValueError(f"corridor_sweep.enabled is {cs.enabled} but {len(sweep_files)} corridor sweep "
+                         "files were given")
+    env = None
+    at_selected_total = float(best["fuel_kg"].sum())
+    if cs.enabled:
+        if masses_kg is None:
+            raise ValueError("the corridor sweep needs masses_kg = (m_wet, m_dry) for the utopia distances")
+        sw, _ = concat_tables(sweep_files)
+        sw = sw[list(SWEEP_UNITS)] if len(sw) else pd.DataFrame(columns=list(SWEEP_UNITS))
+        env = envelope(pd.concat([runs, sw], ignore_index=True), *masses_kg)
+        utopia = utopia_best(env, best)
+        if cs.selection == "utopia":
+            best = utopia
     per_cand = runs.groupby("candidate").agg(solves=("found", "size"), found=("found", "sum"))
     wins = best["candidate"].value_counts()
     summ = {"portfolio_total_kg": float(best["fuel_kg"].sum()),
@@ -401,14 +437,29 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
             "candidate_wall_s": float(runs["wall_s"].sum()),
             "found_by_candidate": {str(k): int(v) for k, v in per_cand["found"].items()},
             "best_by_candidate": {str(k): int(v) for k, v in wins.items()},
-            "formulation": ",".join(sorted(set(runs["formulation"])))}
+            "formulation": ",".join(sorted(set(runs["formulation"]))),
+            "selection": cs.selection, "selected_tf_total_kg": at_selected_total}
+    if env is not None:
+        summ.update({"utopia_total_kg": float(utopia["fuel_kg"].sum()),
+                     "utopia_tf_total_h": float(utopia["tf_h"].sum()),
+                     "corridor_sweep_solves": int((sw["candidate"] == "corridor_sweep").sum()),
+                     "corridor_sweep_wall_s": float(sw["wall_s"].sum())})
     write_parquet(best, outputs["best"], {"summary": summ}, PORTFOLIO_UNITS)
     write_parquet(corr, outputs["corridors"], {"summary": summ}, CORRIDOR_UNITS)
     write_parquet(runs, outputs["runs"], {"summary": summ}, {**RUN_UNITS, "corridor": ""})
     td = Path(outputs["tables_dir"])
     form = summ["formulation"]
-    write_table(best, td / "portfolio", title=f"Best-of-portfolio catalog (formulation {form}): total "
-                f"{summ['portfolio_total_kg']:.3f} kg against the paper-protocol catalog's "
+    rule = {"selected_tf": "the cheapest found hop at the seeds' selected t_f",
+            "utopia": "the utopia point of the multi-start front"}[cs.selection]
+    write_table(best, td / "portfolio", title=f"Best-of-portfolio catalog (formulation {form}; {rule}): "
+                f"total {summ['portfolio_total_kg']:.3f} kg against the paper-protocol catalog's "
                 f"{summ['catalog_total_kg']:.3f} kg (mean over seeds)")
+    if env is not None:
+        write_parquet(env, outputs["envelope"], {"summary": summ}, ENVELOPE_UNITS)
+        write_table(env, td / "portfolio_envelope",
+                    title=f"Multi-start front per mission (formulation {form}): the cheapest found hop at "
+                    f"each t_f over every corridor's sweep; selected: its utopia point (total "
+                    f"{summ['utopia_total_kg']:.3f} kg, {summ['utopia_tf_total_h']:.2f} h; at the seeds' "
+                    f"selected t_f: {at_selected_total:.3f} kg)")
     write_table(corr, td / "portfolio_corridors", title=f"Corridors per mission (formulation {form})")
     return summ

@@ -133,6 +133,23 @@ def seed_study(rows: list[dict], threshold_km: float = DEFAULT_BASIN_KM, fuel_to
     return per, tot, summary
 
 
+def _selection_line(summ: dict) -> str:
+    """How the best-of-portfolio hop of a mission was chosen (config corridor_sweep.selection), with the
+    other rule's total when the corridor sweeps ran."""
+    sel = summ.get("selection", "selected_tf")
+    text = {"selected_tf": "Per mission the cheapest found hop at the seeds' selected t_f (the catalog's "
+                           "flight time; `corridor_sweep.selection: selected_tf`).",
+            "utopia": "Per mission the utopia point (paper eq. utopia) of its multi-start front: at each "
+                      "t_f the cheapest found hop of any corridor's sweep "
+                      "(`corridor_sweep.selection: utopia`)."}[sel]
+    if "utopia_total_kg" in summ:
+        text += (f" Totals by rule: cheapest at the selected t_f {summ['selected_tf_total_kg']:.3f} kg; "
+                 f"utopia point of the multi-start front {summ['utopia_total_kg']:.3f} kg over "
+                 f"{summ['utopia_tf_total_h']:.2f} h of flight (results/tables/portfolio_envelope.md; "
+                 f"{summ['corridor_sweep_solves']} corridor-sweep solves).")
+    return text
+
+
 def _portfolio_sections(per, best, corr, summ: dict) -> list[str]:
     """Markdown sections of seeds_summary.md: corridors per mission and the best-of-portfolio catalog."""
     from hoplib.io import markdown_table
@@ -147,6 +164,7 @@ def _portfolio_sections(per, best, corr, summ: dict) -> list[str]:
              f"({'every hop' if summ['all_converged'] else 'not every hop'} converged and audited); "
              f"the paper-protocol catalog (mean over seeds): {summ['catalog_total_kg']:.3f} kg; per-seed "
              f"totals {per['per_seed_min']:.3f} to {per['per_seed_max']:.3f} kg.", "",
+             _selection_line(summ), "",
              markdown_table(best, blank_missing=False)]
     return lines
 

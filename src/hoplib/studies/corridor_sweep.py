@@ -1,0 +1,230 @@
+"""Corridor sweeps: every corridor of the multi-start portfolio flown over the whole t_f grid, and the
+paper's utopia-point selection over the mission's multi-start front (beyond the paper; config
+``corridor_sweep``).
+
+The portfolio (:mod:`hoplib.studies.portfolio`) solves its candidates at the flight time t* that each seed's
+own sweep selected.  A corridor that is dear at t* can be cheap at other flight times (M02: the
+corridor of M19's hop flown backwards costs 1.59 kg at 1.5 h and 1.28-1.32 kg from 1.75 h on), so a
+corridor is only known once its front is.  Per mission and corridor, the cheapest found hop of the corridor
+is the start of a sweep over the grid, as the paper's Sec. III-C: chained from t* to the longer flight
+times, and from t* to the shorter ones, each solve warm-started from the last converged one
+(:func:`hoplib.sweep.rescale_reference`), every solve audited as the portfolio's are.  A corridor whose
+cheapest hop is a seed's selected hop (``primary``) already has its front: that seed's own sweep, read
+from the catalog's sweep files (candidate ``catalog_sweep``).
+
+The mission's multi-start front is then, at each grid t_f, the cheapest found hop of any corridor (its
+envelope), and the selection ``utopia`` applies the paper's rule (eq. utopia) to it, as the catalog does to
+one seed's sweep.  ``selected_tf`` keeps the portfolio's own rule (the cheapest found candidate at the
+seeds' selected t*), which is the catalog's flight time.  Units: km, h, kg.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from hoplib.studies.portfolio import RUN_UNITS, _floors, candidate_row, corridors, primary_row
+
+__all__ = ["SELECTIONS", "SWEEP_UNITS", "ENVELOPE_UNITS", "CorridorSweepSettings", "rebuild_solution",
+           "sweep_corridor", "sweep_files", "envelope", "utopia_best"]
+
+SELECTIONS = ("selected_tf", "utopia")
+SWEEP_UNITS = {**RUN_UNITS, "corridor": "", "start_candidate": "", "start_tf_h": "h"}
+ENVELOPE_UNITS = {
+    "mission": "", "tf_h": "h", "fuel_kg": "kg", "seed": "", "candidate": "", "corridor": "",
+    "audit_cruise_km": "km (dense flown, audit shape)", "replay_miss_km": "km", "utopia_d": "1",
+    "selected": "",
+}
+
+
+@dataclasses.dataclass(frozen=True)
+class CorridorSweepSettings:
+    """Config ``corridor_sweep``: enabled (sweep every corridor over the grid), selection (the
+    best-of-portfolio rule: ``selected_tf`` | ``utopia``; ``utopia`` needs enabled)."""
+
+    enabled: bool
+    selection: str
+
+    @classmethod
+    def from_config(cls, section: Mapping[str, Any]) -> CorridorSweepSettings:
+        keys = {"enabled", "selection"}
+        if set(section) != keys:
+            raise ValueError(f"corridor_sweep: expected keys {sorted(keys)}, got {sorted(section)}")
+        sel = str(section["selection"])
+        if sel not in SELECTIONS:
+            raise ValueError(f"corridor_sweep.selection must be one of {list(SELECTIONS)}, got {sel!r}")
+        if sel == "utopia" and not section["enabled"]:
+            raise ValueError("corridor_sweep.selection utopia needs corridor_sweep.enabled: true (the "
+                             "corridors' fronts)")
+        return cls(bool(section["enabled"]), sel)
+
+
+def rebuild_solution(setup: Any, job: Any, row: Mapping[str, Any], primary: Any, ws: Any, trials: np.ndarray,
+                     st: Any, warmstart_cfg: Mapping[str, Any], reverse_hop: Any = None) -> Any:
+    """The ``HopSolution`` of one portfolio row (:data:`hoplib.studies.portfolio.RUN_UNITS`), solved again
+    from the same start (the solves are deterministic).  Arguments as
+    :func:`hoplib.studies.portfolio.run_candidates` for the row's seed; st: the portfolio settings that
+    produced the row.  ValueError when the candidate is not one of them or the solve does not give the
+    row's fuel (to 1e-9 kg): the run file and the config disagree."""
+    from hoplib.studies.portfolio import run_candidates
+
+    name = str(row["candidate"])
+    sols: dict = {}
+    run_candidates(setup, job, primary, ws, trials, st, warmstart_cfg, {}, reverse_hop, only=name,
+                   solutions=sols)
+    where = f"{row['mission']} seed {int(row['seed'])} candidate {name}"
+    if name not in sols:
+        raise ValueError(f"{where}: not a candidate of portfolio.candidates {list(st.candidates)}")
+    sol = sols[name]
+    if not abs(sol.fuel_kg - float(row["fuel_kg"])) <= 1e-9:
+        raise ValueError(f"{where}: solved again it takes {sol.fuel_kg:.9f} kg, the run file says "
+                         f"{float(row['fuel_kg']):.9f} kg (was the file written with another config?)")
+    return sol
+
+
+def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], seed: int, corridor: int,
+                   start_candidate: str) -> list[dict]:
+    """Rows (:data:`SWEEP_UNITS`, candidate ``corridor_sweep``) of the corridor of ``sol`` (a converged
+    ``HopSolution`` at a grid flight time) at every other t_f of ``tf_grid_h`` (h): chained upward from
+    sol's t_f, then downward from it, each solve from the last converged one (rescaled in time), each
+    audited.  job: :class:`hoplib.studies.StudyJob` (config slices); setup: its ``setup()``."""
+    from hoplib.scp import Reference, solve_hop
+    from hoplib.sweep import rescale_reference
+
+    scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
+    floor, rtol = _floors(scp)
+    grid = sorted(float(t) for t in tf_grid_h)
+    t0_h = float(sol.tf_s) / 3600.0
+    i0 = next((i for i, t in enumerate(grid) if math.isclose(t, t0_h, abs_tol=1e-9)), None)
+    if i0 is None:
+        raise ValueError(f"the corridor's hop flies {t0_h} h, not a time of tf_grid_h {grid}")
+    n = int(scp["n_intervals"])
+    rows: list[dict] = []
+    for order in (range(i0 + 1, len(grid)), range(i0 - 1, -1, -1)):
+        last = sol
+        for i in order:
+            t_start = time.perf_counter()
+            r_ref, v_ref, z_ref = rescale_reference(last, grid[i] * 3600.0)
+            problem = setup.problem(grid[i], n, sc, float(body["omega_rad_s"]), int(seed))
+            s = solve_hop(problem, Reference(r_ref, v_ref, z_ref, "corridor+sweep"), setup.models, scp)
+            row = candidate_row(s, setup.mission.id, seed, "corridor_sweep", None, floor, rtol,
+                                time.perf_counter() - t_start)
+            rows.append({**row, "corridor": int(corridor), "start_candidate": start_candidate,
+                         "start_tf_h": t0_h})
+            if s.converged:
+                last = s
+    return rows
+
+
+def sweep_files(job: Any, run_file: Any, selected_files: Sequence[Any], warmstart_files: Sequence[Any],
+                catalog_sweep_files: Sequence[Sequence[Any]], warmstart_cfg: Mapping[str, Any],
+                portfolio_cfg: Mapping[str, Any], tf_grid_h: Sequence[float], out: Any,
+                reverse_files: Sequence[Any] = ()) -> Any:
+    """Workflow step (rule corridor_sweep): the fronts of every corridor of one mission; writes their rows
+    (:data:`SWEEP_UNITS`) to ``out`` and returns them (DataFrame).
+
+    run_file: the mission's portfolio candidates (rule portfolio_run); selected_files, warmstart_files,
+    reverse_files: per portfolio seed, as :func:`hoplib.studies.portfolio.run_files`;
+    catalog_sweep_files: per portfolio seed, its sweep files (one per grid t_f).  The corridors are those of
+    the aggregate (same rows, same clustering).  A corridor whose cheapest found hop is a candidate is
+    rebuilt (:func:`rebuild_solution`) and swept (:func:`sweep_corridor`); one whose cheapest is a seed's
+    selected hop gets that seed's own sweep (``catalog_sweep`` rows)."""
+    import pandas as pd
+
+    from hoplib.io import read_parquet, read_trajectory, write_parquet
+    from hoplib.studies.portfolio import PortfolioSettings
+    from hoplib.warmstart import read_warmstart
+
+    st = PortfolioSettings.from_config(portfolio_cfg)
+    n_seeds = len(selected_files)
+    if len(warmstart_files) != n_seeds or len(catalog_sweep_files) != n_seeds:
+        raise ValueError(f"{n_seeds} selected files, {len(warmstart_files)} warm starts and "
+                         f"{len(catalog_sweep_files)} sweeps: one of each per seed")
+    reverse_files = list(reverse_files)
+    cand, _ = read_parquet(run_file)
+    primaries = [read_trajectory(f) for f in selected_files]
+    seeds = [int(p.meta["seed"]) for p in primaries]
+    prim = pd.DataFrame([primary_row(p, job.scp) for p in primaries], columns=list(RUN_UNITS))
+    _, runs = corridors(pd.concat([prim, cand], ignore_index=True), st.corridor_km)
+    mission = str(primaries[0].meta["mission"])
+    if set(runs["mission"]) != {mission}:
+        raise ValueError(f"{run_file}: rows of {sorted(set(runs['mission']))}, the selected hops are "
+                         f"{mission}'s")
+    floor, rtol = _floors(job.scp)
+    setup = None
+    rows: list[dict] = []
+    found = runs[runs["found"]]
+    for c, g in found.groupby("corridor", sort=True):
+        best = g.loc[g["fuel_kg"].idxmin()]
+        i = seeds.index(int(best["seed"]))
+        if best["candidate"] == "primary":
+            for f in catalog_sweep_files[i]:
+                tr = read_trajectory(f)
+                if math.isclose(float(tr.meta["tf_h"]), float(best["tf_h"]), abs_tol=1e-9):
+                    continue  # the selected hop itself: already a portfolio row
+                meta = dict(tr.meta, r=tr.r)
+                row = candidate_row(meta, mission, seeds[i], "catalog_sweep", None, floor, rtol, 0.0)
+                rows.append({**row, "corridor": int(c), "start_candidate": "primary",
+                             "start_tf_h": float(best["tf_h"])})
+            continue
+        if setup is None:
+            setup = job.setup()
+        ws = read_warmstart(warmstart_files[i])
+        _, md = read_parquet(warmstart_files[i])
+        trials = np.asarray(md.get("trials") or np.zeros((0, 4)), float).reshape(-1, 4)
+        rev = read_trajectory(reverse_files[i]) if reverse_files else None
+        sol = rebuild_solution(setup, job, best, primaries[i], ws, trials, st, warmstart_cfg, rev)
+        rows += sweep_corridor(setup, job, sol, tf_grid_h, seeds[i], int(c), str(best["candidate"]))
+    df = pd.DataFrame(rows, columns=list(SWEEP_UNITS))
+    write_parquet(df, out, {"mission": mission, "seeds": seeds,
+                            "corridors": int(found["corridor"].nunique()),
+                            "solves": int((df["candidate"] == "corridor_sweep").sum())}, SWEEP_UNITS)
+    return df
+
+
+def envelope(pool: Any, m_wet_kg: float, m_dry_kg: float) -> Any:
+    """Per mission and t_f, the cheapest found hop of ``pool`` (rows with :data:`SWEEP_UNITS` columns or
+    :data:`hoplib.studies.portfolio.RUN_UNITS` plus ``corridor``): the mission's multi-start front
+    (:data:`ENVELOPE_UNITS`), with the utopia distance of every point (paper eq. utopia, normalized over
+    the mission's envelope) and ``selected`` at its minimum (first on ties).  Masses kg."""
+    import pandas as pd
+
+    from hoplib.selection import utopia_distances
+
+    f = pool[pool["found"]].sort_values(["mission", "tf_h", "fuel_kg", "seed", "candidate"], kind="stable")
+    env = f.groupby(["mission", "tf_h"], sort=True).head(1).reset_index(drop=True)
+    out = []
+    for _, g in env.groupby("mission", sort=True):
+        m_final = m_wet_kg - g["fuel_kg"].to_numpy(float)
+        d = utopia_distances(g["tf_h"].to_numpy(float), m_final, m_wet_kg, m_dry_kg)
+        k = int(np.argmin(d))
+        for j, (_, r) in enumerate(g.iterrows()):
+            out.append({"mission": r["mission"], "tf_h": float(r["tf_h"]), "fuel_kg": float(r["fuel_kg"]),
+                        "seed": int(r["seed"]), "candidate": str(r["candidate"]),
+                        "corridor": int(r["corridor"]),
+                        "audit_cruise_km": float(r["audit_cruise_km"]),
+                        "replay_miss_km": float(r["replay_miss_km"]), "utopia_d": float(d[j]),
+                        "selected": j == k})
+    return pd.DataFrame(out, columns=list(ENVELOPE_UNITS))
+
+
+def utopia_best(env: Any, best_at_selected: Any) -> Any:
+    """The best-of-portfolio rows (:data:`hoplib.studies.portfolio.PORTFOLIO_UNITS`) of the ``utopia``
+    selection: each mission's selected envelope point, beside the paper-protocol catalog's fuel and
+    corridor count of ``best_at_selected`` (the ``selected_tf`` rows of the same missions)."""
+    out = best_at_selected.set_index("mission").copy()
+    sel = env[env["selected"]].set_index("mission")
+    missing = sorted(set(out.index) - set(sel.index))
+    if missing:
+        raise ValueError(f"no found hop at any t_f for {missing}: the utopia selection needs one")
+    for col in ("fuel_kg", "tf_h", "seed", "candidate", "corridor"):
+        out[col] = sel.loc[out.index, col]
+    out["min_clearance_km"] = sel.loc[out.index, "audit_cruise_km"]
+    out["converged"] = True
+    out["saving_kg"] = out["catalog_fuel_kg"] - out["fuel_kg"]
+    return out.reset_index()[list(best_at_selected.columns)]

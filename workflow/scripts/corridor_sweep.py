@@ -1,0 +1,36 @@
+"""Rule corridor_sweep: every portfolio corridor of one mission over the whole t_f grid."""
+
+import os
+
+sm = snakemake  # noqa: F821  (injected by Snakemake)
+os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
+
+from hoplib.campaign import script_session  # noqa: E402
+from hoplib.studies import StudyJob  # noqa: E402
+from hoplib.studies.corridor_sweep import sweep_files  # noqa: E402
+
+
+def _files(x):
+    return [x] if isinstance(x, str) else list(x)
+
+
+selected = _files(sm.input.selected)
+sweeps = _files(sm.input.sweeps)
+n_tf = len(sm.params.tf_grid_h)
+if len(sweeps) != n_tf * len(selected):
+    raise ValueError(f"rule corridor_sweep: {len(sweeps)} sweep files for {len(selected)} seeds x {n_tf} "
+                     "flight times")
+with script_session(sm.log[0], f"corridor_sweep {sm.wildcards.mission}"):
+    job = StudyJob.from_rule(sm)
+    sweep_files(
+        job,
+        run_file=sm.input.runs,
+        selected_files=selected,
+        warmstart_files=_files(sm.input.warmstart),
+        catalog_sweep_files=[sweeps[i * n_tf:(i + 1) * n_tf] for i in range(len(selected))],
+        warmstart_cfg=sm.params.warmstart,
+        portfolio_cfg=sm.params.portfolio,
+        tf_grid_h=sm.params.tf_grid_h,
+        out=sm.output[0],
+        reverse_files=_files(sm.input.reverse_hops),
+    )
