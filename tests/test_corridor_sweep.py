@@ -42,6 +42,16 @@ def test_envelope_is_the_cheapest_found_hop_per_tf_and_its_utopia_point():
     assert env.loc[env["selected"], "tf_h"].item() == 2.0  # 1.28 kg at 2.0 h: cheaper and close in time
 
 
+def test_envelope_keeps_the_selected_hop_on_a_tie_as_the_catalog_does():
+    """A candidate 1e-5 kg cheaper than the selected hop at the same t_f is solver noise (TIE_KG): the
+    front keeps the primary there, as best_of_portfolio does; 1 g cheaper wins."""
+    pool = pd.DataFrame([_pt("M01", 4.0, 1.45313, 0, candidate="primary"),
+                         _pt("M01", 4.0, 1.45312, 0, candidate="sobol_1"), _pt("M01", 2.0, 1.84, 0)])
+    assert envelope(pool, M_WET, M_DRY).set_index("tf_h").loc[4.0, "candidate"] == "primary"
+    pool.loc[1, "fuel_kg"] = 1.45213
+    assert envelope(pool, M_WET, M_DRY).set_index("tf_h").loc[4.0, "candidate"] == "sobol_1"
+
+
 def test_utopia_best_takes_the_selected_point_beside_the_catalog():
     rows = [_pt("M01", 1.5, 1.20, 0, candidate="primary", mid=(0, 0, 0)),
             _pt("M01", 1.5, 1.00, 1, candidate="line", mid=(10, 0, 0))]

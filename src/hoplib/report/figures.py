@@ -234,7 +234,7 @@ _DESCR = {
     "seeds_summary": "seed sensitivity beside the paper (with the portfolio: corridors, best-of-portfolio)",
     "portfolio": "best-of-portfolio catalog (multi-start, beyond the paper) beside the paper protocol's",
     "portfolio_corridors": "corridors per mission over every seed and warm-start candidate",
-    "portfolio_envelope": "multi-start front per mission: each corridor swept over the t_f grid, utopia point",
+    "portfolio_envelope": "multi-start front per mission: every corridor over the t_f grid, its utopia point",
     "perturbation": "target perturbation per (mission, seed) (Sec. IV-D)",
     "perturbation_summary": "target perturbation beside the paper",
     "reprojection": "re-projection pass: clearance before/after, audit mesh",

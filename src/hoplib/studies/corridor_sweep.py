@@ -191,12 +191,17 @@ def envelope(pool: Any, m_wet_kg: float, m_dry_kg: float) -> Any:
     """Per mission and t_f, the cheapest found hop of ``pool`` (rows with :data:`SWEEP_UNITS` columns or
     :data:`hoplib.studies.portfolio.RUN_UNITS` plus ``corridor``): the mission's multi-start front
     (:data:`ENVELOPE_UNITS`), with the utopia distance of every point (paper eq. utopia, normalized over
-    the mission's envelope) and ``selected`` at its minimum (first on ties).  Masses kg."""
+    the mission's envelope) and ``selected`` at its minimum (first on ties).  At a t_f a seed's selected
+    hop (``primary``) wins ties within :data:`hoplib.studies.portfolio.TIE_KG`, as in the
+    best-of-portfolio catalog.  Masses kg."""
     import pandas as pd
 
     from hoplib.selection import utopia_distances
+    from hoplib.studies.portfolio import TIE_KG
 
-    f = pool[pool["found"]].sort_values(["mission", "tf_h", "fuel_kg", "seed", "candidate"], kind="stable")
+    f = pool[pool["found"]].copy()
+    f["_key"] = f["fuel_kg"] - np.where(f["candidate"] == "primary", TIE_KG, 0.0)
+    f = f.sort_values(["mission", "tf_h", "_key", "seed", "candidate"], kind="stable")
     env = f.groupby(["mission", "tf_h"], sort=True).head(1).reset_index(drop=True)
     out = []
     for _, g in env.groupby("mission", sort=True):
