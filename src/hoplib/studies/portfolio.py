@@ -425,7 +425,10 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
         sw, _ = concat_tables(sweep_files)
         sw = sw[list(SWEEP_UNITS)] if len(sw) else pd.DataFrame(columns=list(SWEEP_UNITS))
         env = envelope(pd.concat([runs, sw], ignore_index=True), *masses_kg)
-        utopia = utopia_best(env, best)
+        # a mission with no found hop at any t_f has no utopia point: the utopia rule refuses it (by name),
+        # the default rule keeps its primary and reports no utopia total
+        complete = set(best["mission"]) <= set(env["mission"])
+        utopia = utopia_best(env, best) if complete or cs.selection == "utopia" else None
         if cs.selection == "utopia":
             best = utopia
     per_cand = runs.groupby("candidate").agg(solves=("found", "size"), found=("found", "sum"))
@@ -440,10 +443,10 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
             "formulation": ",".join(sorted(set(runs["formulation"]))),
             "selection": cs.selection, "selected_tf_total_kg": at_selected_total}
     if env is not None:
-        summ.update({"utopia_total_kg": float(utopia["fuel_kg"].sum()),
-                     "utopia_tf_total_h": float(utopia["tf_h"].sum()),
-                     "corridor_sweep_solves": int((sw["candidate"] == "corridor_sweep").sum()),
-                     "corridor_sweep_wall_s": float(sw["wall_s"].sum())})
+        summ.update({"corridor_sweep_solves": int((sw["candidate"] == "corridor_sweep").sum()),
+                     "corridor_sweep_wall_s": float(sw["wall_s"].sum()),
+                     "utopia_total_kg": float(utopia["fuel_kg"].sum()) if utopia is not None else math.nan,
+                     "utopia_tf_total_h": float(utopia["tf_h"].sum()) if utopia is not None else math.nan})
     write_parquet(best, outputs["best"], {"summary": summ}, PORTFOLIO_UNITS)
     write_parquet(corr, outputs["corridors"], {"summary": summ}, CORRIDOR_UNITS)
     write_parquet(runs, outputs["runs"], {"summary": summ}, {**RUN_UNITS, "corridor": ""})
@@ -456,10 +459,11 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
                 f"{summ['catalog_total_kg']:.3f} kg (mean over seeds)")
     if env is not None:
         write_parquet(env, outputs["envelope"], {"summary": summ}, ENVELOPE_UNITS)
+        tot = (f"total {summ['utopia_total_kg']:.3f} kg, {summ['utopia_tf_total_h']:.2f} h"
+               if utopia is not None else "no total: a mission has no found hop at any t_f")
         write_table(env, td / "portfolio_envelope",
                     title=f"Multi-start front per mission (formulation {form}): the cheapest found hop at "
-                    f"each t_f over every corridor's sweep; selected: its utopia point (total "
-                    f"{summ['utopia_total_kg']:.3f} kg, {summ['utopia_tf_total_h']:.2f} h; at the seeds' "
+                    f"each t_f over every corridor's sweep; selected: its utopia point ({tot}; at the seeds' "
                     f"selected t_f: {at_selected_total:.3f} kg)")
     write_table(corr, td / "portfolio_corridors", title=f"Corridors per mission (formulation {form})")
     return summ
