@@ -303,7 +303,7 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     # the selected hop's corridor: the seed's own sweep at the other times, as written by the chain
     prim = df[df["start_candidate"] == "primary"]
     assert list(prim["candidate"]) == ["catalog_sweep"] * len(other)
-    sweep_fuel = {read_trajectory(f).meta["tf_h"]: read_trajectory(f).meta["fuel_kg"] for f in files.sweep}
+    sweep_fuel = {m["tf_h"]: m["fuel_kg"] for m in (read_trajectory(f).meta for f in files.sweep)}
     assert [sweep_fuel[t] for t in prim["tf_h"]] == list(prim["fuel_kg"])
     # a run file the config does not reproduce
     bad = cand.copy()

@@ -21,7 +21,7 @@ from hoplib.selection import utopia_distances  # the one home of the utopia poli
 
 _log = logging.getLogger(__name__)
 
-__all__ = ["SweepResult", "sweep", "utopia_distances", "utopia_select", "rescale_reference"]
+__all__ = ["SweepResult", "sweep", "chain_solves", "utopia_distances", "utopia_select", "rescale_reference"]
 
 
 @dataclass
@@ -55,6 +55,43 @@ def utopia_select(tf_h: Any, m_final_kg: Any, m_wet: float, m_dry: float) -> int
     return int(np.argmin(utopia_distances(tf_h, m_final_kg, m_wet, m_dry)))
 
 
+def chain_solves(
+    problem: HopProblem,
+    tf_h: Any,
+    models: HopModels,
+    settings: Any,
+    init: str,
+    first: Reference | None = None,
+    last: HopSolution | None = None,
+    solver_opts: dict | None = None,
+) -> list[HopSolution]:
+    """Solve the hop at each flight time of ``tf_h`` (hours, in the order given), each from the last
+    converged solution time-rescaled (:func:`rescale_reference`; reference label ``init+sweep``), or
+    from ``first`` (its positions only, label ``init``) while none has converged.  last: a converged
+    solution to chain from before the first of ``tf_h`` (None: start from ``first``, which is then
+    required).  ``first.trust_init_km`` is every solve's first trust radius (None: the settings').
+    Returns the solutions in the order of ``tf_h``."""
+    if first is None and last is None:
+        raise ValueError("chain_solves needs a first reference or a converged solution to chain from")
+    trust = None if first is None else first.trust_init_km
+    sols: list[HopSolution] = []
+    for tfh in tf_h:
+        tf_s = float(tfh) * 3600.0
+        if last is None:
+            ref = Reference(first.r, None, None, init, trust)
+        else:
+            r_ref, v_ref, z_ref = rescale_reference(last, tf_s)
+            ref = Reference(r_ref, v_ref, z_ref, f"{init}+sweep", trust)
+        sol = solve_hop(problem.with_tf(tf_s), ref, models, settings, solver_opts)
+        sols.append(sol)
+        _log.info("%s seed %s: t_f %.2f h %s after %d iterations, fuel %.4f kg (%d of %d flight times done)",
+                  problem.mission_id or "-", problem.seed, tfh, sol.status, sol.iterations, sol.fuel_kg,
+                  len(sols), len(tf_h))
+        if sol.converged:
+            last = sol
+    return sols
+
+
 def sweep(
     problem: HopProblem,
     warm_start: Reference,
@@ -75,22 +112,7 @@ def sweep(
     if grid.size == 0 or np.any(grid <= 0) or len(np.unique(grid)) != len(grid):
         raise ValueError(f"tf_grid_h must be distinct positive hours, got {tf_grid_h}")
     init = warm_start.init or "line"
-    sols: list[HopSolution] = []
-    last: HopSolution | None = None
-    for tfh in grid:
-        tf_s = float(tfh) * 3600.0
-        if last is None:
-            ref = Reference(warm_start.r, None, None, init, warm_start.trust_init_km)
-        else:
-            r_ref, v_ref, z_ref = rescale_reference(last, tf_s)
-            ref = Reference(r_ref, v_ref, z_ref, f"{init}+sweep", warm_start.trust_init_km)
-        sol = solve_hop(problem.with_tf(tf_s), ref, models, settings, solver_opts)
-        sols.append(sol)
-        _log.info("%s seed %s: t_f %.2f h %s after %d iterations, fuel %.4f kg (%d of %d flight times done)",
-                  problem.mission_id or "-", problem.seed, tfh, sol.status, sol.iterations, sol.fuel_kg,
-                  len(sols), len(grid))
-        if sol.converged:
-            last = sol
+    sols = chain_solves(problem, grid, models, settings, init, first=warm_start, solver_opts=solver_opts)
     ok = np.array([s.converged for s in sols])
     dist = np.full(len(grid), np.nan)
     selected = None

@@ -91,10 +91,10 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
                    start_candidate: str) -> list[dict]:
     """Rows (:data:`SWEEP_UNITS`, candidate ``corridor_sweep``) of the corridor of ``sol`` (a converged
     ``HopSolution`` at a grid flight time) at every other t_f of ``tf_grid_h`` (h): chained upward from
-    sol's t_f, then downward from it, each solve from the last converged one (rescaled in time), each
-    audited.  job: :class:`hoplib.studies.StudyJob` (config slices); setup: its ``setup()``."""
-    from hoplib.scp import Reference, solve_hop
-    from hoplib.sweep import rescale_reference
+    sol's t_f, then downward from it, each solve from the last converged one (rescaled in time,
+    :func:`hoplib.sweep.chain_solves`), each audited.  job: :class:`hoplib.studies.StudyJob` (config
+    slices); setup: its ``setup()``."""
+    from hoplib.sweep import chain_solves
 
     scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
     floor, rtol = _floors(scp)
@@ -103,15 +103,13 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
     i0 = next((i for i, t in enumerate(grid) if math.isclose(t, t0_h, abs_tol=1e-9)), None)
     if i0 is None:
         raise ValueError(f"the corridor's hop flies {t0_h} h, not a time of tf_grid_h {grid}")
-    n = int(scp["n_intervals"])
+    problem = setup.problem(t0_h, int(scp["n_intervals"]), sc, float(body["omega_rad_s"]), int(seed))
     rows: list[dict] = []
-    for order in (range(i0 + 1, len(grid)), range(i0 - 1, -1, -1)):
+    for times in (grid[i0 + 1:], grid[i0 - 1::-1] if i0 > 0 else []):
         last = sol
-        for i in order:
+        for tf_h in times:  # one time per call, to time each solve
             t_start = time.perf_counter()
-            r_ref, v_ref, z_ref = rescale_reference(last, grid[i] * 3600.0)
-            problem = setup.problem(grid[i], n, sc, float(body["omega_rad_s"]), int(seed))
-            s = solve_hop(problem, Reference(r_ref, v_ref, z_ref, "corridor+sweep"), setup.models, scp)
+            (s,) = chain_solves(problem, [tf_h], setup.models, scp, "corridor", last=last)
             row = candidate_row(s, setup.mission.id, seed, "corridor_sweep", None, floor, rtol,
                                 time.perf_counter() - t_start)
             rows.append({**row, "corridor": int(corridor), "start_candidate": start_candidate,

@@ -10,6 +10,7 @@ Units: km, h, kg.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -142,7 +143,7 @@ def _selection_line(summ: dict) -> str:
             "utopia": "Per mission the utopia point (paper eq. utopia) of its multi-start front: at each "
                       "t_f the cheapest found hop of any corridor's sweep "
                       "(`corridor_sweep.selection: utopia`)."}[sel]
-    if "utopia_total_kg" in summ and summ["utopia_total_kg"] == summ["utopia_total_kg"]:  # not NaN
+    if not math.isnan(summ.get("utopia_total_kg", math.nan)):
         text += (f" Totals by rule: cheapest at the selected t_f {summ['selected_tf_total_kg']:.3f} kg; "
                  f"utopia point of the multi-start front {summ['utopia_total_kg']:.3f} kg over "
                  f"{summ['utopia_tf_total_h']:.2f} h of flight (results/tables/portfolio_envelope.md; "
