@@ -203,6 +203,7 @@ portfolio:                          # multi-start portfolio (beyond the paper): 
 corridor_sweep:                     # beyond the paper (hoplib.studies.corridor_sweep): each portfolio corridor over the t_f grid
   enabled: true
   selection: selected_tf            # best-of-portfolio: selected_tf (cheapest at the seeds' selected t_f) | utopia (utopia point of the multi-start front)
+  paper_starts: true                # also solve at every grid t_f from the paper formulation's hop (ablation seed) at that t_f
 
 # Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
 #   snakemake --config missions_only='[M02]' --forcerun optimize

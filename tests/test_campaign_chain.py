@@ -254,6 +254,23 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
                   reverse_files=[fwd.selected])
 
 
+def _line_portfolio(cfg, job, tmp_path):
+    """One seed's chain, then its portfolio with the straight line alone (corridors split at 1e-6 km):
+    (chain files, StudyJob, portfolio settings, run file)."""
+    from hoplib.studies import StudyJob
+    from hoplib.studies.portfolio import run_files
+
+    files = _files(tmp_path / "s0")
+    campaign.run_chain(job, files, TF_GRID, {k: cfg[k] for k in ("warmstart", "scp", "selection")})
+    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
+                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
+                    audit_path=job.audit_path)
+    pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6}
+    run = tmp_path / "portfolio.parquet"
+    run_files(sjob, [files.selected], [files.warmstart], cfg["warmstart"], pcfg, run)
+    return files, sjob, pcfg, run
+
+
 def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     """Rule corridor_sweep: a corridor whose cheapest found hop is a candidate (here the straight line) is
     solved again from the same start (the run file's fuel, to 1e-9 kg) and swept over the other grid
@@ -262,21 +279,12 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     not reproduce is refused by name."""
     from hoplib.io import read_trajectory, write_parquet
     from hoplib.scp import Reference, solve_hop
-    from hoplib.studies import StudyJob
     from hoplib.studies.corridor_sweep import SWEEP_UNITS, sweep_files
-    from hoplib.studies.portfolio import RUN_UNITS, run_files
+    from hoplib.studies.portfolio import RUN_UNITS
     from hoplib.sweep import rescale_reference
 
     cfg, job = setup
-    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
-    files = _files(tmp_path / "s0")
-    campaign.run_chain(job, files, TF_GRID, sections)
-    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
-                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
-                    audit_path=job.audit_path)
-    pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6}
-    run = tmp_path / "portfolio.parquet"
-    run_files(sjob, [files.selected], [files.warmstart], cfg["warmstart"], pcfg, run)
+    files, sjob, pcfg, run = _line_portfolio(cfg, job, tmp_path)
     cand, _ = read_parquet(run)
     assert bool(cand.loc[0, "found"]), "the stand-in line hop must be found for this test to mean anything"
     out = tmp_path / "sweep.parquet"
@@ -312,3 +320,44 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     with pytest.raises(ValueError, match="solved again it takes"):
         sweep_files(sjob, tmp_path / "bad.parquet", [files.selected], [files.warmstart], [files.sweep],
                     cfg["warmstart"], pcfg, TF_GRID, tmp_path / "bad_sweep.parquet")
+
+
+def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
+    """corridor_sweep.paper_starts: at every grid t_f, one solve in the job's formulation from the paper
+    formulation's hop at that t_f (its flown path as the reference), equal to that solve done by hand, with
+    the same audit as every row; a sweep of another formulation or a time off the grid is refused by name."""
+    from hoplib.io import read_trajectory
+    from hoplib.studies.corridor_sweep import PAPER_START_CORRIDOR, SWEEP_UNITS, sweep_files
+    from hoplib.studies.portfolio import PathStart, _floors, candidate_row
+
+    cfg, job = setup
+    files, sjob, pcfg, run = _line_portfolio(cfg, job, tmp_path)
+    paper = _files(tmp_path / "paper")
+    campaign.run_chain(job, paper, TF_GRID, {**{k: cfg[k] for k in ("warmstart", "selection")},
+                                             "scp": {**cfg["scp"], "formulation": "paper"}})
+    df = sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
+                     TF_GRID, tmp_path / "sweep.parquet", paper_sweep_files=paper.sweep)
+    assert list(df.columns) == list(SWEEP_UNITS)
+    ps = df[df["candidate"] == "paper_start"]
+    assert list(ps["tf_h"]) == pytest.approx(TF_GRID)
+    assert set(ps["corridor"]) == {PAPER_START_CORRIDOR}
+    assert set(ps["start_candidate"]) == {"paper_formulation"}
+    setup_ = sjob.setup()
+    floor, rtol = _floors(cfg["scp"])
+    for f, (_, row) in zip(paper.sweep, ps.iterrows(), strict=True):
+        tr = read_trajectory(f)
+        assert tr.meta["formulation"] == "paper"
+        t = float(tr.meta["tf_h"])
+        hand = campaign.solve_single(setup_, PathStart(np.asarray(tr.r), t * 3600.0, "paper_start"), t,
+                                     cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+        want = candidate_row(hand, "M01", 0, "paper_start", None, floor, rtol, 0.0)
+        assert row["fuel_kg"] == hand.fuel_kg and row["iterations"] == hand.iterations
+        for k in ("found", "status", "audit_cruise_km", "replay_miss_km"):
+            assert row[k] == want[k], k
+    # the safe formulation's own sweep is not a paper sweep; one paper hop per grid time
+    with pytest.raises(ValueError, match="formulation 'safe'"):
+        sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
+                    TF_GRID, tmp_path / "bad.parquet", paper_sweep_files=files.sweep)
+    with pytest.raises(ValueError, match="a second hop at that time"):
+        sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
+                    TF_GRID, tmp_path / "bad.parquet", paper_sweep_files=paper.sweep[:1] + [paper.sweep[0]])

@@ -79,3 +79,11 @@ def test_corridor_sweep_settings_name_the_problem():
         CorridorSweepSettings.from_config({"enabled": True, "selection": "cheapest"})
     with pytest.raises(ValueError, match="needs corridor_sweep.enabled"):
         CorridorSweepSettings.from_config({"enabled": False, "selection": "utopia"})
+    assert not CorridorSweepSettings.from_config({"enabled": True, "selection": "utopia"}).paper_starts
+    assert CorridorSweepSettings.from_config({"enabled": True, "selection": "utopia",
+                                              "paper_starts": True}).paper_starts
+    with pytest.raises(ValueError, match="paper_starts needs corridor_sweep.enabled"):
+        CorridorSweepSettings.from_config({"enabled": False, "selection": "selected_tf",
+                                           "paper_starts": True})
+    with pytest.raises(ValueError, match="expected keys"):
+        CorridorSweepSettings.from_config({"enabled": True, "selection": "utopia", "paper_start": True})

@@ -144,3 +144,13 @@ def portfolio_reverse_files(wildcards):
         return []
     rev = reverse_mission(config["missions"], wildcards.mission)
     return [] if rev is None else [f"results/selected/{rev}/seed{s}.parquet" for s in PORTFOLIO_SEEDS]
+
+
+def paper_start_files(wildcards):
+    """Rule corridor_sweep, corridor_sweep.paper_starts: the paper formulation's sweep of the mission for the
+    ablation seed (written by paper_optimize in safety.smk; ABLATION_SEED: studies.smk), one file per grid t_f;
+    none when the paper starts are off."""
+    if not config["corridor_sweep"].get("paper_starts", False):
+        return []
+    return [f"results/paper_formulation/sweep/{wildcards.mission}/seed{ABLATION_SEED}/tf{t}.parquet"
+            for t in TF_TAGS]

@@ -51,13 +51,15 @@ rule portfolio_run:
 rule corridor_sweep:
     """Every corridor of one mission's portfolio over the whole t_f grid, chained from its cheapest found
     hop (solved again from the same start); a corridor whose cheapest hop is a seed's selected hop takes
-    that seed's own sweep (config corridor_sweep; hoplib.studies.corridor_sweep)."""
+    that seed's own sweep; with corridor_sweep.paper_starts, one more solve at every grid t_f from the paper
+    formulation's hop of the ablation seed at that t_f (config corridor_sweep; hoplib.studies.corridor_sweep)."""
     input:
         runs="results/portfolio/{mission}.parquet",
         selected=expand("results/selected/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
         warmstart=expand("results/warmstart/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
         sweeps=expand("results/sweep/{{mission}}/seed{seed}/tf{tag}.parquet", seed=PORTFOLIO_SEEDS, tag=TF_TAGS),
         reverse_hops=portfolio_reverse_files,
+        paper_sweep=paper_start_files,
         labels=solve_shape_inputs(),
         shape=SHAPE,
         clearance=CLEARANCE_SHAPE,
@@ -72,6 +74,7 @@ rule corridor_sweep:
         scp=config["scp"],
         warmstart=config["warmstart"],
         portfolio=config["portfolio"],
+        corridor_sweep=config["corridor_sweep"],
         tf_grid_h=TF_H,
     log:
         "logs/corridor_sweep/{mission}.log",

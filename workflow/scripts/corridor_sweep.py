@@ -20,6 +20,11 @@ n_tf = len(sm.params.tf_grid_h)
 if len(sweeps) != n_tf * len(selected):
     raise ValueError(f"rule corridor_sweep: {len(sweeps)} sweep files for {len(selected)} seeds x {n_tf} "
                      "flight times")
+paper = _files(sm.input.paper_sweep)
+want = bool(sm.params.corridor_sweep.get("paper_starts", False))
+if want != bool(paper) or (paper and len(paper) != n_tf):
+    raise ValueError(f"rule corridor_sweep: corridor_sweep.paper_starts is {want} with {len(paper)} "
+                     f"paper-formulation sweep files for {n_tf} flight times")
 with script_session(sm.log[0], f"corridor_sweep {sm.wildcards.mission}"):
     job = StudyJob.from_rule(sm)
     sweep_files(
@@ -33,4 +38,5 @@ with script_session(sm.log[0], f"corridor_sweep {sm.wildcards.mission}"):
         tf_grid_h=sm.params.tf_grid_h,
         out=sm.output[0],
         reverse_files=_files(sm.input.reverse_hops),
+        paper_sweep_files=_files(sm.input.paper_sweep),
     )

@@ -10,7 +10,9 @@ is the start of a sweep over the grid, as the paper's Sec. III-C: chained from t
 times, and from t* to the shorter ones, each solve warm-started from the last converged one
 (:func:`hoplib.sweep.rescale_reference`), every solve audited as the portfolio's are.  A corridor whose
 cheapest hop is a seed's selected hop (``primary``) already has its front: that seed's own sweep, read
-from the catalog's sweep files (candidate ``catalog_sweep``).
+from the catalog's sweep files (candidate ``catalog_sweep``).  With ``paper_starts``, the job also solves
+once at every grid t_f from the paper formulation's hop at that t_f (:func:`paper_start_rows`, a formulation
+continuation).
 
 The mission's multi-start front is then, at each grid t_f, the cheapest found hop of any corridor (its
 envelope), and the selection ``utopia`` applies the paper's rule (eq. utopia) to it, as the catalog does to
@@ -30,10 +32,11 @@ import numpy as np
 
 from hoplib.studies.portfolio import RUN_UNITS, _floors, candidate_row, corridors, primary_row
 
-__all__ = ["SELECTIONS", "SWEEP_UNITS", "ENVELOPE_UNITS", "CorridorSweepSettings", "rebuild_solution",
-           "sweep_corridor", "sweep_files", "envelope", "utopia_best"]
+__all__ = ["SELECTIONS", "PAPER_START_CORRIDOR", "SWEEP_UNITS", "ENVELOPE_UNITS", "CorridorSweepSettings",
+           "rebuild_solution", "sweep_corridor", "sweep_files", "paper_start_rows", "envelope", "utopia_best"]
 
 SELECTIONS = ("selected_tf", "utopia")
+PAPER_START_CORRIDOR = -1  # a paper start's corridor: none of the portfolio's (those are clustered at t*)
 SWEEP_UNITS = {**RUN_UNITS, "corridor": "", "start_candidate": "", "start_tf_h": "h"}
 ENVELOPE_UNITS = {
     "mission": "", "tf_h": "h", "fuel_kg": "kg", "seed": "", "candidate": "", "corridor": "",
@@ -45,23 +48,31 @@ ENVELOPE_UNITS = {
 @dataclasses.dataclass(frozen=True)
 class CorridorSweepSettings:
     """Config ``corridor_sweep``: enabled (sweep every corridor over the grid), selection (the
-    best-of-portfolio rule: ``selected_tf`` | ``utopia``; ``utopia`` needs enabled)."""
+    best-of-portfolio rule: ``selected_tf`` | ``utopia``; ``utopia`` needs enabled), paper_starts (also
+    solve, at every grid t_f, from the paper formulation's hop of the ablation seed at that t_f: rows
+    ``paper_start``; needs enabled)."""
 
     enabled: bool
     selection: str
+    paper_starts: bool = False
 
     @classmethod
     def from_config(cls, section: Mapping[str, Any]) -> CorridorSweepSettings:
-        keys = {"enabled", "selection"}
-        if set(section) != keys:
-            raise ValueError(f"corridor_sweep: expected keys {sorted(keys)}, got {sorted(section)}")
+        keys, optional = {"enabled", "selection"}, {"paper_starts"}
+        if not keys <= set(section) <= keys | optional:
+            raise ValueError(f"corridor_sweep: expected keys {sorted(keys)} (and optionally "
+                             f"{sorted(optional)}), got {sorted(section)}")
         sel = str(section["selection"])
         if sel not in SELECTIONS:
             raise ValueError(f"corridor_sweep.selection must be one of {list(SELECTIONS)}, got {sel!r}")
         if sel == "utopia" and not section["enabled"]:
             raise ValueError("corridor_sweep.selection utopia needs corridor_sweep.enabled: true (the "
                              "corridors' fronts)")
-        return cls(bool(section["enabled"]), sel)
+        paper = bool(section.get("paper_starts", False))
+        if paper and not section["enabled"]:
+            raise ValueError("corridor_sweep.paper_starts needs corridor_sweep.enabled: true (the paper "
+                             "starts are rows of the corridor sweeps)")
+        return cls(bool(section["enabled"]), sel, paper)
 
 
 def rebuild_solution(setup: Any, job: Any, row: Mapping[str, Any], primary: Any, ws: Any, trials: np.ndarray,
@@ -122,7 +133,7 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
 def sweep_files(job: Any, run_file: Any, selected_files: Sequence[Any], warmstart_files: Sequence[Any],
                 catalog_sweep_files: Sequence[Sequence[Any]], warmstart_cfg: Mapping[str, Any],
                 portfolio_cfg: Mapping[str, Any], tf_grid_h: Sequence[float], out: Any,
-                reverse_files: Sequence[Any] = ()) -> Any:
+                reverse_files: Sequence[Any] = (), paper_sweep_files: Sequence[Any] = ()) -> Any:
     """Workflow step (rule corridor_sweep): the fronts of every corridor of one mission; writes their rows
     (:data:`SWEEP_UNITS`) to ``out`` and returns them (DataFrame).
 
@@ -131,7 +142,9 @@ def sweep_files(job: Any, run_file: Any, selected_files: Sequence[Any], warmstar
     catalog_sweep_files: per portfolio seed, its sweep files (one per grid t_f).  The corridors are those of
     the aggregate (same rows, same clustering).  A corridor whose cheapest found hop is a candidate is
     rebuilt (:func:`rebuild_solution`) and swept (:func:`sweep_corridor`); one whose cheapest is a seed's
-    selected hop gets that seed's own sweep (``catalog_sweep`` rows)."""
+    selected hop gets that seed's own sweep (``catalog_sweep`` rows).  paper_sweep_files: the paper
+    formulation's sweep of the mission (rule paper_optimize, one file per grid t_f; empty: none), each hop
+    the start of one solve at its own t_f (:func:`paper_start_rows`)."""
     import pandas as pd
 
     from hoplib.io import read_parquet, read_trajectory, write_parquet
@@ -178,11 +191,58 @@ def sweep_files(job: Any, run_file: Any, selected_files: Sequence[Any], warmstar
         rev = read_trajectory(reverse_files[i]) if reverse_files else None
         sol = rebuild_solution(setup, job, best, primaries[i], ws, trials, st, warmstart_cfg, rev)
         rows += sweep_corridor(setup, job, sol, tf_grid_h, seeds[i], int(c), str(best["candidate"]))
+    if paper_sweep_files:
+        rows += paper_start_rows(job.setup() if setup is None else setup, job,
+                                 [read_trajectory(f) for f in paper_sweep_files], mission, tf_grid_h)
     df = pd.DataFrame(rows, columns=list(SWEEP_UNITS))
     write_parquet(df, out, {"mission": mission, "seeds": seeds,
                             "corridors": int(found["corridor"].nunique()),
-                            "solves": int((df["candidate"] == "corridor_sweep").sum())}, SWEEP_UNITS)
+                            "solves": int(df["candidate"].isin(["corridor_sweep", "paper_start"]).sum())},
+                 SWEEP_UNITS)
     return df
+
+
+def paper_start_rows(setup: Any, job: Any, paper_hops: Sequence[Any], mission: str,
+                     tf_grid_h: Sequence[float]) -> list[dict]:
+    """Rows (:data:`SWEEP_UNITS`, candidate ``paper_start``, corridor :data:`PAPER_START_CORRIDOR`) of a
+    formulation continuation: each hop of ``paper_hops`` (:class:`hoplib.io.Trajectory`, the paper
+    formulation's sweep of ``mission``, rule paper_optimize) is the start of one solve at its own t_f, its
+    flown path the reference (:class:`hoplib.studies.portfolio.PathStart`), in the job's formulation and
+    audited as every solve.  The paper formulation (vertex normals of the solve mesh, clearance on it
+    alone) lands in basins that the chains of the job's formulation can miss; a paper hop that passes
+    inside the finest shape is pushed out by the solve, or the solve fails its audit and is reported.
+    Every hop must be ``mission``'s, of the paper formulation, at a time of tf_grid_h (h), once each: else
+    ValueError."""
+    from hoplib.hops import solve_single
+    from hoplib.studies.portfolio import PathStart
+
+    grid = [float(t) for t in tf_grid_h]
+    floor, rtol = _floors(job.scp)
+    rows: list[dict] = []
+    seen: set[float] = set()
+    for tr in paper_hops:
+        meta = tr.meta
+        where = f"paper hop of {meta.get('mission')} seed {meta.get('seed')} at {meta.get('tf_h')} h"
+        if str(meta.get("mission")) != mission:
+            raise ValueError(f"{where}: not a hop of {mission}")
+        if str(meta.get("formulation")) != "paper":
+            raise ValueError(f"{where}: formulation {meta.get('formulation')!r}, the paper starts need the "
+                             "paper formulation's sweep")
+        tf_h = float(meta["tf_h"])
+        t = next((g for g in grid if math.isclose(g, tf_h, abs_tol=1e-9)), None)
+        if t is None:
+            raise ValueError(f"{where}: not a time of tf_grid_h {grid}")
+        if t in seen:
+            raise ValueError(f"{where}: a second hop at that time")
+        seen.add(t)
+        seed = int(meta["seed"])
+        t0 = time.perf_counter()
+        w = PathStart(np.asarray(tr.r, float), t * 3600.0, "paper_start")
+        sol = solve_single(setup, w, t, job.scp, job.spacecraft, job.body, seed)
+        row = candidate_row(sol, mission, seed, "paper_start", None, floor, rtol, time.perf_counter() - t0)
+        rows.append({**row, "corridor": PAPER_START_CORRIDOR, "start_candidate": "paper_formulation",
+                     "start_tf_h": t})
+    return rows
 
 
 def envelope(pool: Any, m_wet_kg: float, m_dry_kg: float) -> Any:

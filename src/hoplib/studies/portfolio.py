@@ -443,7 +443,9 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
             "formulation": ",".join(sorted(set(runs["formulation"]))),
             "selection": cs.selection, "selected_tf_total_kg": at_selected_total}
     if env is not None:
-        summ.update({"corridor_sweep_solves": int((sw["candidate"] == "corridor_sweep").sum()),
+        solved = sw["candidate"].isin(["corridor_sweep", "paper_start"])
+        summ.update({"corridor_sweep_solves": int(solved.sum()),
+                     "paper_start_solves": int((sw["candidate"] == "paper_start").sum()),
                      "corridor_sweep_wall_s": float(sw["wall_s"].sum()),
                      "utopia_total_kg": float(utopia["fuel_kg"].sum()) if utopia is not None else math.nan,
                      "utopia_tf_total_h": float(utopia["tf_h"].sum()) if utopia is not None else math.nan})

@@ -147,7 +147,9 @@ def _selection_line(summ: dict) -> str:
         text += (f" Totals by rule: cheapest at the selected t_f {summ['selected_tf_total_kg']:.3f} kg; "
                  f"utopia point of the multi-start front {summ['utopia_total_kg']:.3f} kg over "
                  f"{summ['utopia_tf_total_h']:.2f} h of flight (results/tables/portfolio_envelope.md; "
-                 f"{summ['corridor_sweep_solves']} corridor-sweep solves).")
+                 f"{summ['corridor_sweep_solves']} corridor-sweep solves"
+                 + (f", {summ['paper_start_solves']} of them paper starts"
+                    if summ.get("paper_start_solves") else "") + ").")
     return text
 
 
