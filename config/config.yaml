@@ -204,6 +204,7 @@ corridor_sweep:                     # beyond the paper (hoplib.studies.corridor_
   enabled: true
   selection: selected_tf            # best-of-portfolio: selected_tf (cheapest at the seeds' selected t_f) | utopia (utopia point of the multi-start front)
   paper_starts: true                # also solve at every grid t_f from the paper formulation's hop (ablation seed) at that t_f
+  repair_rounds: 3                  # then mend the front: each front hop solved at its neighbouring grid times (0: off)
 
 # Partial reruns (see README / workflow docs): restrict the per-(mission, seed) targets, e.g.
 #   snakemake --config missions_only='[M02]' --forcerun optimize

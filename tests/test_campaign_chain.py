@@ -336,12 +336,21 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     campaign.run_chain(job, paper, TF_GRID, {**{k: cfg[k] for k in ("warmstart", "selection")},
                                              "scp": {**cfg["scp"], "formulation": "paper"}})
     df = sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
-                     TF_GRID, tmp_path / "sweep.parquet", paper_sweep_files=paper.sweep)
+                     TF_GRID, tmp_path / "sweep.parquet", paper_sweep_files=paper.sweep, repair_rounds=3)
     assert list(df.columns) == list(SWEEP_UNITS)
     ps = df[df["candidate"] == "paper_start"]
     assert list(ps["tf_h"]) == pytest.approx(TF_GRID)
     assert set(ps["corridor"]) == {PAPER_START_CORRIDOR}
     assert set(ps["start_candidate"]) == {"paper_formulation"}
+    # the repair never redoes a chain's solve: the catalog's (t_f ascending from the first grid time, the
+    # selected hop among them) nor the line corridor's (from its hop at t*)
+    rep = df[df["candidate"] == "front_repair"]
+    t_star = float(read_trajectory(files.selected).meta["tf_h"])
+    lo, hi = TF_GRID
+    chained = {("line", t_star), ("primary" if t_star == lo else "catalog_sweep", lo)}
+    assert not {(c, t) for c, t in zip(rep["start_candidate"], rep["start_tf_h"], strict=True)} & chained
+    assert len(rep) >= 1  # the front's long hop at the short time: no chain went downward
+    assert not rep.duplicated(["start_candidate", "start_tf_h", "tf_h", "seed"]).any()
     setup_ = sjob.setup()
     floor, rtol = _floors(cfg["scp"])
     for f, (_, row) in zip(paper.sweep, ps.iterrows(), strict=True):
@@ -361,3 +370,58 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     with pytest.raises(ValueError, match="a second hop at that time"):
         sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
                     TF_GRID, tmp_path / "bad.parquet", paper_sweep_files=paper.sweep[:1] + [paper.sweep[0]])
+
+
+def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tmp_path):
+    """corridor_sweep.repair_rounds (hoplib.studies.corridor_sweep.repair_front): every hop of the front is
+    solved at the neighbouring grid times from its own solution, time-rescaled (a row equal to that chained
+    solve done by hand), except where a chain already made that solve; no (hop, t_f) pair is solved twice,
+    and a round with nothing new to solve ends the repair."""
+    from hoplib.scp import Reference, solve_hop
+    from hoplib.studies import StudyJob
+    from hoplib.studies.corridor_sweep import repair_front
+    from hoplib.studies.portfolio import _floors, candidate_row
+    from hoplib.sweep import rescale_reference
+
+    cfg, job = setup
+    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
+                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
+                    audit_path=job.audit_path)
+    setup_ = sjob.setup()
+    floor, rtol = _floors(cfg["scp"])
+    sections = {"warmstart": cfg["warmstart"], "spacecraft": cfg["spacecraft"], "body": cfg["body"]}
+    sols = {}
+    for t in TF_GRID:
+        ws = campaign.compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
+                                        t, sections)
+        sols[t] = campaign.solve_single(setup_, ws, t, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+    rows = {t: {**candidate_row(s, "M01", 0, "line", None, floor, rtol, 0.0), "corridor": 0,
+                "start_candidate": "line", "start_tf_h": t} for t, s in sols.items()}
+    assert all(r["found"] for r in rows.values()), "both stand-in line hops must be found for this test"
+    lo, hi = TF_GRID
+    pool = [(rows[t], sols[t]) for t in TF_GRID]
+    done = {(id(sols[lo]), hi)}  # as if a chain had carried the short hop to the long time
+    assert repair_front(setup_, sjob, list(pool), set(done), TF_GRID, 0) == ([], 0)
+    mended, ran = repair_front(setup_, sjob, pool, done, TF_GRID, 3)
+    first = mended[0]
+    assert (first["tf_h"], first["start_tf_h"], first["candidate"]) == (lo, hi, "front_repair")
+    r, v, z = rescale_reference(sols[hi], lo * 3600.0)
+    prob = setup_.problem(lo, N, cfg["spacecraft"], cfg["body"]["omega_rad_s"], 0)
+    hand = solve_hop(prob, Reference(r, v, z, "repair+sweep"), setup_.models, cfg["scp"])
+    assert first["fuel_kg"] == hand.fuel_kg and first["iterations"] == hand.iterations
+    assert first["found"] == candidate_row(hand, "M01", 0, "x", None, floor, rtol, 0.0)["found"]
+    # on two grid times each round has one new pair: the hop that just improved the front at its time,
+    # carried to the other time; a solve that does not improve the front ends the repair
+    best = {t: rows[t]["fuel_kg"] for t in TF_GRID}
+    for k, row in enumerate(mended):
+        if k:
+            prev = mended[k - 1]
+            assert row["start_tf_h"] == prev["tf_h"] and row["tf_h"] != prev["tf_h"]
+        improved = row["found"] and row["fuel_kg"] < best[row["tf_h"]]
+        if improved:
+            best[row["tf_h"]] = row["fuel_kg"]
+        assert improved or k == len(mended) - 1, "a solve that did not improve the front was carried on"
+    assert ran == len(mended) <= 3
+    assert len(done) == 1 + len(mended) and len(pool) == 2 + len(mended)
+    if ran < 3:  # it stopped with nothing left to solve
+        assert repair_front(setup_, sjob, pool, done, TF_GRID, 3) == ([], 0)

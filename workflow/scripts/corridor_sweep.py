@@ -7,7 +7,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
 from hoplib.campaign import script_session  # noqa: E402
 from hoplib.studies import StudyJob  # noqa: E402
-from hoplib.studies.corridor_sweep import sweep_files  # noqa: E402
+from hoplib.studies.corridor_sweep import CorridorSweepSettings, sweep_files  # noqa: E402
 
 
 def _files(x):
@@ -39,4 +39,5 @@ with script_session(sm.log[0], f"corridor_sweep {sm.wildcards.mission}"):
         out=sm.output[0],
         reverse_files=_files(sm.input.reverse_hops),
         paper_sweep_files=_files(sm.input.paper_sweep),
+        repair_rounds=CorridorSweepSettings.from_config(sm.params.corridor_sweep).repair_rounds,
     )

@@ -12,7 +12,8 @@ times, and from t* to the shorter ones, each solve warm-started from the last co
 cheapest hop is a seed's selected hop (``primary``) already has its front: that seed's own sweep, read
 from the catalog's sweep files (candidate ``catalog_sweep``).  With ``paper_starts``, the job also solves
 once at every grid t_f from the paper formulation's hop at that t_f (:func:`paper_start_rows`, a formulation
-continuation).
+continuation), and with ``repair_rounds`` mends the mission's front from its neighbours
+(:func:`repair_front`).
 
 The mission's multi-start front is then, at each grid t_f, the cheapest found hop of any corridor (its
 envelope), and the selection ``utopia`` applies the paper's rule (eq. utopia) to it, as the catalog does to
@@ -36,6 +37,7 @@ __all__ = ["SELECTIONS", "PAPER_START_CORRIDOR", "SWEEP_UNITS", "ENVELOPE_UNITS"
            "rebuild_solution", "sweep_corridor", "sweep_files", "paper_start_rows", "envelope", "utopia_best"]
 
 SELECTIONS = ("selected_tf", "utopia")
+SOLVED = ("corridor_sweep", "paper_start", "front_repair")  # row candidates solved by the corridor-sweep job
 PAPER_START_CORRIDOR = -1  # a paper start's corridor: none of the portfolio's (those are clustered at t*)
 SWEEP_UNITS = {**RUN_UNITS, "corridor": "", "start_candidate": "", "start_tf_h": "h"}
 ENVELOPE_UNITS = {
@@ -50,15 +52,16 @@ class CorridorSweepSettings:
     """Config ``corridor_sweep``: enabled (sweep every corridor over the grid), selection (the
     best-of-portfolio rule: ``selected_tf`` | ``utopia``; ``utopia`` needs enabled), paper_starts (also
     solve, at every grid t_f, from the paper formulation's hop of the ablation seed at that t_f: rows
-    ``paper_start``; needs enabled)."""
+    ``paper_start``; needs enabled), repair_rounds (rounds of :func:`repair_front`; 0: none)."""
 
     enabled: bool
     selection: str
     paper_starts: bool = False
+    repair_rounds: int = 0
 
     @classmethod
     def from_config(cls, section: Mapping[str, Any]) -> CorridorSweepSettings:
-        keys, optional = {"enabled", "selection"}, {"paper_starts"}
+        keys, optional = {"enabled", "selection"}, {"paper_starts", "repair_rounds"}
         if not keys <= set(section) <= keys | optional:
             raise ValueError(f"corridor_sweep: expected keys {sorted(keys)} (and optionally "
                              f"{sorted(optional)}), got {sorted(section)}")
@@ -72,7 +75,13 @@ class CorridorSweepSettings:
         if paper and not section["enabled"]:
             raise ValueError("corridor_sweep.paper_starts needs corridor_sweep.enabled: true (the paper "
                              "starts are rows of the corridor sweeps)")
-        return cls(bool(section["enabled"]), sel, paper)
+        rounds = section.get("repair_rounds", 0)
+        if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
+            raise ValueError(f"corridor_sweep.repair_rounds must be an integer >= 0, got {rounds!r}")
+        if rounds and not section["enabled"]:
+            raise ValueError("corridor_sweep.repair_rounds needs corridor_sweep.enabled: true (the repair "
+                             "solves are rows of the corridor sweeps)")
+        return cls(bool(section["enabled"]), sel, paper, int(rounds))
 
 
 def rebuild_solution(setup: Any, job: Any, row: Mapping[str, Any], primary: Any, ws: Any, trials: np.ndarray,
@@ -99,12 +108,13 @@ def rebuild_solution(setup: Any, job: Any, row: Mapping[str, Any], primary: Any,
 
 
 def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], seed: int, corridor: int,
-                   start_candidate: str) -> list[dict]:
+                   start_candidate: str, trace: list | None = None) -> list[dict]:
     """Rows (:data:`SWEEP_UNITS`, candidate ``corridor_sweep``) of the corridor of ``sol`` (a converged
     ``HopSolution`` at a grid flight time) at every other t_f of ``tf_grid_h`` (h): chained upward from
     sol's t_f, then downward from it, each solve from the last converged one (rescaled in time,
     :func:`hoplib.sweep.chain_solves`), each audited.  job: :class:`hoplib.studies.StudyJob` (config
-    slices); setup: its ``setup()``."""
+    slices); setup: its ``setup()``.  trace: filled with (solution, the solution it was chained from) per
+    row when given."""
     from hoplib.sweep import chain_solves
 
     scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
@@ -125,6 +135,8 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
                                 time.perf_counter() - t_start)
             rows.append({**row, "corridor": int(corridor), "start_candidate": start_candidate,
                          "start_tf_h": t0_h})
+            if trace is not None:
+                trace.append((s, last))
             if s.converged:
                 last = s
     return rows
@@ -133,7 +145,8 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
 def sweep_files(job: Any, run_file: Any, selected_files: Sequence[Any], warmstart_files: Sequence[Any],
                 catalog_sweep_files: Sequence[Sequence[Any]], warmstart_cfg: Mapping[str, Any],
                 portfolio_cfg: Mapping[str, Any], tf_grid_h: Sequence[float], out: Any,
-                reverse_files: Sequence[Any] = (), paper_sweep_files: Sequence[Any] = ()) -> Any:
+                reverse_files: Sequence[Any] = (), paper_sweep_files: Sequence[Any] = (),
+                repair_rounds: int = 0) -> Any:
     """Workflow step (rule corridor_sweep): the fronts of every corridor of one mission; writes their rows
     (:data:`SWEEP_UNITS`) to ``out`` and returns them (DataFrame).
 
@@ -144,7 +157,8 @@ def sweep_files(job: Any, run_file: Any, selected_files: Sequence[Any], warmstar
     rebuilt (:func:`rebuild_solution`) and swept (:func:`sweep_corridor`); one whose cheapest is a seed's
     selected hop gets that seed's own sweep (``catalog_sweep`` rows).  paper_sweep_files: the paper
     formulation's sweep of the mission (rule paper_optimize, one file per grid t_f; empty: none), each hop
-    the start of one solve at its own t_f (:func:`paper_start_rows`)."""
+    the start of one solve at its own t_f (:func:`paper_start_rows`).  repair_rounds: then that many rounds
+    of :func:`repair_front` over every hop of the mission (the portfolio's candidates among them)."""
     import pandas as pd
 
     from hoplib.io import read_parquet, read_trajectory, write_parquet
@@ -169,19 +183,32 @@ def sweep_files(job: Any, run_file: Any, selected_files: Sequence[Any], warmstar
     floor, rtol = _floors(job.scp)
     setup = None
     rows: list[dict] = []
+    # every hop of the mission with its solution where one is in memory (the repair's sources), and the
+    # (solution, t_f) pairs a chain already solved
+    pool: dict[Any, list] = {k: [dict(r), primaries[seeds.index(int(r["seed"]))]
+                                 if r["candidate"] == "primary" else None] for k, r in runs.iterrows()}
+    extra: list[tuple[dict, Any]] = []
+    done: set[tuple[int, float]] = set()
     found = runs[runs["found"]]
     for c, g in found.groupby("corridor", sort=True):
         best = g.loc[g["fuel_kg"].idxmin()]
         i = seeds.index(int(best["seed"]))
         if best["candidate"] == "primary":
-            for f in catalog_sweep_files[i]:
-                tr = read_trajectory(f)
+            trs = sorted((read_trajectory(f) for f in catalog_sweep_files[i]), key=lambda tr: tr.tf_s)
+            last = None
+            for tr in trs:  # the catalog's chain: each from the last converged one before it
+                if last is not None:
+                    done.add((id(last), round(tr.tf_s / 3600.0, 9)))
+                if bool(tr.meta.get("converged")):
+                    last = tr
                 if math.isclose(float(tr.meta["tf_h"]), float(best["tf_h"]), abs_tol=1e-9):
-                    continue  # the selected hop itself: already a portfolio row
+                    pool[best.name][1] = tr  # the selected hop itself: already a portfolio row
+                    continue
                 meta = dict(tr.meta, r=tr.r)
                 row = candidate_row(meta, mission, seeds[i], "catalog_sweep", None, floor, rtol, 0.0)
                 rows.append({**row, "corridor": int(c), "start_candidate": "primary",
                              "start_tf_h": float(best["tf_h"])})
+                extra.append((rows[-1], tr))
             continue
         if setup is None:
             setup = job.setup()
@@ -190,20 +217,33 @@ def sweep_files(job: Any, run_file: Any, selected_files: Sequence[Any], warmstar
         trials = np.asarray(md.get("trials") or np.zeros((0, 4)), float).reshape(-1, 4)
         rev = read_trajectory(reverse_files[i]) if reverse_files else None
         sol = rebuild_solution(setup, job, best, primaries[i], ws, trials, st, warmstart_cfg, rev)
-        rows += sweep_corridor(setup, job, sol, tf_grid_h, seeds[i], int(c), str(best["candidate"]))
+        pool[best.name][1] = sol
+        trace: list = []
+        rows += sweep_corridor(setup, job, sol, tf_grid_h, seeds[i], int(c), str(best["candidate"]), trace)
+        extra += list(zip(rows[len(rows) - len(trace):], (s for s, _ in trace), strict=True))
+        done.update((id(parent), round(s.tf_s / 3600.0, 9)) for s, parent in trace)
     if paper_sweep_files:
-        rows += paper_start_rows(job.setup() if setup is None else setup, job,
-                                 [read_trajectory(f) for f in paper_sweep_files], mission, tf_grid_h)
+        setup = job.setup() if setup is None else setup
+        trace = []
+        rows += paper_start_rows(setup, job, [read_trajectory(f) for f in paper_sweep_files], mission,
+                                 tf_grid_h, trace)
+        extra += list(zip(rows[len(rows) - len(trace):], (s for s, _ in trace), strict=True))
+    rounds = 0
+    if repair_rounds:
+        setup = job.setup() if setup is None else setup
+        everything = [tuple(v) for v in pool.values()] + extra
+        mended, rounds = repair_front(setup, job, everything, done, tf_grid_h, repair_rounds)
+        rows += mended
     df = pd.DataFrame(rows, columns=list(SWEEP_UNITS))
     write_parquet(df, out, {"mission": mission, "seeds": seeds,
-                            "corridors": int(found["corridor"].nunique()),
-                            "solves": int(df["candidate"].isin(["corridor_sweep", "paper_start"]).sum())},
+                            "corridors": int(found["corridor"].nunique()), "repair_rounds": rounds,
+                            "solves": int(df["candidate"].isin(SOLVED).sum())},
                  SWEEP_UNITS)
     return df
 
 
 def paper_start_rows(setup: Any, job: Any, paper_hops: Sequence[Any], mission: str,
-                     tf_grid_h: Sequence[float]) -> list[dict]:
+                     tf_grid_h: Sequence[float], trace: list | None = None) -> list[dict]:
     """Rows (:data:`SWEEP_UNITS`, candidate ``paper_start``, corridor :data:`PAPER_START_CORRIDOR`) of a
     formulation continuation: each hop of ``paper_hops`` (:class:`hoplib.io.Trajectory`, the paper
     formulation's sweep of ``mission``, rule paper_optimize) is the start of one solve at its own t_f, its
@@ -212,7 +252,7 @@ def paper_start_rows(setup: Any, job: Any, paper_hops: Sequence[Any], mission: s
     alone) lands in basins that the chains of the job's formulation can miss; a paper hop that passes
     inside the finest shape is pushed out by the solve, or the solve fails its audit and is reported.
     Every hop must be ``mission``'s, of the paper formulation, at a time of tf_grid_h (h), once each: else
-    ValueError."""
+    ValueError.  trace: filled with (solution, None) per row when given."""
     from hoplib.hops import solve_single
     from hoplib.studies.portfolio import PathStart
 
@@ -242,7 +282,61 @@ def paper_start_rows(setup: Any, job: Any, paper_hops: Sequence[Any], mission: s
         row = candidate_row(sol, mission, seed, "paper_start", None, floor, rtol, time.perf_counter() - t0)
         rows.append({**row, "corridor": PAPER_START_CORRIDOR, "start_candidate": "paper_formulation",
                      "start_tf_h": t})
+        if trace is not None:
+            trace.append((sol, None))
     return rows
+
+
+def repair_front(setup: Any, job: Any, pool: list, done: set, tf_grid_h: Sequence[float],
+                 rounds: int) -> tuple[list[dict], int]:
+    """Rows (:data:`SWEEP_UNITS`, candidate ``front_repair``) that mend a mission's multi-start front from
+    its neighbours: in each round, the front (per grid t_f the cheapest found hop of ``pool``, a seed's
+    selected hop winning ties within :data:`hoplib.studies.portfolio.TIE_KG`, as :func:`envelope`) is
+    taken, and every front hop is solved again at the next shorter and the next longer grid time,
+    time-rescaled (:func:`hoplib.sweep.chain_solves`) and audited as every solve.  A chained sweep carries
+    one hop to the next time and then goes on from whatever that solve found, so where it fell into a dearer
+    basin the front's better hop beside it was never carried over; this does.
+
+    pool: (row, solution) of every hop of the mission (solution: a ``HopSolution`` or a trajectory, None when
+    not in memory: not a source); it gains the new rows.  done: (id of a solution, t_f h) pairs already
+    solved (by a chain or an earlier round): not solved again.  A round with nothing left to solve ends the
+    repair.  Returns (rows, rounds run)."""
+    from hoplib.studies.portfolio import TIE_KG
+    from hoplib.sweep import chain_solves
+
+    scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
+    floor, rtol = _floors(scp)
+    grid = sorted(float(t) for t in tf_grid_h)
+    rows: list[dict] = []
+    ran = 0
+    for _ in range(int(rounds)):
+        front: dict[float, tuple[float, dict, Any]] = {}
+        for row, sol in pool:
+            t = next((g for g in grid if math.isclose(g, float(row["tf_h"]), abs_tol=1e-9)), None)
+            if not row["found"] or t is None:
+                continue
+            key = float(row["fuel_kg"]) - (TIE_KG if row["candidate"] == "primary" else 0.0)
+            if t not in front or key < front[t][0]:
+                front[t] = (key, row, sol)
+        work = [(t, grid[j], *front[grid[j]][1:]) for i, t in enumerate(grid) for j in (i - 1, i + 1)
+                if 0 <= j < len(grid) and grid[j] in front and front[grid[j]][2] is not None
+                and (id(front[grid[j]][2]), round(t, 9)) not in done]
+        if not work:
+            break
+        ran += 1
+        for t, t_src, src_row, src in work:
+            done.add((id(src), round(t, 9)))
+            t0 = time.perf_counter()
+            seed = int(src_row["seed"])
+            problem = setup.problem(t, int(scp["n_intervals"]), sc, float(body["omega_rad_s"]), seed)
+            (s,) = chain_solves(problem, [t], setup.models, scp, "repair", last=src)
+            row = candidate_row(s, setup.mission.id, seed, "front_repair", None, floor, rtol,
+                                time.perf_counter() - t0)
+            row.update(corridor=int(src_row["corridor"]), start_candidate=str(src_row["candidate"]),
+                       start_tf_h=t_src)
+            rows.append(row)
+            pool.append((row, s))
+    return rows, ran
 
 
 def envelope(pool: Any, m_wet_kg: float, m_dry_kg: float) -> Any:

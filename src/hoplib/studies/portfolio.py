@@ -399,6 +399,7 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
     from hoplib.studies import concat_tables, write_table
     from hoplib.studies.corridor_sweep import (
         ENVELOPE_UNITS,
+        SOLVED,
         SWEEP_UNITS,
         CorridorSweepSettings,
         envelope,
@@ -443,9 +444,10 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
             "formulation": ",".join(sorted(set(runs["formulation"]))),
             "selection": cs.selection, "selected_tf_total_kg": at_selected_total}
     if env is not None:
-        solved = sw["candidate"].isin(["corridor_sweep", "paper_start"])
+        solved = sw["candidate"].isin(SOLVED)
         summ.update({"corridor_sweep_solves": int(solved.sum()),
                      "paper_start_solves": int((sw["candidate"] == "paper_start").sum()),
+                     "front_repair_solves": int((sw["candidate"] == "front_repair").sum()),
                      "corridor_sweep_wall_s": float(sw["wall_s"].sum()),
                      "utopia_total_kg": float(utopia["fuel_kg"].sum()) if utopia is not None else math.nan,
                      "utopia_tf_total_h": float(utopia["tf_h"].sum()) if utopia is not None else math.nan})

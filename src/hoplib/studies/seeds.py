@@ -148,8 +148,9 @@ def _selection_line(summ: dict) -> str:
                  f"utopia point of the multi-start front {summ['utopia_total_kg']:.3f} kg over "
                  f"{summ['utopia_tf_total_h']:.2f} h of flight (results/tables/portfolio_envelope.md; "
                  f"{summ['corridor_sweep_solves']} corridor-sweep solves"
-                 + (f", {summ['paper_start_solves']} of them paper starts"
-                    if summ.get("paper_start_solves") else "") + ").")
+                 + "".join(f", {summ[k]} of them {name}" for k, name in
+                           (("paper_start_solves", "paper starts"), ("front_repair_solves", "front repairs"))
+                           if summ.get(k)) + ").")
     return text
 
 
