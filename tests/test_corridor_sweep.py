@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from hoplib.selection import utopia_distances
-from hoplib.studies.corridor_sweep import CorridorSweepSettings, envelope, utopia_best
+from hoplib.studies.corridor_sweep import CorridorSweepSettings, at_selected_times, envelope, utopia_best
 from hoplib.studies.portfolio import best_of_portfolio, corridors
 
 M_WET, M_DRY = 250.0, 220.0
@@ -69,6 +69,24 @@ def test_utopia_best_takes_the_selected_point_beside_the_catalog():
     assert list(ub.reset_index().columns) == list(best.columns)
     with pytest.raises(ValueError, match="no found hop at any t_f"):
         utopia_best(env[env["mission"] != "M01"], best)
+
+
+def test_selected_tf_rule_counts_every_hop_at_a_selected_flight_time():
+    """selected_tf: a corridor-sweep row (here a paper start) at a t_f that a seed selected is one more hop
+    at the catalog's flight time and wins when cheaper; a cheaper row at a t_f no seed selected, or one that
+    failed its audit, does not enter the rule."""
+    runs = pd.DataFrame([_pt("M01", 4.0, 1.45, 0, candidate="primary", seed=0),
+                         _pt("M01", 3.5, 1.50, 0, candidate="primary", seed=1),
+                         _pt("M01", 4.0, 1.47, 0, candidate="line", seed=0)])
+    sw = pd.DataFrame([_pt("M01", 3.5, 1.40, -1, candidate="paper_start"),
+                       _pt("M01", 4.0, 1.42, -1, candidate="front_repair", found=False),
+                       _pt("M01", 4.5, 1.10, -1, candidate="corridor_sweep")])
+    sel = at_selected_times(runs, sw)
+    assert list(sel["tf_h"]) == [3.5, 4.0]
+    corr, lab = corridors(runs.drop(columns="corridor"), 1.5)
+    best = best_of_portfolio(pd.concat([lab, sel], ignore_index=True), corr).iloc[0]
+    assert (best["fuel_kg"], best["tf_h"], best["candidate"]) == (1.40, 3.5, "paper_start")
+    assert best_of_portfolio(lab, corr).iloc[0]["fuel_kg"] == 1.45
 
 
 def test_corridor_sweep_settings_name_the_problem():

@@ -307,7 +307,7 @@ properties:
     default: {}
     properties:
       enabled: {type: boolean, default: true, description: "false: no corridor sweeps (the best-of-portfolio catalog is then the cheapest found hop at the seeds' selected t_f)"}
-      selection: {type: string, enum: [selected_tf, utopia], default: selected_tf, description: "best-of-portfolio rule: selected_tf = the cheapest found hop at the seeds' selected t_f (the catalog's flight time); utopia = the paper's utopia point (eq. utopia) of the multi-start front (at each t_f the cheapest found hop of any corridor)"}
+      selection: {type: string, enum: [selected_tf, utopia], default: selected_tf, description: "best-of-portfolio rule: selected_tf = the cheapest found hop at the seeds' selected t_f (the catalog's flight time; candidates and corridor-sweep rows at that t_f); utopia = the paper's utopia point (eq. utopia) of the multi-start front (at each t_f the cheapest found hop of any corridor)"}
       paper_starts: {type: boolean, default: false, description: "formulation continuation: one more solve at every grid t_f, from the paper formulation's hop of the ablation seed at that t_f (rule paper_optimize), in the config's formulation and audited (rows paper_start, corridor -1); needs enabled"}
       repair_rounds: {type: integer, minimum: 0, default: 0, description: "front repair: rounds in which every hop of the mission's multi-start front (per grid t_f the cheapest found hop) is solved again at the neighbouring grid times, time-rescaled and audited (rows front_repair); a round with nothing new to solve ends it; 0: none; needs enabled"}
   missions_only:

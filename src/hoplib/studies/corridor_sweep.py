@@ -17,8 +17,9 @@ continuation), and with ``repair_rounds`` mends the mission's front from its nei
 
 The mission's multi-start front is then, at each grid t_f, the cheapest found hop of any corridor (its
 envelope), and the selection ``utopia`` applies the paper's rule (eq. utopia) to it, as the catalog does to
-one seed's sweep.  ``selected_tf`` keeps the portfolio's own rule (the cheapest found candidate at the
-seeds' selected t*), which is the catalog's flight time.  Units: km, h, kg.
+one seed's sweep.  ``selected_tf`` keeps the portfolio's own rule, the cheapest found hop at the seeds'
+selected t* (the catalog's flight time), over the candidates and every corridor-sweep row that lands at a t*
+(:func:`at_selected_times`).  Units: km, h, kg.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ import numpy as np
 from hoplib.studies.portfolio import RUN_UNITS, _floors, candidate_row, corridors, primary_row
 
 __all__ = ["SELECTIONS", "PAPER_START_CORRIDOR", "SWEEP_UNITS", "ENVELOPE_UNITS", "CorridorSweepSettings",
-           "rebuild_solution", "sweep_corridor", "sweep_files", "paper_start_rows", "envelope", "utopia_best"]
+           "rebuild_solution", "sweep_corridor", "sweep_files", "paper_start_rows", "repair_front",
+           "envelope", "at_selected_times", "utopia_best"]
 
 SELECTIONS = ("selected_tf", "utopia")
 SOLVED = ("corridor_sweep", "paper_start", "front_repair")  # row candidates solved by the corridor-sweep job
@@ -368,6 +370,18 @@ def envelope(pool: Any, m_wet_kg: float, m_dry_kg: float) -> Any:
                         "replay_miss_km": float(r["replay_miss_km"]), "utopia_d": float(d[j]),
                         "selected": j == k})
     return pd.DataFrame(out, columns=list(ENVELOPE_UNITS))
+
+
+def at_selected_times(runs: Any, sweeps: Any) -> Any:
+    """The rows of ``sweeps`` (:data:`SWEEP_UNITS`) at a flight time that one of their mission's seeds
+    selected (a ``primary`` row of ``runs`` at that t_f, h): what the ``selected_tf`` rule adds to the
+    portfolio's candidates, since a corridor sweep, paper start or front repair that lands there is one more
+    hop at the catalog's flight time."""
+    sel = {(m, round(float(t), 9)) for m, t in
+           zip(runs.loc[runs["candidate"] == "primary", "mission"],
+               runs.loc[runs["candidate"] == "primary", "tf_h"], strict=True)}
+    keep = [(m, round(float(t), 9)) in sel for m, t in zip(sweeps["mission"], sweeps["tf_h"], strict=True)]
+    return sweeps[np.asarray(keep, bool)] if len(sweeps) else sweeps
 
 
 def utopia_best(env: Any, best_at_selected: Any) -> Any:

@@ -402,6 +402,7 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
         SOLVED,
         SWEEP_UNITS,
         CorridorSweepSettings,
+        at_selected_times,
         envelope,
         utopia_best,
     )
@@ -419,19 +420,21 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
         raise ValueError(f"corridor_sweep.enabled is {cs.enabled} but {len(sweep_files)} corridor sweep "
                          "files were given")
     env = None
-    at_selected_total = float(best["fuel_kg"].sum())
     if cs.enabled:
         if masses_kg is None:
             raise ValueError("the corridor sweep needs masses_kg = (m_wet, m_dry) for the utopia distances")
         sw, _ = concat_tables(sweep_files)
         sw = sw[list(SWEEP_UNITS)] if len(sw) else pd.DataFrame(columns=list(SWEEP_UNITS))
+        # selected_tf: the corridor-sweep rows at the seeds' selected t_f are hops at that t_f too
+        best = best_of_portfolio(pd.concat([runs, at_selected_times(runs, sw)], ignore_index=True), corr)
         env = envelope(pd.concat([runs, sw], ignore_index=True), *masses_kg)
         # a mission with no found hop at any t_f has no utopia point: the utopia rule refuses it (by name),
         # the default rule keeps its primary and reports no utopia total
         complete = set(best["mission"]) <= set(env["mission"])
         utopia = utopia_best(env, best) if complete or cs.selection == "utopia" else None
-        if cs.selection == "utopia":
-            best = utopia
+    at_selected_total = float(best["fuel_kg"].sum())
+    if cs.selection == "utopia":
+        best = utopia
     per_cand = runs.groupby("candidate").agg(solves=("found", "size"), found=("found", "sum"))
     wins = best["candidate"].value_counts()
     summ = {"portfolio_total_kg": float(best["fuel_kg"].sum()),
