@@ -380,7 +380,7 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     from hoplib.scp import Reference, solve_hop
     from hoplib.studies import StudyJob
     from hoplib.studies.corridor_sweep import repair_front
-    from hoplib.studies.portfolio import _floors, candidate_row
+    from hoplib.studies.portfolio import TIE_KG, _floors, candidate_row
     from hoplib.sweep import rescale_reference
 
     cfg, job = setup
@@ -410,14 +410,15 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     hand = solve_hop(prob, Reference(r, v, z, "repair+sweep"), setup_.models, cfg["scp"])
     assert first["fuel_kg"] == hand.fuel_kg and first["iterations"] == hand.iterations
     assert first["found"] == candidate_row(hand, "M01", 0, "x", None, floor, rtol, 0.0)["found"]
-    # on two grid times each round has one new pair: the hop that just improved the front at its time,
-    # carried to the other time; a solve that does not improve the front ends the repair
+    # on two grid times each round has one new pair: the hop that just improved the front at its time (by
+    # more than TIE_KG: solver noise does not count), carried to the other time; a solve that does not
+    # improve the front ends the repair
     best = {t: rows[t]["fuel_kg"] for t in TF_GRID}
     for k, row in enumerate(mended):
         if k:
             prev = mended[k - 1]
             assert row["start_tf_h"] == prev["tf_h"] and row["tf_h"] != prev["tf_h"]
-        improved = row["found"] and row["fuel_kg"] < best[row["tf_h"]]
+        improved = row["found"] and row["fuel_kg"] < best[row["tf_h"]] - TIE_KG
         if improved:
             best[row["tf_h"]] = row["fuel_kg"]
         assert improved or k == len(mended) - 1, "a solve that did not improve the front was carried on"

@@ -293,11 +293,12 @@ def repair_front(setup: Any, job: Any, pool: list, done: set, tf_grid_h: Sequenc
                  rounds: int) -> tuple[list[dict], int]:
     """Rows (:data:`SWEEP_UNITS`, candidate ``front_repair``) that mend a mission's multi-start front from
     its neighbours: in each round, the front (per grid t_f the cheapest found hop of ``pool``, a seed's
-    selected hop winning ties within :data:`hoplib.studies.portfolio.TIE_KG`, as :func:`envelope`) is
-    taken, and every front hop is solved again at the next shorter and the next longer grid time,
-    time-rescaled (:func:`hoplib.sweep.chain_solves`) and audited as every solve.  A chained sweep carries
-    one hop to the next time and then goes on from whatever that solve found, so where it fell into a dearer
-    basin the front's better hop beside it was never carried over; this does.
+    selected hop winning ties within :data:`hoplib.studies.portfolio.TIE_KG`, as :func:`envelope`; a hop
+    displaces one before it in ``pool`` only when cheaper by more than TIE_KG, so that solver noise starts no
+    new round) is taken, and every front hop is solved again at the next shorter and the next longer grid
+    time, time-rescaled (:func:`hoplib.sweep.chain_solves`) and audited as every solve.  A chained sweep
+    carries one hop to the next time and then goes on from whatever that solve found, so where it fell into
+    a dearer basin the front's better hop beside it was never carried over; this does.
 
     pool: (row, solution) of every hop of the mission (solution: a ``HopSolution`` or a trajectory, None when
     not in memory: not a source); it gains the new rows.  done: (id of a solution, t_f h) pairs already
@@ -318,7 +319,7 @@ def repair_front(setup: Any, job: Any, pool: list, done: set, tf_grid_h: Sequenc
             if not row["found"] or t is None:
                 continue
             key = float(row["fuel_kg"]) - (TIE_KG if row["candidate"] == "primary" else 0.0)
-            if t not in front or key < front[t][0]:
+            if t not in front or key < front[t][0] - TIE_KG:  # solver noise does not move the front
                 front[t] = (key, row, sol)
         work = [(t, grid[j], *front[grid[j]][1:]) for i, t in enumerate(grid) for j in (i - 1, i + 1)
                 if 0 <= j < len(grid) and grid[j] in front and front[grid[j]][2] is not None
