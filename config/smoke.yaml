@@ -191,7 +191,7 @@ portfolio:                          # multi-start portfolio (beyond the paper)
 
 corridor_sweep:                     # beyond the paper (hoplib.studies.corridor_sweep): each portfolio corridor over the t_f grid
   enabled: true
-  selection: selected_tf            # best-of-portfolio: selected_tf (cheapest at the seeds' selected t_f) | utopia (utopia point of the multi-start front)
+  selection: utopia                 # best-of-portfolio: utopia (the paper's utopia point of the multi-start front) | selected_tf (cheapest at the seeds' selected t_f)
   paper_starts: true                # also solve at every grid t_f from the paper formulation's hop (ablation seed) at that t_f
   repair_rounds: 3                  # then mend the front: each front hop solved at its neighbouring grid times (0: off)
 

@@ -44,6 +44,9 @@ PORTFOLIO = bool(config["portfolio"]["enabled"])
 PORTFOLIO_FILES = ["results/portfolio.parquet", "results/portfolio_corridors.parquet"] if PORTFOLIO else []
 # Corridor sweeps (workflow/rules/portfolio.smk): each portfolio corridor over the t_f grid.
 CORRIDOR_SWEEP = PORTFOLIO and bool(config["corridor_sweep"]["enabled"])
+# the corridor_sweep keys that change the sweeps' solves (rule corridor_sweep's params)
+CORRIDOR_SWEEP_SOLVES = {k: config["corridor_sweep"].get(k, default)
+                         for k, default in (("paper_starts", False), ("repair_rounds", 0))}
 
 # Study rules (workflow/rules/studies.smk) append their final outputs here to join the default target.
 STUDY_TARGETS = []

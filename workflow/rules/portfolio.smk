@@ -74,7 +74,8 @@ rule corridor_sweep:
         scp=config["scp"],
         warmstart=config["warmstart"],
         portfolio=config["portfolio"],
-        corridor_sweep=config["corridor_sweep"],
+        # the keys that change the sweeps (selection is the portfolio rule's alone: changing it reruns no sweep)
+        corridor_sweep=CORRIDOR_SWEEP_SOLVES,
         tf_grid_h=TF_H,
     log:
         "logs/corridor_sweep/{mission}.log",

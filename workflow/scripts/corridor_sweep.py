@@ -39,5 +39,6 @@ with script_session(sm.log[0], f"corridor_sweep {sm.wildcards.mission}"):
         out=sm.output[0],
         reverse_files=_files(sm.input.reverse_hops),
         paper_sweep_files=_files(sm.input.paper_sweep),
-        repair_rounds=CorridorSweepSettings.from_config(sm.params.corridor_sweep).repair_rounds,
+        repair_rounds=CorridorSweepSettings.from_config(
+            {"enabled": True, "selection": "selected_tf", **sm.params.corridor_sweep}).repair_rounds,
     )

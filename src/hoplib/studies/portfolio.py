@@ -432,7 +432,7 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
         # the default rule keeps its primary and reports no utopia total
         complete = set(best["mission"]) <= set(env["mission"])
         utopia = utopia_best(env, best) if complete or cs.selection == "utopia" else None
-    at_selected_total = float(best["fuel_kg"].sum())
+    at_selected_total, at_selected_h = float(best["fuel_kg"].sum()), float(best["tf_h"].sum())
     if cs.selection == "utopia":
         best = utopia
     per_cand = runs.groupby("candidate").agg(solves=("found", "size"), found=("found", "sum"))
@@ -445,7 +445,8 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
             "found_by_candidate": {str(k): int(v) for k, v in per_cand["found"].items()},
             "best_by_candidate": {str(k): int(v) for k, v in wins.items()},
             "formulation": ",".join(sorted(set(runs["formulation"]))),
-            "selection": cs.selection, "selected_tf_total_kg": at_selected_total}
+            "selection": cs.selection, "selected_tf_total_kg": at_selected_total,
+            "selected_tf_tf_total_h": at_selected_h}
     if env is not None:
         solved = sw["candidate"].isin(SOLVED)
         summ.update({"corridor_sweep_solves": int(solved.sum()),
@@ -470,7 +471,8 @@ def aggregate_files(files: Sequence[Any], selected_files: Sequence[Any], portfol
                if utopia is not None else "no total: a mission has no found hop at any t_f")
         write_table(env, td / "portfolio_envelope",
                     title=f"Multi-start front per mission (formulation {form}): the cheapest found hop at "
-                    f"each t_f over every corridor's sweep; selected: its utopia point ({tot}; at the seeds' "
-                    f"selected t_f: {at_selected_total:.3f} kg)")
+                    f"each t_f over every row (corridor sweeps, paper starts, front repairs); selected: its "
+                    f"utopia point ({tot}; at the seeds' selected t_f: {at_selected_total:.3f} kg, "
+                    f"{at_selected_h:.2f} h)")
     write_table(corr, td / "portfolio_corridors", title=f"Corridors per mission (formulation {form})")
     return summ

@@ -144,7 +144,9 @@ def _selection_line(summ: dict) -> str:
                       "t_f the cheapest found hop of any corridor's sweep "
                       "(`corridor_sweep.selection: utopia`)."}[sel]
     if not math.isnan(summ.get("utopia_total_kg", math.nan)):
-        text += (f" Totals by rule: cheapest at the selected t_f {summ['selected_tf_total_kg']:.3f} kg; "
+        at_h = summ.get("selected_tf_tf_total_h")
+        text += (f" Totals by rule: cheapest at the selected t_f {summ['selected_tf_total_kg']:.3f} kg"
+                 + (f" over {at_h:.2f} h" if at_h is not None else "") + "; "
                  f"utopia point of the multi-start front {summ['utopia_total_kg']:.3f} kg over "
                  f"{summ['utopia_tf_total_h']:.2f} h of flight (results/tables/portfolio_envelope.md; "
                  f"{summ['corridor_sweep_solves']} corridor-sweep solves"
