@@ -7,6 +7,7 @@ import yaml
 
 from hoplib.campaign import tf_tag
 from hoplib.config import validate_config
+from hoplib.studies.corridor_sweep import solve_options
 from hoplib.studies.portfolio import reverse_mission
 
 # cross-field checks the JSON schema cannot express (sites of every mission exist, t_f ascending, masses)
@@ -45,8 +46,7 @@ PORTFOLIO_FILES = ["results/portfolio.parquet", "results/portfolio_corridors.par
 # Corridor sweeps (workflow/rules/portfolio.smk): each portfolio corridor over the t_f grid.
 CORRIDOR_SWEEP = PORTFOLIO and bool(config["corridor_sweep"]["enabled"])
 # the corridor_sweep keys that change the sweeps' solves (rule corridor_sweep's params)
-CORRIDOR_SWEEP_SOLVES = {k: config["corridor_sweep"].get(k, default)
-                         for k, default in (("paper_starts", False), ("repair_rounds", 0))}
+CORRIDOR_SWEEP_SOLVES = dict(zip(("paper_starts", "repair_rounds"), solve_options(config["corridor_sweep"])))
 
 # Study rules (workflow/rules/studies.smk) append their final outputs here to join the default target.
 STUDY_TARGETS = []
@@ -153,7 +153,7 @@ def paper_start_files(wildcards):
     """Rule corridor_sweep, corridor_sweep.paper_starts: the paper formulation's sweep of the mission for the
     ablation seed (written by paper_optimize in safety.smk; ABLATION_SEED: studies.smk), one file per grid t_f;
     none when the paper starts are off."""
-    if not config["corridor_sweep"].get("paper_starts", False):
+    if not CORRIDOR_SWEEP_SOLVES["paper_starts"]:
         return []
     return [f"results/paper_formulation/sweep/{wildcards.mission}/seed{ABLATION_SEED}/tf{t}.parquet"
             for t in TF_TAGS]

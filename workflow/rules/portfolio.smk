@@ -52,7 +52,8 @@ rule corridor_sweep:
     """Every corridor of one mission's portfolio over the whole t_f grid, chained from its cheapest found
     hop (solved again from the same start); a corridor whose cheapest hop is a seed's selected hop takes
     that seed's own sweep; with corridor_sweep.paper_starts, one more solve at every grid t_f from the paper
-    formulation's hop of the ablation seed at that t_f (config corridor_sweep; hoplib.studies.corridor_sweep)."""
+    formulation's hop of the ablation seed at that t_f; with corridor_sweep.repair_rounds, the mission's front
+    mended from its neighbours (config corridor_sweep; hoplib.studies.corridor_sweep)."""
     input:
         runs="results/portfolio/{mission}.parquet",
         selected=expand("results/selected/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),

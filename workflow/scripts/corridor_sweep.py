@@ -7,7 +7,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
 from hoplib.campaign import script_session  # noqa: E402
 from hoplib.studies import StudyJob  # noqa: E402
-from hoplib.studies.corridor_sweep import CorridorSweepSettings, sweep_files  # noqa: E402
+from hoplib.studies.corridor_sweep import solve_options, sweep_files  # noqa: E402
 
 
 def _files(x):
@@ -21,7 +21,7 @@ if len(sweeps) != n_tf * len(selected):
     raise ValueError(f"rule corridor_sweep: {len(sweeps)} sweep files for {len(selected)} seeds x {n_tf} "
                      "flight times")
 paper = _files(sm.input.paper_sweep)
-want = bool(sm.params.corridor_sweep.get("paper_starts", False))
+want, repair_rounds = solve_options(sm.params.corridor_sweep)
 if want != bool(paper) or (paper and len(paper) != n_tf):
     raise ValueError(f"rule corridor_sweep: corridor_sweep.paper_starts is {want} with {len(paper)} "
                      f"paper-formulation sweep files for {n_tf} flight times")
@@ -39,6 +39,5 @@ with script_session(sm.log[0], f"corridor_sweep {sm.wildcards.mission}"):
         out=sm.output[0],
         reverse_files=_files(sm.input.reverse_hops),
         paper_sweep_files=_files(sm.input.paper_sweep),
-        repair_rounds=CorridorSweepSettings.from_config(
-            {"enabled": True, "selection": "selected_tf", **sm.params.corridor_sweep}).repair_rounds,
+        repair_rounds=repair_rounds,
     )

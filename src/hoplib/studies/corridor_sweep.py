@@ -35,8 +35,8 @@ import numpy as np
 from hoplib.studies.portfolio import RUN_UNITS, _floors, candidate_row, corridors, primary_row
 
 __all__ = ["SELECTIONS", "PAPER_START_CORRIDOR", "SWEEP_UNITS", "ENVELOPE_UNITS", "CorridorSweepSettings",
-           "rebuild_solution", "sweep_corridor", "sweep_files", "paper_start_rows", "repair_front",
-           "envelope", "at_selected_times", "utopia_best"]
+           "solve_options", "rebuild_solution", "sweep_corridor", "sweep_files", "paper_start_rows",
+           "repair_front", "envelope", "at_selected_times", "utopia_best"]
 
 SELECTIONS = ("selected_tf", "utopia")
 SOLVED = ("corridor_sweep", "paper_start", "front_repair")  # row candidates solved by the corridor-sweep job
@@ -47,6 +47,20 @@ ENVELOPE_UNITS = {
     "audit_cruise_km": "km (dense flown, audit shape)", "replay_miss_km": "km", "utopia_d": "1",
     "selected": "",
 }
+
+
+def _on_grid(grid: Sequence[float], tf_h: float) -> float | None:
+    """The time of ``grid`` (h) equal to tf_h (h) to 1e-9 h, or None."""
+    return next((g for g in grid if math.isclose(g, tf_h, abs_tol=1e-9)), None)
+
+
+def solve_options(section: Mapping[str, Any]) -> tuple[bool, int]:
+    """(paper_starts, repair_rounds) of config ``corridor_sweep``: the keys that change the sweeps' solves
+    (rule corridor_sweep takes only these), defaults False and 0; ValueError names a bad value."""
+    rounds = section.get("repair_rounds", 0)
+    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
+        raise ValueError(f"corridor_sweep.repair_rounds must be an integer >= 0, got {rounds!r}")
+    return bool(section.get("paper_starts", False)), int(rounds)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -73,17 +87,14 @@ class CorridorSweepSettings:
         if sel == "utopia" and not section["enabled"]:
             raise ValueError("corridor_sweep.selection utopia needs corridor_sweep.enabled: true (the "
                              "corridors' fronts)")
-        paper = bool(section.get("paper_starts", False))
+        paper, rounds = solve_options(section)
         if paper and not section["enabled"]:
             raise ValueError("corridor_sweep.paper_starts needs corridor_sweep.enabled: true (the paper "
                              "starts are rows of the corridor sweeps)")
-        rounds = section.get("repair_rounds", 0)
-        if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 0:
-            raise ValueError(f"corridor_sweep.repair_rounds must be an integer >= 0, got {rounds!r}")
         if rounds and not section["enabled"]:
             raise ValueError("corridor_sweep.repair_rounds needs corridor_sweep.enabled: true (the repair "
                              "solves are rows of the corridor sweeps)")
-        return cls(bool(section["enabled"]), sel, paper, int(rounds))
+        return cls(bool(section["enabled"]), sel, paper, rounds)
 
 
 def rebuild_solution(setup: Any, job: Any, row: Mapping[str, Any], primary: Any, ws: Any, trials: np.ndarray,
@@ -123,9 +134,10 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
     floor, rtol = _floors(scp)
     grid = sorted(float(t) for t in tf_grid_h)
     t0_h = float(sol.tf_s) / 3600.0
-    i0 = next((i for i, t in enumerate(grid) if math.isclose(t, t0_h, abs_tol=1e-9)), None)
-    if i0 is None:
+    t0 = _on_grid(grid, t0_h)
+    if t0 is None:
         raise ValueError(f"the corridor's hop flies {t0_h} h, not a time of tf_grid_h {grid}")
+    i0 = grid.index(t0)
     problem = setup.problem(t0_h, int(scp["n_intervals"]), sc, float(body["omega_rad_s"]), int(seed))
     rows: list[dict] = []
     for times in (grid[i0 + 1:], grid[i0 - 1::-1] if i0 > 0 else []):
@@ -271,7 +283,7 @@ def paper_start_rows(setup: Any, job: Any, paper_hops: Sequence[Any], mission: s
             raise ValueError(f"{where}: formulation {meta.get('formulation')!r}, the paper starts need the "
                              "paper formulation's sweep")
         tf_h = float(meta["tf_h"])
-        t = next((g for g in grid if math.isclose(g, tf_h, abs_tol=1e-9)), None)
+        t = _on_grid(grid, tf_h)
         if t is None:
             raise ValueError(f"{where}: not a time of tf_grid_h {grid}")
         if t in seen:
@@ -315,7 +327,7 @@ def repair_front(setup: Any, job: Any, pool: list, done: set, tf_grid_h: Sequenc
     for _ in range(int(rounds)):
         front: dict[float, tuple[float, dict, Any]] = {}
         for row, sol in pool:
-            t = next((g for g in grid if math.isclose(g, float(row["tf_h"]), abs_tol=1e-9)), None)
+            t = _on_grid(grid, float(row["tf_h"]))
             if not row["found"] or t is None:
                 continue
             key = float(row["fuel_kg"]) - (TIE_KG if row["candidate"] == "primary" else 0.0)
@@ -378,9 +390,8 @@ def at_selected_times(runs: Any, sweeps: Any) -> Any:
     selected (a ``primary`` row of ``runs`` at that t_f, h): what the ``selected_tf`` rule adds to the
     portfolio's candidates, since a corridor sweep, paper start or front repair that lands there is one more
     hop at the catalog's flight time."""
-    sel = {(m, round(float(t), 9)) for m, t in
-           zip(runs.loc[runs["candidate"] == "primary", "mission"],
-               runs.loc[runs["candidate"] == "primary", "tf_h"], strict=True)}
+    prim = runs[runs["candidate"] == "primary"]
+    sel = {(m, round(float(t), 9)) for m, t in zip(prim["mission"], prim["tf_h"], strict=True)}
     keep = [(m, round(float(t), 9)) in sel for m, t in zip(sweeps["mission"], sweeps["tf_h"], strict=True)]
     return sweeps[np.asarray(keep, bool)] if len(sweeps) else sweeps
 
