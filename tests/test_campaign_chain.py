@@ -157,8 +157,8 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     distinct starts are solved."""
     import pandas as pd
 
+    from hoplib.steps.multistart import run_files, seed_files
     from hoplib.studies import StudyJob
-    from hoplib.studies.portfolio import run_files
 
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
@@ -171,7 +171,7 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
                     audit_path=job.audit_path)
     pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None}
     out = tmp_path / "portfolio.parquet"
-    run_files(sjob, [files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)],
+    run_files(sjob, seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)]),
               cfg["warmstart"], pcfg, out)
     df, md = read_parquet(out)
     assert list(df["seed"]) == [0, 1] and list(df["candidate"]) == ["line", "line"]
@@ -182,7 +182,7 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     _, fm = read_parquet(files[1].front)
     other = [f for f in files[1].sweep if read_parquet(f)[1]["tf_h"] != fm["selected_tf_h"]][0]
     campaign.copy_file(other, files[1].selected)
-    run_files(sjob, [files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)],
+    run_files(sjob, seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)]),
               cfg["warmstart"], pcfg, out)
     df, md = read_parquet(out)
     assert list(df["shared_from_seed"]) == [-1, -1] and md["solves"] == 2 and df["tf_h"].nunique() == 2
@@ -212,8 +212,9 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     hop that is not the reverse mission's (the forward hop itself) is refused by name."""
     from hoplib.hops import solve_single
     from hoplib.io import read_trajectory
+    from hoplib.multistart.starts import reverse_start
+    from hoplib.steps.multistart import run_files, seed_files
     from hoplib.studies import StudyJob
-    from hoplib.studies.portfolio import reverse_start, run_files
 
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
@@ -227,8 +228,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
                     audit_path=job.audit_path)
     pcfg = {**cfg["portfolio"], "candidates": ["reverse"], "seeds": None}
     out = tmp_path / "portfolio.parquet"
-    run_files(sjob, [fwd.selected], [fwd.warmstart], cfg["warmstart"], pcfg, out,
-              reverse_files=[back.selected])
+    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), cfg["warmstart"], pcfg, out)
     df, md = read_parquet(out)
     assert list(df["candidate"]) == ["reverse"] and md["solves"] == 1
     setup_ = sjob.setup()
@@ -241,8 +241,8 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     assert df.loc[0, "iterations"] == sol.iterations
     # with sobol on too: the design's best point at the seed's t_f is one more solve, a Bezier in the box
     pcfg2 = {**pcfg, "candidates": ["reverse", "sobol"], "sobol_points": 8, "sobol_minima": 1}
-    run_files(sjob, [fwd.selected], [fwd.warmstart], cfg["warmstart"], pcfg2, out,
-              reverse_files=[back.selected])
+    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), cfg["warmstart"], pcfg2,
+              out)
     df2, md2 = read_parquet(out)
     assert list(df2["candidate"]) == ["reverse", "sobol_1"] and md2["solves"] == 2
     assert df2.loc[0, "fuel_kg"] == sol.fuel_kg
@@ -250,15 +250,28 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     assert np.all(np.abs(p1) <= cfg["warmstart"]["control_box_km"])
     assert df2.loc[1, "tf_h"] == df.loc[0, "tf_h"]
     with pytest.raises(ValueError, match="does not end at this mission's origin"):
-        run_files(sjob, [fwd.selected], [fwd.warmstart], cfg["warmstart"], pcfg, out,
-                  reverse_files=[fwd.selected])
+        run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [fwd.selected]), cfg["warmstart"], pcfg,
+                  out)
+
+
+def _seeds(files):
+    """One seed's files, with its catalog sweep."""
+    from hoplib.steps.multistart import seed_files
+
+    return seed_files([files.selected], [files.warmstart], sweeps=[files.sweep])
+
+
+def _no_extra():
+    from hoplib.steps.multistart import SweepSolves
+
+    return SweepSolves((), 0)
 
 
 def _line_portfolio(cfg, job, tmp_path):
     """One seed's chain, then its portfolio with the straight line alone (corridors split at 1e-6 km):
     (chain files, StudyJob, portfolio settings, run file)."""
+    from hoplib.steps.multistart import run_files, seed_files
     from hoplib.studies import StudyJob
-    from hoplib.studies.portfolio import run_files
 
     files = _files(tmp_path / "s0")
     campaign.run_chain(job, files, TF_GRID, {k: cfg[k] for k in ("warmstart", "scp", "selection")})
@@ -267,7 +280,7 @@ def _line_portfolio(cfg, job, tmp_path):
                     audit_path=job.audit_path)
     pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6}
     run = tmp_path / "portfolio.parquet"
-    run_files(sjob, [files.selected], [files.warmstart], cfg["warmstart"], pcfg, run)
+    run_files(sjob, seed_files([files.selected], [files.warmstart]), cfg["warmstart"], pcfg, run)
     return files, sjob, pcfg, run
 
 
@@ -278,9 +291,9 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     cheapest hop is the seed's selected one takes that seed's own sweep.  A run file that the config does
     not reproduce is refused by name."""
     from hoplib.io import read_trajectory, write_parquet
+    from hoplib.multistart.rows import RUN_UNITS, SWEEP_UNITS
     from hoplib.scp import Reference, solve_hop
-    from hoplib.studies.corridor_sweep import SWEEP_UNITS, sweep_files
-    from hoplib.studies.portfolio import RUN_UNITS
+    from hoplib.steps.multistart import sweep_files
     from hoplib.sweep import rescale_reference
 
     cfg, job = setup
@@ -288,8 +301,7 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     cand, _ = read_parquet(run)
     assert bool(cand.loc[0, "found"]), "the stand-in line hop must be found for this test to mean anything"
     out = tmp_path / "sweep.parquet"
-    df = sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
-                     TF_GRID, out)
+    df = sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, out, _no_extra())
     assert list(df.columns) == list(SWEEP_UNITS) and read_parquet(out)[0].equals(df)
     sel = read_trajectory(files.selected)
     t_star = float(sel.meta["tf_h"])
@@ -318,8 +330,8 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     bad.loc[0, "fuel_kg"] -= 0.01
     write_parquet(bad, tmp_path / "bad.parquet", {}, RUN_UNITS)
     with pytest.raises(ValueError, match="solved again it takes"):
-        sweep_files(sjob, tmp_path / "bad.parquet", [files.selected], [files.warmstart], [files.sweep],
-                    cfg["warmstart"], pcfg, TF_GRID, tmp_path / "bad_sweep.parquet")
+        sweep_files(sjob, tmp_path / "bad.parquet", _seeds(files), cfg["warmstart"], pcfg, TF_GRID,
+                    tmp_path / "bad_sweep.parquet", _no_extra())
 
 
 def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
@@ -327,16 +339,17 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     formulation's hop at that t_f (its flown path as the reference), equal to that solve done by hand, with
     the same audit as every row; a sweep of another formulation or a time off the grid is refused by name."""
     from hoplib.io import read_trajectory
-    from hoplib.studies.corridor_sweep import PAPER_START_CORRIDOR, SWEEP_UNITS, sweep_files
-    from hoplib.studies.portfolio import PathStart, _floors, candidate_row
+    from hoplib.multistart.rows import PAPER_START_CORRIDOR, SWEEP_UNITS, AuditFloors, candidate_row
+    from hoplib.multistart.starts import PathStart
+    from hoplib.steps.multistart import SweepSolves, sweep_files
 
     cfg, job = setup
     files, sjob, pcfg, run = _line_portfolio(cfg, job, tmp_path)
     paper = _files(tmp_path / "paper")
     campaign.run_chain(job, paper, TF_GRID, {**{k: cfg[k] for k in ("warmstart", "selection")},
                                              "scp": {**cfg["scp"], "formulation": "paper"}})
-    df = sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
-                     TF_GRID, tmp_path / "sweep.parquet", paper_sweep_files=paper.sweep, repair_rounds=3)
+    df = sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "sweep.parquet",
+                     SweepSolves(tuple(paper.sweep), 3))
     assert list(df.columns) == list(SWEEP_UNITS)
     ps = df[df["candidate"] == "paper_start"]
     assert list(ps["tf_h"]) == pytest.approx(TF_GRID)
@@ -352,24 +365,24 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     assert len(rep) >= 1  # the front's long hop at the short time: no chain went downward
     assert not rep.duplicated(["start_candidate", "start_tf_h", "tf_h", "seed"]).any()
     setup_ = sjob.setup()
-    floor, rtol = _floors(cfg["scp"])
+    floors = AuditFloors.from_scp(cfg["scp"])
     for f, (_, row) in zip(paper.sweep, ps.iterrows(), strict=True):
         tr = read_trajectory(f)
         assert tr.meta["formulation"] == "paper"
         t = float(tr.meta["tf_h"])
         hand = campaign.solve_single(setup_, PathStart(np.asarray(tr.r), t * 3600.0, "paper_start"), t,
                                      cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
-        want = candidate_row(hand, "M01", 0, "paper_start", None, floor, rtol, 0.0)
+        want = candidate_row(hand, "M01", 0, "paper_start", None, floors, 0.0)
         assert row["fuel_kg"] == hand.fuel_kg and row["iterations"] == hand.iterations
         for k in ("found", "status", "audit_cruise_km", "replay_miss_km"):
             assert row[k] == want[k], k
     # the safe formulation's own sweep is not a paper sweep; one paper hop per grid time
     with pytest.raises(ValueError, match="formulation 'safe'"):
-        sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
-                    TF_GRID, tmp_path / "bad.parquet", paper_sweep_files=files.sweep)
+        sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "bad.parquet",
+                    SweepSolves(tuple(files.sweep), 0))
     with pytest.raises(ValueError, match="a second hop at that time"):
-        sweep_files(sjob, run, [files.selected], [files.warmstart], [files.sweep], cfg["warmstart"], pcfg,
-                    TF_GRID, tmp_path / "bad.parquet", paper_sweep_files=paper.sweep[:1] + [paper.sweep[0]])
+        sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "bad.parquet",
+                    SweepSolves((paper.sweep[0], paper.sweep[0]), 0))
 
 
 def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tmp_path):
@@ -377,10 +390,10 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     solved at the neighbouring grid times from its own solution, time-rescaled (a row equal to that chained
     solve done by hand), except where a chain already made that solve; no (hop, t_f) pair is solved twice,
     and a round with nothing new to solve ends the repair."""
+    from hoplib.multistart.front import repair_front
+    from hoplib.multistart.rows import TIE_KG, AuditFloors, candidate_row
     from hoplib.scp import Reference, solve_hop
     from hoplib.studies import StudyJob
-    from hoplib.studies.corridor_sweep import repair_front
-    from hoplib.studies.portfolio import TIE_KG, _floors, candidate_row
     from hoplib.sweep import rescale_reference
 
     cfg, job = setup
@@ -388,14 +401,14 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
                     scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
                     audit_path=job.audit_path)
     setup_ = sjob.setup()
-    floor, rtol = _floors(cfg["scp"])
+    floors = AuditFloors.from_scp(cfg["scp"])
     sections = {"warmstart": cfg["warmstart"], "spacecraft": cfg["spacecraft"], "body": cfg["body"]}
     sols = {}
     for t in TF_GRID:
         ws = campaign.compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
                                         t, sections)
         sols[t] = campaign.solve_single(setup_, ws, t, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
-    rows = {t: {**candidate_row(s, "M01", 0, "line", None, floor, rtol, 0.0), "corridor": 0,
+    rows = {t: {**candidate_row(s, "M01", 0, "line", None, floors, 0.0), "corridor": 0,
                 "start_candidate": "line", "start_tf_h": t} for t, s in sols.items()}
     assert all(r["found"] for r in rows.values()), "both stand-in line hops must be found for this test"
     lo, hi = TF_GRID
@@ -409,7 +422,7 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     prob = setup_.problem(lo, N, cfg["spacecraft"], cfg["body"]["omega_rad_s"], 0)
     hand = solve_hop(prob, Reference(r, v, z, "repair+sweep"), setup_.models, cfg["scp"])
     assert first["fuel_kg"] == hand.fuel_kg and first["iterations"] == hand.iterations
-    assert first["found"] == candidate_row(hand, "M01", 0, "x", None, floor, rtol, 0.0)["found"]
+    assert first["found"] == candidate_row(hand, "M01", 0, "x", None, floors, 0.0)["found"]
     # on two grid times each round has one new pair: the hop that just improved the front at its time (by
     # more than TIE_KG: solver noise does not count), carried to the other time; a solve that does not
     # improve the front ends the repair

@@ -1,4 +1,4 @@
-"""Corridor sweeps (hoplib.studies.corridor_sweep): the multi-start front per mission and its utopia point,
+"""Corridor sweeps (hoplib.multistart): the multi-start front per mission and its utopia point,
 checked by hand against the paper's rule (eq. utopia, hoplib.selection.utopia_distances); the settings."""
 
 from __future__ import annotations
@@ -7,9 +7,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hoplib.multistart.corridors import corridors
+from hoplib.multistart.front import at_selected_times, best_of_portfolio, envelope, utopia_best
+from hoplib.multistart.settings import CorridorSweepSettings
 from hoplib.selection import utopia_distances
-from hoplib.studies.corridor_sweep import CorridorSweepSettings, at_selected_times, envelope, utopia_best
-from hoplib.studies.portfolio import best_of_portfolio, corridors
 
 M_WET, M_DRY = 250.0, 220.0
 
@@ -90,18 +91,24 @@ def test_selected_tf_rule_counts_every_hop_at_a_selected_flight_time():
 
 
 def test_corridor_sweep_settings_name_the_problem():
-    assert CorridorSweepSettings.from_config({"enabled": True, "selection": "utopia"}).selection == "utopia"
-    with pytest.raises(ValueError, match="expected keys"):
+    from hoplib.config import schema_defaults
+
+    full = schema_defaults("corridor_sweep")
+    on = {**full, "enabled": True, "selection": "utopia"}
+    assert CorridorSweepSettings.from_config(on).selection == "utopia"
+    with pytest.raises(ValueError, match="missing key"):
         CorridorSweepSettings.from_config({"enabled": True})
     with pytest.raises(ValueError, match="selection must be one of"):
-        CorridorSweepSettings.from_config({"enabled": True, "selection": "cheapest"})
+        CorridorSweepSettings.from_config({**full, "enabled": True, "selection": "cheapest"})
     with pytest.raises(ValueError, match="needs corridor_sweep.enabled"):
-        CorridorSweepSettings.from_config({"enabled": False, "selection": "utopia"})
-    assert not CorridorSweepSettings.from_config({"enabled": True, "selection": "utopia"}).paper_starts
-    assert CorridorSweepSettings.from_config({"enabled": True, "selection": "utopia",
+        CorridorSweepSettings.from_config({**full, "enabled": False, "selection": "utopia"})
+    assert not CorridorSweepSettings.from_config(on).paper_starts
+    assert CorridorSweepSettings.from_config({**full, "enabled": True, "selection": "utopia",
                                               "paper_starts": True}).paper_starts
     with pytest.raises(ValueError, match="paper_starts needs corridor_sweep.enabled"):
-        CorridorSweepSettings.from_config({"enabled": False, "selection": "selected_tf",
+        CorridorSweepSettings.from_config({**full, "enabled": False, "selection": "selected_tf",
                                            "paper_starts": True})
-    with pytest.raises(ValueError, match="expected keys"):
-        CorridorSweepSettings.from_config({"enabled": True, "selection": "utopia", "paper_start": True})
+    with pytest.raises(ValueError, match="unknown key"):
+        CorridorSweepSettings.from_config({**on, "paper_start": True})
+    with pytest.raises(ValueError, match="repair_rounds must be an integer"):
+        CorridorSweepSettings.from_config({**full, "repair_rounds": -1})

@@ -1,4 +1,4 @@
-"""Multi-start portfolio (hoplib.studies.portfolio): distinct BO minima, the found test, corridor
+"""Multi-start portfolio (hoplib.multistart): distinct BO minima, the found test, corridor
 bookkeeping across seeds and candidates, and the best-of-portfolio catalog, on constructed inputs whose
 answers are known by hand."""
 
@@ -10,14 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hoplib.studies.portfolio import (
-    RUN_UNITS,
-    PortfolioSettings,
-    best_of_portfolio,
-    candidate_row,
-    corridors,
-    distinct_minima,
-)
+from hoplib.multistart.corridors import corridors
+from hoplib.multistart.front import best_of_portfolio
+from hoplib.multistart.rows import RUN_UNITS, AuditFloors, candidate_row
+from hoplib.multistart.settings import PortfolioSettings
+from hoplib.multistart.starts import distinct_minima
 
 
 def test_distinct_minima_skip_the_best_and_its_neighbours():
@@ -71,16 +68,19 @@ def test_corridors_and_best_of_portfolio_by_hand():
     assert best.loc["M02", "n_corridors"] == 0
 
 
+FLOORS = AuditFloors(cruise_km=0.049, replay_tol_km=0.02)
+
+
 def test_found_needs_convergence_clearance_and_a_flyable_replay():
     r = np.linspace([0, 0, 0], [4, 0, 0], 5)
     base = {"converged": True, "tf_s": 7200.0, "fuel_kg": 1.0, "status": "converged", "iterations": 5,
             "audit_min_flown_cruise_km": 0.0495, "replay_miss_km": 0.002, "r": r, "formulation": "safe"}
-    ok = candidate_row(base, "M01", 0, "primary", None, 0.049, 0.02, 0.0)
+    ok = candidate_row(base, "M01", 0, "primary", None, FLOORS, 0.0)
     assert ok["found"] and ok["tf_h"] == pytest.approx(2.0) and ok["mid_x"] == pytest.approx(2.0)
-    assert not candidate_row({**base, "audit_min_flown_cruise_km": 0.0485}, "M01", 0, "x", None, 0.049, 0.02,
+    assert not candidate_row({**base, "audit_min_flown_cruise_km": 0.0485}, "M01", 0, "x", None, FLOORS,
                              0.0)["found"]
-    assert not candidate_row({**base, "replay_miss_km": 0.03}, "M01", 0, "x", None, 0.049, 0.02, 0.0)["found"]
-    assert not candidate_row({**base, "converged": False}, "M01", 0, "x", None, 0.049, 0.02, 0.0)["found"]
+    assert not candidate_row({**base, "replay_miss_km": 0.03}, "M01", 0, "x", None, FLOORS, 0.0)["found"]
+    assert not candidate_row({**base, "converged": False}, "M01", 0, "x", None, FLOORS, 0.0)["found"]
 
 
 def test_portfolio_settings_name_the_bad_key_or_candidate(config):
@@ -88,12 +88,12 @@ def test_portfolio_settings_name_the_bad_key_or_candidate(config):
     assert st.candidates and st.corridor_km > 0
     with pytest.raises(ValueError, match="unknown"):
         PortfolioSettings.from_config({**config["portfolio"], "candidates": ["line", "annealing"]})
-    with pytest.raises(ValueError, match="expected keys"):
+    with pytest.raises(ValueError, match="unknown key"):
         PortfolioSettings.from_config({**config["portfolio"], "extra": 1})
 
 
 def test_a_candidate_must_beat_the_primary_by_more_than_solver_noise():
-    from hoplib.studies.portfolio import TIE_KG
+    from hoplib.multistart.rows import TIE_KG
 
     rows = [_row("M03", 0, "primary", 1.0, (0, 0, 0)), _row("M03", 0, "line", 1.0 - 0.5 * TIE_KG, (0, 0, 0)),
             _row("M04", 0, "primary", 1.0, (0, 0, 0)), _row("M04", 0, "line", 1.0 - 2.0 * TIE_KG, (0, 0, 0))]
@@ -103,7 +103,7 @@ def test_a_candidate_must_beat_the_primary_by_more_than_solver_noise():
 
 
 def test_reverse_mission_is_the_same_sites_the_other_way(config):
-    from hoplib.studies.portfolio import reverse_mission
+    from hoplib.multistart.starts import reverse_mission
 
     missions = config["missions"]
     assert missions["M01"] == ["P1", "P2"] and reverse_mission(missions, "M01") == "M20"
@@ -116,7 +116,7 @@ def test_reverse_mission_is_the_same_sites_the_other_way(config):
 def test_reverse_start_flies_the_path_backwards_between_this_missions_sites():
     from types import SimpleNamespace
 
-    from hoplib.studies.portfolio import reverse_start
+    from hoplib.multistart.starts import reverse_start
 
     a, b = np.array([1.0, 0, 0]), np.array([0, 3.0, 0])
     path = np.array([b, [1.0, 2.0, 5.0], [0.5, 0.5, 2.0], a])  # the reverse mission: b -> a
@@ -139,7 +139,7 @@ def test_reverse_start_flies_the_path_backwards_between_this_missions_sites():
 def test_sobol_points_are_the_designs_best_and_distinct_minima():
     from scipy.stats import qmc
 
-    from hoplib.studies.portfolio import sobol_points
+    from hoplib.multistart.starts import sobol_points
 
     c = np.array([3.0, -2.0, 7.0])
     calls = []

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hoplib.studies.seeds import cluster_basins, mid_arc, seed_study
+from hoplib.mission.basins import cluster_basins, mid_arc
+from hoplib.studies.seeds import seed_study
 
 
 def _arc(z_mid: float, n: int = 101, jitter: float = 0.0, rng=None) -> np.ndarray:

@@ -7,8 +7,8 @@ import yaml
 
 from hoplib.campaign import tf_tag
 from hoplib.config import validate_config
-from hoplib.studies.corridor_sweep import solve_options
-from hoplib.studies.portfolio import reverse_mission
+from hoplib.multistart.settings import CorridorSweepSettings
+from hoplib.multistart.starts import reverse_mission
 
 # cross-field checks the JSON schema cannot express (sites of every mission exist, t_f ascending, masses)
 validate_config(config)
@@ -46,7 +46,7 @@ PORTFOLIO_FILES = ["results/portfolio.parquet", "results/portfolio_corridors.par
 # Corridor sweeps (workflow/rules/portfolio.smk): each portfolio corridor over the t_f grid.
 CORRIDOR_SWEEP = PORTFOLIO and bool(config["corridor_sweep"]["enabled"])
 # the corridor_sweep keys that change the sweeps' solves (rule corridor_sweep's params)
-CORRIDOR_SWEEP_SOLVES = dict(zip(("paper_starts", "repair_rounds"), solve_options(config["corridor_sweep"])))
+CORRIDOR_SWEEP_SOLVES = CorridorSweepSettings.from_config(config["corridor_sweep"]).solve_options()
 
 # Study rules (workflow/rules/studies.smk) append their final outputs here to join the default target.
 STUDY_TARGETS = []

@@ -6,8 +6,8 @@ sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
 from hoplib.campaign import script_session  # noqa: E402
+from hoplib.steps.multistart import SweepSolves, seed_files, sweep_files  # noqa: E402
 from hoplib.studies import StudyJob  # noqa: E402
-from hoplib.studies.corridor_sweep import solve_options, sweep_files  # noqa: E402
 
 
 def _files(x):
@@ -21,7 +21,8 @@ if len(sweeps) != n_tf * len(selected):
     raise ValueError(f"rule corridor_sweep: {len(sweeps)} sweep files for {len(selected)} seeds x {n_tf} "
                      "flight times")
 paper = _files(sm.input.paper_sweep)
-want, repair_rounds = solve_options(sm.params.corridor_sweep)
+solves = sm.params.corridor_sweep
+want, repair_rounds = bool(solves["paper_starts"]), int(solves["repair_rounds"])
 if want != bool(paper) or (paper and len(paper) != n_tf):
     raise ValueError(f"rule corridor_sweep: corridor_sweep.paper_starts is {want} with {len(paper)} "
                      f"paper-formulation sweep files for {n_tf} flight times")
@@ -30,14 +31,11 @@ with script_session(sm.log[0], f"corridor_sweep {sm.wildcards.mission}"):
     sweep_files(
         job,
         run_file=sm.input.runs,
-        selected_files=selected,
-        warmstart_files=_files(sm.input.warmstart),
-        catalog_sweep_files=[sweeps[i * n_tf:(i + 1) * n_tf] for i in range(len(selected))],
+        seeds=seed_files(selected, _files(sm.input.warmstart), _files(sm.input.reverse_hops),
+                         [sweeps[i * n_tf:(i + 1) * n_tf] for i in range(len(selected))]),
         warmstart_cfg=sm.params.warmstart,
         portfolio_cfg=sm.params.portfolio,
         tf_grid_h=sm.params.tf_grid_h,
         out=sm.output[0],
-        reverse_files=_files(sm.input.reverse_hops),
-        paper_sweep_files=_files(sm.input.paper_sweep),
-        repair_rounds=repair_rounds,
+        solves=SweepSolves(tuple(paper), repair_rounds),
     )

@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from hoplib.campaign import script_session
-from hoplib.studies.portfolio import aggregate_files
+from hoplib.steps.multistart import aggregate_files
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "portfolio"):

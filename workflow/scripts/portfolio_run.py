@@ -7,8 +7,8 @@ sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
 from hoplib.campaign import script_session  # noqa: E402
+from hoplib.steps.multistart import run_files, seed_files  # noqa: E402
 from hoplib.studies import StudyJob  # noqa: E402
-from hoplib.studies.portfolio import run_files  # noqa: E402
 
 
 def _files(x):
@@ -19,10 +19,9 @@ with script_session(sm.log[0], f"portfolio {sm.wildcards.mission}"):
     job = StudyJob.from_rule(sm)
     run_files(
         job,
-        selected_files=_files(sm.input.selected),
-        warmstart_files=_files(sm.input.warmstart),
+        seeds=seed_files(_files(sm.input.selected), _files(sm.input.warmstart),
+                         _files(sm.input.reverse_hops)),
         warmstart_cfg=sm.params.warmstart,
         portfolio_cfg=sm.params.portfolio,
         out=sm.output[0],
-        reverse_files=_files(sm.input.reverse_hops),
     )

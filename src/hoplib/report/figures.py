@@ -1,7 +1,7 @@
 """Result figures of the paper (Sec. IV), matplotlib Agg PNG.
 
 - catalog on the Eros mesh (one seed, 3-D trisurf);  - the four P2 departures;
-- M02's basins in x-z (seeds coloured by the basin found by :func:`hoplib.studies.seeds.cluster_basins`);
+- M02's basins in x-z (seeds coloured by the basin found by :func:`hoplib.mission.basins.cluster_basins`);
 - M02's Pareto fronts for two seeds (one per basin when there are two), selections starred;
 - M13's clearance profile against d_safe;  - straight line vs Bezier warm start for M02;
 and, for the report, the data-rich versions: the Pareto fronts of every mission (small multiples), the
@@ -89,7 +89,7 @@ def p2_figure(path, shape, trajs) -> None:
 
 
 def basins_figure(path, shape, trajs, mission="M02") -> None:
-    from hoplib.studies.seeds import cluster_basins, mid_arc
+    from hoplib.mission.basins import cluster_basins, mid_arc
 
     ts = sorted([t for t in trajs if t.mission_id == mission], key=lambda t: t.seed)
     if not ts:
@@ -116,7 +116,7 @@ def basins_figure(path, shape, trajs, mission="M02") -> None:
 
 
 def pareto_figure(path, fronts, trajs, mission="M02") -> None:
-    from hoplib.studies.seeds import cluster_basins, mid_arc
+    from hoplib.mission.basins import cluster_basins, mid_arc
 
     fr = {int(df["seed"].iloc[0]): df for df in fronts if len(df) and str(df["mission"].iloc[0]) == mission}
     if not fr:

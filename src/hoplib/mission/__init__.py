@@ -1,0 +1,2 @@
+"""One mission's solve: its set-up from config slices, the chained solves along a t_f grid, the grid
+itself and the utopia selection over it."""

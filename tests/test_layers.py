@@ -1,0 +1,154 @@
+"""The layer contract of the library, over its import graph (every ``import hoplib...`` in every module,
+at module level or inside a function): no import cycle among modules, nothing imports the file steps
+(``hoplib.steps``), the validation studies import neither the multi-start portfolio nor the tour planner,
+and no module reaches down to a later layer (the layers of ``src/hoplib/README.md``)."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+PACKAGE = SRC / "hoplib"
+
+#: the layers, first to last: a module may import its own layer and those before it.  A package or
+#: module name stands for everything under it.
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("hoplib.config", "hoplib.io", "hoplib.data"),
+    ("hoplib.body",),
+    ("hoplib.gravity", "hoplib.gravity_sh", "hoplib.gravity_grid", "hoplib.geometry"),
+    ("hoplib.dynamics",),
+    ("hoplib.warmstart",),
+    ("hoplib.scp",),
+    ("hoplib.mission", "hoplib.inputs", "hoplib.hopsetup", "hoplib.hops", "hoplib.sweep", "hoplib.selection"),
+    ("hoplib.studies", "hoplib.multistart", "hoplib.tour"),
+    ("hoplib.campaign",),
+    ("hoplib.steps",),
+    ("hoplib.report",),
+    ("hoplib.bench", "hoplib.cli", "hoplib.api", "hoplib"),
+)
+#: (importer, imported) pairs the contract forbids beyond the layer order
+FORBIDDEN = (("hoplib.studies", "hoplib.multistart"), ("hoplib.studies", "hoplib.tour"))
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(SRC).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _modules() -> dict[str, Path]:
+    return {_module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def _resolve(name: str, modules: dict[str, Path]) -> str | None:
+    """The module of the library that ``name`` (a module or a name inside one) lives in."""
+    while name and name not in modules:
+        name = name.rpartition(".")[0]
+    return name or None
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Module -> the library modules it imports (``from a.b import c`` counts a.b.c when it is a module)."""
+    modules = _modules()
+    graph: dict[str, set[str]] = {}
+    for mod, path in modules.items():
+        pkg = mod if path.name == "__init__.py" else mod.rpartition(".")[0]
+        out: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names: list[str] = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    anchor = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
+                    base = ".".join(anchor + ([base] if base else []))
+                names = [f"{base}.{a.name}" for a in node.names] + [base]
+            for n in names:
+                if n.split(".")[0] == "hoplib":
+                    target = _resolve(n, modules)
+                    if target and target != mod:
+                        out.add(target)
+        graph[mod] = out
+    return graph
+
+
+def _layer(mod: str) -> int:
+    best, depth = None, -1
+    for i, layer in enumerate(LAYERS):
+        for prefix in layer:
+            if (mod == prefix or mod.startswith(prefix + ".")) and prefix.count(".") > depth:
+                best, depth = i, prefix.count(".")
+    if best is None:
+        raise AssertionError(f"{mod} is in no layer of the contract: add it to LAYERS")
+    return best
+
+
+def _under(mod: str, prefix: str) -> bool:
+    return mod == prefix or mod.startswith(prefix + ".")
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on: set[str] = set()
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+@pytest.fixture(scope="module")
+def graph() -> dict[str, set[str]]:
+    return import_graph()
+
+
+def test_no_import_cycle(graph):
+    assert _cycles(graph) == []
+
+
+def test_nothing_imports_the_file_steps(graph):
+    bad = sorted((m, t) for m, ts in graph.items() for t in ts
+                 if _under(t, "hoplib.steps") and not _under(m, "hoplib.steps"))
+    assert bad == []
+
+
+def test_studies_import_neither_multistart_nor_tour(graph):
+    bad = sorted((m, t) for m, ts in graph.items() for t in ts for a, b in FORBIDDEN
+                 if _under(m, a) and _under(t, b))
+    assert bad == []
+
+
+def test_no_module_imports_a_later_layer(graph):
+    bad = sorted((m, t) for m, ts in graph.items() for t in ts
+                 if m != "hoplib" and _layer(t) > _layer(m))
+    assert bad == []
