@@ -210,8 +210,8 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     """Candidate reverse: the reverse mission's selected hop (B -> A), flown backwards, is the reference of
     one solve of A -> B at the forward seed's selected t_f; the row equals that solve done by hand, and a
     hop that is not the reverse mission's (the forward hop itself) is refused by name."""
-    from hoplib.hops import solve_single
     from hoplib.io import read_trajectory
+    from hoplib.mission.solve import solve_single
     from hoplib.multistart.starts import reverse_start
     from hoplib.steps.multistart import run_files, seed_files
     from hoplib.studies import StudyJob
@@ -291,10 +291,10 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     cheapest hop is the seed's selected one takes that seed's own sweep.  A run file that the config does
     not reproduce is refused by name."""
     from hoplib.io import read_trajectory, write_parquet
+    from hoplib.mission.sweep import rescale_reference
     from hoplib.multistart.rows import RUN_UNITS, SWEEP_UNITS
     from hoplib.scp import Reference, solve_hop
     from hoplib.steps.multistart import sweep_files
-    from hoplib.sweep import rescale_reference
 
     cfg, job = setup
     files, sjob, pcfg, run = _line_portfolio(cfg, job, tmp_path)
@@ -390,11 +390,11 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     solved at the neighbouring grid times from its own solution, time-rescaled (a row equal to that chained
     solve done by hand), except where a chain already made that solve; no (hop, t_f) pair is solved twice,
     and a round with nothing new to solve ends the repair."""
+    from hoplib.mission.sweep import rescale_reference
     from hoplib.multistart.front import repair_front
     from hoplib.multistart.rows import TIE_KG, AuditFloors, candidate_row
     from hoplib.scp import Reference, solve_hop
     from hoplib.studies import StudyJob
-    from hoplib.sweep import rescale_reference
 
     cfg, job = setup
     sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],

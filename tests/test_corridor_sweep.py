@@ -1,5 +1,6 @@
 """Corridor sweeps (hoplib.multistart): the multi-start front per mission and its utopia point,
-checked by hand against the paper's rule (eq. utopia, hoplib.selection.utopia_distances); the settings."""
+checked by hand against the paper's rule (eq. utopia, hoplib.mission.selection.utopia_distances); the
+settings."""
 
 from __future__ import annotations
 
@@ -7,10 +8,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hoplib.mission.selection import utopia_distances
 from hoplib.multistart.corridors import corridors
 from hoplib.multistart.front import at_selected_times, best_of_portfolio, envelope, utopia_best
 from hoplib.multistart.settings import CorridorSweepSettings
-from hoplib.selection import utopia_distances
 
 M_WET, M_DRY = 250.0, 220.0
 

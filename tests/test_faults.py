@@ -47,7 +47,7 @@ N = 30
 def chain(tmp_path_factory):
     """A real 3-point sweep on the stand-in body (N = 30, exact gravity, straight-line warm start) with the
     solver stopped after 2 interior-point iterations at t_f = 2 h, written, selected, catalogued, tabled."""
-    import hoplib.sweep as hsweep
+    import hoplib.mission.sweep as hsweep
     from hoplib import campaign
     from hoplib.body import load_shape
     from hoplib.config import DEFAULT_CONFIG
@@ -77,7 +77,7 @@ def chain(tmp_path_factory):
             solver_opts = {"max_iter": 2}
         return real(problem, ref, models, settings, solver_opts)
 
-    from hoplib.hopsetup import setup_for
+    from hoplib.mission.setup import setup_for
     from hoplib.scp import HopModels
 
     setup = setup_for(shape, HopModels(gravity, shape), ms, scp, "exact polyhedral gravity")

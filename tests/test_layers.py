@@ -22,7 +22,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("hoplib.dynamics",),
     ("hoplib.warmstart",),
     ("hoplib.scp",),
-    ("hoplib.mission", "hoplib.inputs", "hoplib.hopsetup", "hoplib.hops", "hoplib.sweep", "hoplib.selection"),
+    ("hoplib.mission",),
     ("hoplib.studies", "hoplib.multistart", "hoplib.tour"),
     ("hoplib.campaign",),
     ("hoplib.steps",),

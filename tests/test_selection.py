@@ -1,4 +1,4 @@
-"""The selection policy (hoplib.selection) and the shared small pieces: the cruise mask, the one-way
+"""The selection policy (hoplib.mission.selection) and the shared small pieces: the cruise mask, the one-way
 layering of the studies."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hoplib.geometry import cruise_mask
-from hoplib.selection import select_utopia, utopia_distances
+from hoplib.mission.selection import select_utopia, utopia_distances
 
 M_WET, M_DRY = 250.0, 220.0  # kg, paper Table I: w_m = 250 / 30
 

@@ -1,4 +1,4 @@
-"""t_f sweep and utopia-point selection (hoplib.sweep, paper Sec. III-C)."""
+"""t_f sweep and utopia-point selection (hoplib.mission.sweep, paper Sec. III-C)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,16 @@ import math
 import numpy as np
 import pytest
 
-import hoplib.sweep as sw
+import hoplib.mission.sweep as sw
 from hoplib.body import mission_catalog
 from hoplib.config import BodyParams, SCPSettings, Spacecraft
+from hoplib.mission.selection import select_utopia, utopia_distances
 from hoplib.scp import HopModels, HopProblem, HopSolution, Reference
+
+
+def _utopia(t, m, m_wet, m_dry):
+    """The utopia choice among points that all converged."""
+    return select_utopia(t, m, np.ones(np.size(t), bool), m_wet, m_dry).index
 
 
 def test_utopia_select_hand_computed_front():
@@ -20,26 +26,26 @@ def test_utopia_select_hand_computed_front():
     t = [1.5, 2.0, 3.0, 4.0]
     m = [248.0, 248.5, 248.6, 248.65]
     wm = 250.0 / 30.0
-    d = sw.utopia_distances(t, m, 250.0, 220.0)
+    d = utopia_distances(t, m, 250.0, 220.0)
     ref = [math.sqrt(wm), math.sqrt(0.04 + wm * (3 / 13) ** 2), math.sqrt(0.36 + wm * (1 / 13) ** 2), 1.0]
     assert np.allclose(d, ref, rtol=1e-12)
-    assert sw.utopia_select(t, m, 250.0, 220.0) == 2
+    assert _utopia(t, m, 250.0, 220.0) == 2
     # a dominated point (later and heavier fuel) is never selected
-    assert sw.utopia_select(t + [4.5], m + [248.0], 250.0, 220.0) != 4
+    assert _utopia(t + [4.5], m + [248.0], 250.0, 220.0) != 4
     # deterministic and order-independent up to the permutation
     perm = [3, 1, 0, 2]
-    assert perm[sw.utopia_select(np.take(t, perm), np.take(m, perm), 250.0, 220.0)] == 2
-    assert sw.utopia_select(t, m, 250.0, 220.0) == sw.utopia_select(t, m, 250.0, 220.0)
+    assert perm[_utopia(np.take(t, perm), np.take(m, perm), 250.0, 220.0)] == 2
+    assert _utopia(t, m, 250.0, 220.0) == _utopia(t, m, 250.0, 220.0)
 
 
 def test_utopia_bad_input():
     """Reference: the documented argument contract."""
     with pytest.raises(ValueError, match="equal-length"):
-        sw.utopia_select([1.0, 2.0], [249.0], 250.0, 220.0)
+        _utopia([1.0, 2.0], [249.0], 250.0, 220.0)
     with pytest.raises(ValueError, match="finite"):
-        sw.utopia_select([1.0, 2.0], [249.0, np.nan], 250.0, 220.0)
+        _utopia([1.0, 2.0], [249.0, np.nan], 250.0, 220.0)
     with pytest.raises(ValueError, match="m_wet"):
-        sw.utopia_select([1.0, 2.0], [249.0, 248.0], 220.0, 250.0)
+        _utopia([1.0, 2.0], [249.0, 248.0], 220.0, 250.0)
 
 
 def _fake(n, tf_s, converged):
@@ -82,7 +88,7 @@ def test_sweep_warm_start_chain_and_fallback(monkeypatch):
     assert np.isnan(res.distances[1]) and res.selected in (0, 2)
     ok = [0, 2]
     mf = [res.solutions[i].m[-1] for i in ok]
-    assert res.selected == ok[sw.utopia_select(res.tf_h[ok], mf, 250.0, 220.0)]
+    assert res.selected == ok[_utopia(res.tf_h[ok], mf, 250.0, 220.0)]
 
 
 def test_sweep_end_to_end_small(core_shape, config):
@@ -113,4 +119,4 @@ def test_sweep_end_to_end_small(core_shape, config):
     assert np.array_equal(b.r, res.solutions[1].r) and b.fuel_kg == res.solutions[1].fuel_kg
     ok = [i for i, s in enumerate(res.solutions) if s.converged]
     mf = [res.solutions[i].m[-1] for i in ok]
-    assert res.selected == ok[sw.utopia_select(res.tf_h[ok], mf, sc.m_wet_kg, sc.m_dry_kg)]
+    assert res.selected == ok[_utopia(res.tf_h[ok], mf, sc.m_wet_kg, sc.m_dry_kg)]

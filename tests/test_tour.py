@@ -188,7 +188,7 @@ class RocketLegs:
 
 
 def test_chain_masses_follow_the_rocket_equation():
-    from hoplib.sweep import utopia_select
+    from hoplib.mission.selection import select_utopia
 
     legs = RocketLegs(fail=("P2", "P3", 4.0))
     order = ("P1", "P2", "P3", "P4")
@@ -199,7 +199,8 @@ def test_chain_masses_follow_the_rocket_equation():
         assert leg.m_start_kg == m  # exactly the previous leg's final mass
         ok = [t for t in legs.grid if (a, b, t) != legs.fail]
         mf = [m * math.exp(-legs.dv(a, b, t) / V_EX) for t in ok]
-        tf = ok[utopia_select(ok, mf, m, 220.0)]  # the utopia rule at this leg's start mass
+        # the utopia rule at this leg's start mass
+        tf = ok[select_utopia(ok, mf, [True] * len(ok), m, 220.0).index]
         assert leg.tf_h == pytest.approx(tf)
         m = m * math.exp(-legs.dv(a, b, tf) / V_EX)
         assert leg.m_end_kg == pytest.approx(m, rel=1e-14)

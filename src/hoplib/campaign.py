@@ -37,9 +37,9 @@ import pandas as pd
 
 from hoplib.config import config_hash
 from hoplib.geometry import cruise_mask
-from hoplib.hops import compute_warmstart, solve_single
-from hoplib.inputs import load_gravity, mission_from_sites
 from hoplib.io import TRAJECTORY_UNITS, copy_file, read_parquet, trajectory_frame, write_parquet
+from hoplib.mission.inputs import load_gravity, mission_from_sites
+from hoplib.mission.solve import compute_warmstart, solve_single
 from hoplib.warmstart import read_warmstart
 
 __all__ = [
@@ -264,7 +264,7 @@ class MissionJob:
 
     @property
     def paths(self) -> dict:
-        """The plate-model and grid files for :func:`hoplib.hopsetup.load_models`."""
+        """The plate-model and grid files for :func:`hoplib.mission.setup.load_models`."""
         return {"shape": self.shape_path, "clearance": self.clearance_path, "audit": self.audit_path,
                 "grid": self.grid_path}
 
@@ -341,11 +341,11 @@ def run_warmstart(
 # --------------------------------------------------------------------------------------------- sweep
 def compute_sweep(setup: Any, ws: Any, tf_grid_h: Sequence[float], scp_cfg: Mapping[str, Any],
                   spacecraft: Mapping[str, Any], body: Mapping[str, Any], seed: int) -> list:
-    """The t_f sweep of :func:`hoplib.sweep.sweep` over ``tf_grid_h`` (h, ascending) of ``setup.mission``
-    (a :class:`hoplib.hopsetup.HopSetup`) from the warm start (its reference resampled on
-    ``scp.n_intervals + 1`` nodes): one HopSolution per flight time."""
+    """The t_f sweep of :func:`hoplib.mission.sweep.sweep` over ``tf_grid_h`` (h, ascending) of
+    ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`) from the warm start (its reference resampled
+    on ``scp.n_intervals + 1`` nodes): one HopSolution per flight time."""
+    from hoplib.mission.sweep import sweep
     from hoplib.scp import Reference
-    from hoplib.sweep import sweep
 
     grid = [float(t) for t in tf_grid_h]
     if grid != sorted(grid):
@@ -360,7 +360,7 @@ def compute_sweep(setup: Any, ws: Any, tf_grid_h: Sequence[float], scp_cfg: Mapp
 @dataclass
 class SolveShare:
     """What the chains of one mission share inside one process (rule optimize runs all the seeds of a
-    mission): the warm start's shape and gravity and the loaded :class:`hoplib.hopsetup.HopSetup` per
+    mission): the warm start's shape and gravity and the loaded :class:`hoplib.mission.setup.HopSetup` per
     (files, config), and the sweep per warm start (:meth:`hoplib.warmstart.WarmStart.start_key`,
     flight-time grid, config).
 
@@ -431,13 +431,13 @@ def run_sweep(
     (start-up, load, library solve time; ``timing`` gives the process start-up), from which the
     workflow's overhead is measured.
     """
-    from hoplib.hopsetup import load_setup
+    from hoplib.mission.setup import load_setup
 
     if len(outputs) != len(tf_grid_h):
         raise ValueError(f"{len(outputs)} output files for {len(tf_grid_h)} flight times")
     mission, seed, spacecraft, body = job.mission, job.seed, job.spacecraft, job.body
     t_imp = time.perf_counter()
-    import hoplib.sweep  # noqa: F401  (solver stack: timed apart from the sweep itself)
+    import hoplib.mission.sweep  # noqa: F401  (solver stack: timed apart from the sweep itself)
 
     import_s = time.perf_counter() - t_imp
     share = share if share is not None else SolveShare()
@@ -539,13 +539,13 @@ def run_selection(
     selected_out: str | os.PathLike,
     job_timing: dict[str, float] | None = None,
 ) -> dict:
-    """Utopia-point selection (:func:`hoplib.selection.select_utopia`, paper Eq. utopia) over one
+    """Utopia-point selection (:func:`hoplib.mission.selection.select_utopia`, paper Eq. utopia) over one
     (mission, seed) sweep: writes the front with a ``selected`` flag and a copy of the selected trajectory
     (with its metadata).  spacecraft: masses kg.  Returns the selected file's metadata.
 
     job_timing: the timing (s) of the job this selection is a step of; ``select_s`` (this selection up to
     its writes) is set in it, in place, and the dict is stored in the front's metadata (``job_timing``)."""
-    from hoplib.selection import select_utopia
+    from hoplib.mission.selection import select_utopia
 
     t0 = time.perf_counter()
     if method != "utopia":

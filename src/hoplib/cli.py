@@ -246,7 +246,7 @@ class _Setup:
     def __init__(self, args: argparse.Namespace, out) -> None:
         from hoplib.body import load_shape
         from hoplib.config import config_hash, load_config
-        from hoplib.hopsetup import load_models, setup_for
+        from hoplib.mission.setup import load_models, setup_for
 
         check_output(args.output, "file" if args.command == "hop" else "dir")
         cfg = load_config(args.config)

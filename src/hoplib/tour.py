@@ -59,6 +59,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from hoplib.mission.selection import select_utopia
+
 log = logging.getLogger("hoplib.tour")
 
 __all__ = [
@@ -334,13 +336,10 @@ def order_name(order: Sequence[str]) -> str:
 
 
 def _utopia_index(sols: Sequence[Any], m_start: float, m_dry: float) -> int:
-    from hoplib.sweep import utopia_distances
-
-    ok = np.array([bool(s.converged) for s in sols])
-    idx = np.flatnonzero(ok) if ok.any() else np.arange(len(sols))
-    tf_h = np.array([sols[i].tf_s / 3600.0 for i in idx])
-    m_f = np.array([float(sols[i].m[-1]) for i in idx])
-    return int(idx[int(np.argmin(utopia_distances(tf_h, m_f, m_start, m_dry)))])
+    """The leg's sweep point by the utopia rule at the leg's start mass (over every point when none
+    converged: a tour flies a leg regardless, and the leg says it did not converge)."""
+    return select_utopia([s.tf_s / 3600.0 for s in sols], [float(s.m[-1]) for s in sols],
+                         [bool(s.converged) for s in sols], m_start, m_dry).index
 
 
 def _leg(origin: str, target: str, m_start: float, sol: Any, sweep_pts: list, resolved: bool) -> LegResult:
@@ -596,7 +595,7 @@ def catalog_entries(catalog: Any, trajectories: Mapping[str, Any], names: Sequen
 class HopLegs:
     """:class:`LegSolver` on the SCP: the hops between ``sites`` (snapped to the gravity mesh ``shape``,
     km) solved with ``models`` (:class:`hoplib.scp.HopModels`: gravity, clearance and audit shapes; each
-    hop's sites placed by :func:`hoplib.hopsetup.setup_for`); missing hops computed on the fly at the wet
+    hop's sites placed by :func:`hoplib.mission.setup.setup_for`); missing hops computed on the fly at the wet
     mass (:meth:`entry`); legs swept at their start mass (cached per (origin, target, start mass))."""
 
     def __init__(self, shape: Any, models: Any, gravity_desc: str, sites: Mapping[str, Any],
@@ -618,9 +617,9 @@ class HopLegs:
         return {**dict(self.settings.spacecraft), "m_wet_kg": float(m_start_kg)}
 
     def setup(self, a: str, b: str) -> Any:
-        """The :class:`hoplib.hopsetup.HopSetup` of the hop a -> b."""
+        """The :class:`hoplib.mission.setup.HopSetup` of the hop a -> b."""
         if (a, b) not in self._setups:
-            from hoplib.hopsetup import setup_for
+            from hoplib.mission.setup import setup_for
 
             coarse = _mission(self.sites, a, b, self.settings.mission_id(a, b), self.settings.body)
             self._setups[(a, b)] = setup_for(self.shape, self.models, coarse, self.settings.scp,
@@ -696,10 +695,11 @@ class HopLegs:
     def _sweep_per_tf(self, e: HopEntry, m_start_kg: float) -> list:
         """Each t_f of the grid solved from the hop's wet-mass solution at that t_f (positions, velocities
         and the mass profile scaled by m_start / m_wet); a t_f the hop lacks starts from the previous
-        solution of this sweep, time-rescaled (as :func:`hoplib.sweep.sweep` does), or the selected one."""
+        solution of this sweep, time-rescaled (as :func:`hoplib.mission.sweep.sweep` does), or the selected
+        one."""
         from hoplib.campaign import tf_tag
+        from hoplib.mission.sweep import rescale_reference
         from hoplib.scp import Reference
-        from hoplib.sweep import rescale_reference
 
         sols: list = []
         n1 = int(self.settings.scp["n_intervals"]) + 1
@@ -719,8 +719,8 @@ class HopLegs:
         return sols
 
     def resolve(self, origin: str, target: str, m_start_kg: float, tf_h: float, start: Any) -> Any:
+        from hoplib.mission.sweep import rescale_reference
         from hoplib.scp import Reference
-        from hoplib.sweep import rescale_reference
 
         r, v, z = rescale_reference(start, float(tf_h) * 3600.0)
         ref = Reference(r, v, z - z[0] + math.log(m_start_kg), "tour+budget")  # mass profile from m_start
@@ -862,14 +862,14 @@ def run_tour(paths: Mapping[str, Any], settings: TourSettings, sites_km: Mapping
     (node histories) and ``outputs["hops"]`` (the cost matrix), Parquet with units and run metadata.
 
     paths: ``shape`` (gravity mesh), ``clearance``, ``audit`` (plate models), ``grid`` (gravity grid or
-    None), as :func:`hoplib.hopsetup.load_models`; sites_km: name -> [x, y, z] km of every site the tour
+    None), as :func:`hoplib.mission.setup.load_models`; sites_km: name -> [x, y, z] km of every site the tour
     may use (snapped to the gravity mesh); tour_cfg: ``start``, ``sites``, ``k``, ``time_budget_h`` (h),
     ``reference_orders``, ``bound``, ``warm_start``; catalog: {"table": catalog Parquet path, "selected":
     mission id -> selected trajectory path, "points" (optional): mission id -> its sweep trajectory
     files} or None (every hop computed on the fly).
     """
-    from hoplib.hopsetup import load_models
     from hoplib.io import read_parquet, write_parquet
+    from hoplib.mission.setup import load_models
 
     names = tour_sites(sites_km, tour_cfg)
     start = str(tour_cfg.get("start", names[0]))

@@ -261,10 +261,10 @@ class _Ctx:
 
     def setup(self, mid: str, pair: Sequence[str], sites_km: Mapping[str, Any], form: str,
               models: Any = None) -> Any:
-        """The :class:`hoplib.hopsetup.HopSetup` of mission ``mid`` = pair (site names of ``sites_km``) in
-        formulation ``form`` (sites projected onto the clearance shape when safe)."""
-        from hoplib.hopsetup import setup_for
-        from hoplib.inputs import mission_from_sites
+        """The :class:`hoplib.mission.setup.HopSetup` of mission ``mid`` = pair (site names of ``sites_km``)
+        in formulation ``form`` (sites projected onto the clearance shape when safe)."""
+        from hoplib.mission.inputs import mission_from_sites
+        from hoplib.mission.setup import setup_for
 
         a, b = pair
         sl = {"id": mid, "origin": a, "target": b, "sites_km": {a: sites_km[a], b: sites_km[b]}}
@@ -285,7 +285,7 @@ def _context(a: argparse.Namespace) -> _Ctx:
     from hoplib.config import Spacecraft, load_config
     from hoplib.data import locate
     from hoplib.geometry import surface_index
-    from hoplib.hopsetup import load_models
+    from hoplib.mission.setup import load_models
 
     cfg = load_config(a.config)
     d = cfg["data"]
@@ -310,7 +310,7 @@ def _startup_s() -> float:
     env["PYTHONPATH"] = os.pathsep.join([str(Path(hoplib.__file__).resolve().parents[1]),
                                          env.get("PYTHONPATH", "")])
     t = time.perf_counter()
-    code = "import hoplib.campaign, hoplib.sweep, hoplib.hops, hoplib.warmstart"
+    code = "import hoplib.campaign, hoplib.mission.sweep, hoplib.mission.solve, hoplib.warmstart"
     subprocess.run([sys.executable, "-c", code], check=True, env=env)
     return time.perf_counter() - t
 
@@ -438,7 +438,7 @@ def _measure_mission(ctx: _Ctx, mid: str, pair: Sequence[str], sites_km: Mapping
                      warmstart: bool) -> dict:
     """One mission of part 3: the safe solve (N = scp.n_intervals, straight line, middle flight time of
     tf_grid_h) and, when asked, the BO warm start as the pipeline runs it (first flight time, seed 0)."""
-    from hoplib.hops import compute_warmstart
+    from hoplib.mission.solve import compute_warmstart
 
     tf = ctx.cfg["tf_grid_h"]
     setup = ctx.setup(mid, pair, sites_km, "safe")
@@ -457,7 +457,7 @@ def _measure_mission(ctx: _Ctx, mid: str, pair: Sequence[str], sites_km: Mapping
 
 def _warm_up(ctx: _Ctx, plan: Plan) -> float:
     """Untimed first calls (numba cache loads, solver and BO imports); returns their wall time (s)."""
-    from hoplib.hops import compute_warmstart
+    from hoplib.mission.solve import compute_warmstart
 
     t = time.perf_counter()
     m0 = plan.missions[0]

@@ -7,8 +7,8 @@ A corridor that is dear at t* can be cheap at other flight times (M02: the corri
 backwards costs 1.59 kg at 1.5 h and 1.28-1.32 kg from 1.75 h on), so a corridor is only known once its
 front is.  Per mission and corridor, the cheapest found hop of the corridor is the start of a sweep over the
 grid, as the paper's Sec. III-C: chained from t* to the longer flight times, and from t* to the shorter
-ones, each solve warm-started from the last converged one (:func:`hoplib.sweep.rescale_reference`), every
-solve audited as the portfolio's are.  With ``paper_starts``, the job also solves once at every grid t_f
+ones, each solve warm-started from the last converged one (:func:`hoplib.mission.sweep.rescale_reference`),
+every solve audited as the portfolio's are.  With ``paper_starts``, the job also solves once at every grid t_f
 from the paper formulation's hop at that t_f (:func:`paper_start_rows`, a formulation continuation).
 Units: km, h, kg.
 """
@@ -22,12 +22,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hoplib.hops import solve_single
 from hoplib.mission.basins import cluster_basins
+from hoplib.mission.solve import solve_single
+from hoplib.mission.sweep import chain_solves
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.rows import CORRIDOR_UNITS, PAPER_START_CORRIDOR, AuditFloors, candidate_row
 from hoplib.multistart.starts import PathStart
-from hoplib.sweep import chain_solves
 
 __all__ = ["corridors", "sweep_corridor", "paper_start_rows"]
 
@@ -60,7 +60,7 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
     """Rows (:data:`hoplib.multistart.rows.SWEEP_UNITS`, candidate ``corridor_sweep``) of the corridor of
     ``sol`` (a converged ``HopSolution`` at a grid flight time) at every other t_f of ``tf_grid_h`` (h):
     chained upward from sol's t_f, then downward from it, each solve from the last converged one (rescaled
-    in time, :func:`hoplib.sweep.chain_solves`), each audited.  job: :class:`hoplib.studies.StudyJob`
+    in time, :func:`hoplib.mission.sweep.chain_solves`), each audited.  job: :class:`hoplib.studies.StudyJob`
     (config slices); setup: its ``setup()``.  trace: filled with (solution, the solution it was chained
     from) per row when given."""
     scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)

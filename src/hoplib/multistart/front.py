@@ -18,10 +18,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hoplib.mission.selection import utopia_distances
+from hoplib.mission.sweep import chain_solves
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.rows import ENVELOPE_UNITS, PORTFOLIO_UNITS, TIE_KG, AuditFloors, candidate_row
-from hoplib.selection import utopia_distances
-from hoplib.sweep import chain_solves
 
 __all__ = ["best_of_portfolio", "repair_front", "envelope", "at_selected_times", "utopia_best"]
 
@@ -72,8 +72,8 @@ def repair_front(setup: Any, job: Any, pool: list, done: set, tf_grid_h: Sequenc
     ``pool``, a seed's selected hop winning ties within :data:`TIE_KG`, as :func:`envelope`; a hop displaces
     one before it in ``pool`` only when cheaper by more than TIE_KG, so that solver noise starts no new
     round) is taken, and every front hop is solved again at the next shorter and the next longer grid time,
-    time-rescaled (:func:`hoplib.sweep.chain_solves`) and audited as every solve.  A chained sweep carries
-    one hop to the next time and then goes on from whatever that solve found, so where it fell into a
+    time-rescaled (:func:`hoplib.mission.sweep.chain_solves`) and audited as every solve.  A chained sweep
+    carries one hop to the next time and then goes on from whatever that solve found, so where it fell into a
     dearer basin the front's better hop beside it was never carried over; this does.
 
     pool: (row, solution) of every hop of the mission (solution: a ``HopSolution`` or a trajectory, None when

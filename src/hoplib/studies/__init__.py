@@ -2,8 +2,8 @@
 sensitivity, closed-loop Monte Carlo, target perturbation and the clearance re-projection pass.
 
 The studies read what the campaign wrote through the I/O layer (:func:`hoplib.io.read_trajectory`,
-re-exported here with :class:`hoplib.io.Trajectory`) and their inputs through :mod:`hoplib.inputs`; they
-never import :mod:`hoplib.campaign`.
+re-exported here with :class:`hoplib.io.Trajectory`) and their inputs through :mod:`hoplib.mission.inputs`;
+they never import :mod:`hoplib.campaign`.
 """
 
 from __future__ import annotations
@@ -49,9 +49,9 @@ class StudyJob:
         )
 
     def setup(self) -> Any:
-        """The :class:`hoplib.hopsetup.HopSetup` of the job's mission: gravity, the clearance and audit
+        """The :class:`hoplib.mission.setup.HopSetup` of the job's mission: gravity, the clearance and audit
         shapes, and the sites the solves use."""
-        from hoplib.hopsetup import load_setup
+        from hoplib.mission.setup import load_setup
 
         if self.mission is None:
             raise ValueError("this study job has no mission slice")
@@ -65,7 +65,7 @@ class StudyJob:
         return float(self.body["omega_rad_s"])
 
     def load(self, gravity_source: str | None = None) -> tuple[Any, Any, Any]:
-        """(shape, gravity, exact gravity) of the job (:func:`hoplib.inputs.load_inputs`); the gravity
+        """(shape, gravity, exact gravity) of the job (:func:`hoplib.mission.inputs.load_inputs`); the gravity
         source defaults to the SCP's (``scp.gravity_source``)."""
         src = self.scp["gravity_source"] if gravity_source is None else gravity_source
         return load_inputs(self.shape_path, self.grid_path, self.body["density_kg_m3"], src)
@@ -112,15 +112,16 @@ def comparison_table(measured: dict, paper: dict):
 
 
 def load_inputs(shape_path, grid_path, density_kg_m3: float, gravity_source: str = "grid"):
-    """(shape, gravity, exact gravity) for a study job (:func:`hoplib.inputs.load_inputs`; km, km/s^2)."""
-    from hoplib.inputs import load_inputs as _load
+    """(shape, gravity, exact gravity) for a study job (:func:`hoplib.mission.inputs.load_inputs`; km,
+    km/s^2)."""
+    from hoplib.mission.inputs import load_inputs as _load
 
     return _load(shape_path, grid_path, density_kg_m3, gravity_source)
 
 
 def mission_of(shape, mission_slice: dict, body: dict):
     """:class:`hoplib.body.Mission` of a workflow mission slice {id, origin, target, sites_km}."""
-    from hoplib.inputs import mission_from_sites
+    from hoplib.mission.inputs import mission_from_sites
 
     return mission_from_sites(shape, mission_slice, body)
 

@@ -25,12 +25,12 @@ ABLATION_UNITS = {
 
 
 def ablate_mission(setup, ws_bo, tf_h: float, seed: int, job, warmstart_cfg: dict) -> dict:
-    """Solve ``setup.mission`` (a :class:`hoplib.hopsetup.HopSetup`) at ``tf_h`` hours from the straight
+    """Solve ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`) at ``tf_h`` hours from the straight
     line and from the BO warm start ``ws_bo`` (:class:`hoplib.warmstart.WarmStart`) with the config slices
     of ``job`` (:class:`hoplib.studies.StudyJob`).  Returns one row (:data:`ABLATION_UNITS`); penetrations
     are max(0, -min signed clearance) of the reference, km; the audit columns are the dense flown cruise
     clearance on the audit shape, km."""
-    from hoplib.hops import compute_warmstart, solve_single
+    from hoplib.mission.solve import compute_warmstart, solve_single
 
     scp_cfg, spacecraft, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
     mission = setup.mission

@@ -55,7 +55,7 @@ def tangent_offsets(basis: np.ndarray, theta: np.ndarray, offset_km: float) -> n
 def perturb_solution(traj, setup, job, settings: Mapping[str, Any],
                      basin_km: float = DEFAULT_BASIN_KM) -> list[dict]:
     """Re-optimize ``traj`` (a :class:`hoplib.studies.Trajectory`, its meta giving mission/seed) for
-    ``n_targets`` displaced arrival targets of ``setup.mission`` (a :class:`hoplib.hopsetup.HopSetup`;
+    ``n_targets`` displaced arrival targets of ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`;
     each target moved in the site's tangent plane, then, in the safe formulation, back onto the
     clearance surface).
 

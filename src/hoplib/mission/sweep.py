@@ -16,12 +16,12 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.mission.selection import select_utopia
 from hoplib.scp import HopModels, HopProblem, HopSolution, Reference, solve_hop
-from hoplib.selection import utopia_distances  # the one home of the utopia policy (re-exported)
 
 _log = logging.getLogger(__name__)
 
-__all__ = ["SweepResult", "sweep", "chain_solves", "utopia_distances", "utopia_select", "rescale_reference"]
+__all__ = ["SweepResult", "sweep", "chain_solves", "rescale_reference"]
 
 
 @dataclass
@@ -46,13 +46,6 @@ def rescale_reference(sol: HopSolution, tf_new_s: float) -> tuple[np.ndarray, np
     if not tf_new_s > 0:
         raise ValueError(f"tf_new_s must be positive, got {tf_new_s}")
     return sol.r.copy(), sol.v * (sol.tf_s / tf_new_s), np.log(sol.m)
-
-
-def utopia_select(tf_h: Any, m_final_kg: Any, m_wet: float, m_dry: float) -> int:
-    """Index of the fuel-priority candidate: argmin of :func:`utopia_distances` (first on ties).
-
-    tf_h: (n,) flight times, h; m_final_kg: (n,) final masses, kg, of converged candidates."""
-    return int(np.argmin(utopia_distances(tf_h, m_final_kg, m_wet, m_dry)))
 
 
 def chain_solves(
@@ -113,11 +106,8 @@ def sweep(
         raise ValueError(f"tf_grid_h must be distinct positive hours, got {tf_grid_h}")
     init = warm_start.init or "line"
     sols = chain_solves(problem, grid, models, settings, init, first=warm_start, solver_opts=solver_opts)
-    ok = np.array([s.converged for s in sols])
-    dist = np.full(len(grid), np.nan)
-    selected = None
-    if ok.any():
-        m_f = np.array([s.m[-1] for s in sols])
-        dist[ok] = utopia_distances(grid[ok], m_f[ok], problem.m_wet_kg, problem.m_dry_kg)
-        selected = int(np.flatnonzero(ok)[int(np.nanargmin(dist[ok]))])
-    return SweepResult(grid, sols, selected, dist)
+    pick = select_utopia(grid, np.array([s.m[-1] for s in sols]), [s.converged for s in sols],
+                         problem.m_wet_kg, problem.m_dry_kg)
+    if pick.none_converged:  # a sweep names no hop when none converged
+        return SweepResult(grid, sols, None, np.full(len(grid), np.nan))
+    return SweepResult(grid, sols, pick.index, pick.distances)

@@ -54,7 +54,7 @@ def compute_warmstart(
 
 def solve_single(setup: Any, ws: Any, tf_h: float, scp_cfg: Mapping[str, Any], spacecraft: Mapping[str, Any],
                  body: Mapping[str, Any], seed: int):
-    """One SCP solve of ``setup.mission`` (a :class:`hoplib.hopsetup.HopSetup`) at ``tf_h`` hours from
+    """One SCP solve of ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`) at ``tf_h`` hours from
     the warm start ``ws`` (its reference resampled on ``scp.n_intervals + 1`` nodes)."""
     from hoplib.scp import Reference, solve_hop
 

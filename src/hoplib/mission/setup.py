@@ -75,7 +75,7 @@ def load_models(paths: Mapping[str, PathLike | None], scp_cfg: Mapping[str, Any]
     gravity mesh itself in the paper formulation."""
     from hoplib.body import load_shape
     from hoplib.gravity import PolyhedralGravity
-    from hoplib.inputs import load_gravity
+    from hoplib.mission.inputs import load_gravity
 
     shape = load_shape(paths["shape"])
     density = float(body["density_kg_m3"])
@@ -105,7 +105,7 @@ def load_setup(paths: Mapping[str, PathLike | None], mission: Mapping[str, Any],
                body: Mapping[str, Any]) -> HopSetup:
     """Everything for one mission of the workflow: ``paths`` as :func:`load_models`; mission: the
     workflow's mission slice (id, origin, target, sites_km); scp_cfg, body: the validated sections."""
-    from hoplib.inputs import mission_from_sites
+    from hoplib.mission.inputs import mission_from_sites
 
     shape, models, gdesc = load_models(paths, scp_cfg, body)
     return setup_for(shape, models, mission_from_sites(shape, mission, body), scp_cfg, gdesc)

@@ -1,5 +1,6 @@
 """The flight-time selection policy (paper Sec. III-C, eq. utopia): one home for the campaign's selection
-step and the t_f sweep.
+step, the t_f sweep and the tour's legs (each decides what a flagged choice means to it: the sweep names
+no hop, the catalog and the tour keep the flagged one).
 
 Among the sweep points that converged, both objectives (t_f and final mass) are normalized to [0, 1] over
 those candidates and the point nearest the utopia point (shortest flight, heaviest final mass) is chosen:
@@ -59,11 +60,14 @@ def select_utopia(tf_h: Any, m_final_kg: Any, converged: Any, m_wet: float, m_dr
     spacecraft masses kg.  The utopia point among the converged points (first on ties); among all points,
     flagged ``none_converged``, when none converged."""
     t = np.asarray(tf_h, float).reshape(-1)
+    m = np.asarray(m_final_kg, float).reshape(-1)
     ok = np.asarray(converged, bool).reshape(-1)
+    if m.shape != t.shape:
+        raise ValueError(f"tf_h and m_final_kg must be equal-length non-empty, got {t.shape}, {m.shape}")
     if ok.shape != t.shape:
         raise ValueError(f"converged must have one flag per point: {ok.shape} flags for {t.shape} points")
     none = not ok.any()
     cand = np.ones(len(t), bool) if none else ok
     d = np.full(len(t), np.nan)
-    d[cand] = utopia_distances(t[cand], np.asarray(m_final_kg, float).reshape(-1)[cand], m_wet, m_dry)
+    d[cand] = utopia_distances(t[cand], m[cand], m_wet, m_dry)
     return Selection(int(np.nanargmin(d)), d, cand, none)
