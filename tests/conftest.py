@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from hoplib.body import Shape, load_shape
+from hoplib.models.body import Shape, load_shape
 
 REPO = Path(__file__).resolve().parents[1]
 STANDIN = REPO / "tests" / "data" / "standin_eros320.tab"

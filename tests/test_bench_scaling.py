@@ -21,7 +21,7 @@ from hoplib.bench.scaling import (
     scaling_table,
     stratified_mean,
 )
-from hoplib.body import snap_site
+from hoplib.models.body import snap_site
 
 
 @pytest.mark.parametrize("k", [0.5, 1.0, 2.0, 3.0])

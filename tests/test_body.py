@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hoplib.body import ShapeError, load_shape, mission_catalog, snap_site
+from hoplib.models.body import ShapeError, load_shape, mission_catalog, snap_site
 
 # Paper Table III columns d (km) and Delta-V_bal (m/s), in mission order M01..M20.
 TABLE3_D = [17.6, 15.2, 9.8, 11.8, 32.7, 26.7, 18.2, 8.7, 21.2, 16.6,

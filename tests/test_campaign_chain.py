@@ -24,8 +24,8 @@ PHYSICS_META = ("mission", "seed", "tf_h", "fuel_kg", "m_final_kg", "iterations"
 @pytest.fixture(scope="module")
 def setup():
     """The stand-in body (every plate model), exact gravity, N = 30, a 4-trial BO, a 2-point sweep."""
-    from hoplib.body import load_shape
     from hoplib.config import DEFAULT_CONFIG
+    from hoplib.models.body import load_shape
 
     cfg = yaml.safe_load(DEFAULT_CONFIG.read_text())
     cfg["scp"].update(n_intervals=N, gravity_source="exact")

@@ -1,6 +1,7 @@
 """hoplib.cli: argument parsing, site parsing (names, coordinates, snapping) and bad-input errors; one small
 end-to-end hop whose file is checked against independent relations (T = m u in kN, m_0 = m_wet,
-fuel = m_wet - m_N, endpoints on the snapped vertices, clearance = hoplib.geometry.signed_clearance)."""
+fuel = m_wet - m_N, endpoints on the snapped vertices, clearance =
+hoplib.models.geometry.signed_clearance)."""
 
 from __future__ import annotations
 
@@ -90,9 +91,9 @@ def test_unknown_site_and_bad_config_exit_2(tmp_path, capsys):
 
 def test_small_hop_end_to_end(tmp_path, data_dir, shape, monkeypatch, capsys):
     """P1 -> coordinates near P4 with N = 40 on exact gravity; the file obeys T = m u, m_0 = m_wet, ..."""
-    from hoplib.body import snap_site
-    from hoplib.geometry import signed_clearance
     from hoplib.io import read_parquet, read_units
+    from hoplib.models.body import snap_site
+    from hoplib.models.geometry import signed_clearance
 
     cfg = yaml.safe_load(DEFAULT_CONFIG.read_text())
     cfg["scp"].update(n_intervals=40, gravity_source="exact")
@@ -134,8 +135,8 @@ def test_small_hop_end_to_end(tmp_path, data_dir, shape, monkeypatch, capsys):
     )
     r = df[["x", "y", "z"]].to_numpy()
     # safe formulation: the snapped vertices projected onto the clearance shape, clearance measured on it
-    from hoplib.body import load_shape
-    from hoplib.geometry import project_site
+    from hoplib.models.body import load_shape
+    from hoplib.models.geometry import project_site
 
     fine = load_shape(data_dir / "eros022540.tab")
     rad = cfg["scp"]["site_normal_radius_km"]

@@ -18,9 +18,9 @@ import pytest
 import trimesh
 import yaml
 
-from hoplib.body import load_shape
 from hoplib.cli import main
 from hoplib.config import DEFAULT_CONFIG
+from hoplib.models.body import load_shape
 
 STANDIN = Path(__file__).resolve().parent / "data" / "standin_eros320.tab"
 

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 from test_gravity_grid import cube
 
-from hoplib.geometry import surface_index
-from hoplib.gravity import PolyhedralGravity
-from hoplib.gravity_grid import GravityGrid
+from hoplib.models.geometry import surface_index
+from hoplib.models.gravity.grid.field import GravityGrid
+from hoplib.models.gravity.polyhedron import PolyhedralGravity
 from hoplib.studies import model_error as me
 from hoplib.studies import montecarlo as mc
 
@@ -92,20 +92,20 @@ def _same(a, b):
 
 
 def test_monte_carlo_on_grid_and_polyhedron_equals_generic(monkeypatch, body, exact, grid):
-    from hoplib.geometry import _bounded_kernel
-    from hoplib.gravity import point_field
-    from hoplib.gravity_grid import grid_point
+    from hoplib.models.geometry import bounded_kernel
+    from hoplib.models.gravity.grid.kernels import grid_point
+    from hoplib.models.gravity.polyhedron import point_field
 
     surf = surface_index(body)
-    _same(*_both(monkeypatch, grid, surf, (grid_point, _bounded_kernel)))
-    _same(*_both(monkeypatch, exact, surf, (point_field, _bounded_kernel)))
+    _same(*_both(monkeypatch, grid, surf, (grid_point, bounded_kernel)))
+    _same(*_both(monkeypatch, exact, surf, (point_field, bounded_kernel)))
 
 
 def test_truth_fields_on_grid_equal_generic(monkeypatch, body, exact, grid):
     """The model error's truth fields on the grid design (tube and exact shape difference): the
     specialized kernels equal the generic ones point by point, and the Monte Carlo flies them."""
-    from hoplib.geometry import _bounded_kernel
-    from hoplib.gravity_grid import grid_point
+    from hoplib.models.geometry import bounded_kernel
+    from hoplib.models.gravity.grid.kernels import grid_point
 
     other = cube(1.05)
     truth = me.build_truth(me.TruthModel("bigger", None, 1.02, (0.01, 0.0, 0.0)), body, exact, RHO)
@@ -126,7 +126,7 @@ def test_truth_fields_on_grid_equal_generic(monkeypatch, body, exact, grid):
         gen = me.TruthGravity(generic, gen_args)
         np.testing.assert_allclose(tg.field(P)[0], gen.field(P)[0], rtol=1e-14, atol=1e-20)
         surf = surface_index(body)
-        key = (tg.kernel, _bounded_kernel)
+        key = (tg.kernel, bounded_kernel)
         compiled, calls = mc._COMPILED[key], []
         monkeypatch.setitem(mc._COMPILED, key, lambda *a, c=compiled, n=calls: (n.append(1), c(*a)))
         fast = mc.simulate(ref, tg, prob, dr0, xi, surf)
@@ -152,9 +152,9 @@ def test_a_fresh_process_loads_the_specializations_from_the_cache(body, exact, g
         import numpy as np, sys
         sys.path.insert(0, {str(Path(__file__).parent)!r})
         from test_compiled_kernels import _hover_flight, cube, RHO, OMEGA
-        from hoplib.geometry import surface_index
-        from hoplib.gravity import PolyhedralGravity
-        from hoplib.gravity_grid import GravityGrid
+        from hoplib.models.geometry import surface_index
+        from hoplib.models.gravity.polyhedron import PolyhedralGravity
+        from hoplib.models.gravity.grid.field import GravityGrid
         from hoplib.studies import montecarlo as mc
         from hoplib import dynamics
         body = cube(1.0)

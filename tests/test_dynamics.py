@@ -93,7 +93,7 @@ def shape(core_shape):
 def test_rk4_foh_matches_dop853_on_exact_polyhedron(shape):
     """Reference: scipy DOP853 (rtol 1e-11) with the same piecewise-linear thrust on the exact
     polyhedral gravity, integrated interval by interval (kinks of the FOH at the nodes)."""
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     grav = PolyhedralGravity(shape)
     rng = np.random.default_rng(7)
@@ -153,7 +153,7 @@ def test_compiled_kernel_loop_equals_python_stages(shape, hold, control, dense, 
     """Reference: the generic stage-by-stage RK4 (Python, one ``field`` call per stage) on the same
     point kernel; the compiled single-trajectory loop must give the same numbers."""
     from hoplib import dynamics
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     calls = []
     compiled = dynamics._propagate_polyhedron

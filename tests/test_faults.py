@@ -49,9 +49,9 @@ def chain(tmp_path_factory):
     solver stopped after 2 interior-point iterations at t_f = 2 h, written, selected, catalogued, tabled."""
     import hoplib.mission.sweep as hsweep
     from hoplib import campaign
-    from hoplib.body import load_shape
     from hoplib.config import DEFAULT_CONFIG
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.body import load_shape
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
     from hoplib.report.tables import write_tables
 
     cfg = yaml.safe_load(DEFAULT_CONFIG.read_text())

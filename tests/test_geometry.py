@@ -12,8 +12,8 @@ import pytest
 import trimesh
 from numba import njit
 
-from hoplib.body import Shape, load_shape
-from hoplib.geometry import SurfaceIndex, contains, nearest_facet, signed_clearance, surface_index
+from hoplib.models.body import Shape, load_shape
+from hoplib.models.geometry import SurfaceIndex, contains, nearest_facet, signed_clearance, surface_index
 
 
 @pytest.fixture(scope="module")
@@ -120,7 +120,7 @@ def test_sign_near_edges_and_vertices(shape, pts):
 def test_surface_points_have_zero_clearance(shape, pts):
     """Reference: exact geometry: mesh vertices, the five mission-site vertices (config sites_km
     snapped) and points on edges lie on the surface, phi = 0."""
-    from hoplib.body import snap_site
+    from hoplib.models.body import snap_site
 
     sites = {"P1": [-0.116, -3.076, 0.942], "P2": [-17.578, -1.471, -0.551], "P3": [15.032, -3.657, 0.466],
              "P4": [8.325, -2.547, 5.859], "P5": [-2.354, 8.431, -0.550]}

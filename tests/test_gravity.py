@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from hoplib.bench.gravity import surface_points
-from hoplib.body import G_KM3_KG_S2, Shape
-from hoplib.gravity import PolyhedralGravity, field_scalar
+from hoplib.models.body import G_KM3_KG_S2, Shape
+from hoplib.models.gravity.polyhedron import PolyhedralGravity, field_scalar
 
 RHO = 2670.0
 

@@ -1,4 +1,5 @@
-"""Gravity grid: the reference is direct evaluation of the exact polyhedral gravity (hoplib.gravity, itself
+"""Gravity grid: the reference is direct evaluation of the exact polyhedral gravity
+(hoplib.models.gravity.polyhedron, itself
 checked against polyhedral-gravity) at sampled points; continuity, save/load and mesh-identity checks."""
 
 from __future__ import annotations
@@ -9,9 +10,11 @@ import json
 import numpy as np
 import pytest
 
-from hoplib.body import Shape
-from hoplib.gravity import PolyhedralGravity
-from hoplib.gravity_grid import GravityGrid, GridMismatchError, OuterLevel
+from hoplib.models.body import Shape
+from hoplib.models.gravity.grid.field import GravityGrid
+from hoplib.models.gravity.grid.layout import OuterLevel
+from hoplib.models.gravity.grid.store import GridMismatchError, load_grid, save_grid
+from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
 
 def cube(half: float) -> Shape:
@@ -86,8 +89,8 @@ def eros_grid(shape):
 
 def test_eros_accuracy_targets(shape, eros_grid):
     """Reference: direct evaluation; targets p99 |dg|/|g| <= 1e-3 at 50 m - 1 km (fine level) and <= 1e-5
-    beyond 1 km, with clearance from hoplib.geometry.signed_clearance."""
-    from hoplib.geometry import signed_clearance
+    beyond 1 km, with clearance from hoplib.models.geometry.signed_clearance."""
+    from hoplib.models.geometry import signed_clearance
 
     grav, grid, c = eros_grid
     rng = np.random.default_rng(4)
@@ -158,21 +161,21 @@ def test_save_load_roundtrip_and_mismatch(tmp_path, shape, eros_grid):
     """Reference: the saved-and-reloaded grid reproduces the built one bit for bit; a different mesh sha256
     is refused with a clear error."""
     grav, grid, c = eros_grid
-    path = grid.save(tmp_path / "g.parquet")
-    g2 = GravityGrid.load(path, grav)
+    path = save_grid(grid, tmp_path / "g.parquet")
+    g2 = load_grid(path, grav)
     P = c + np.random.default_rng(6).uniform(-3, 3, size=(200, 3))
     a = grid.field(P)
     b = g2.field(P)
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
-    g3 = GravityGrid.load(path)  # embedded mesh
+    g3 = load_grid(path)  # embedded mesh
     np.testing.assert_array_equal(g3.field(P)[0], a[0])
     assert g2.meta["mesh_sha256"] == shape.sha256 and g2.meta["units"]["g"] == "km/s^2"
     other = dataclasses.replace(shape, sha256="0" * 64)
     with pytest.raises(GridMismatchError, match="sha256"):
-        GravityGrid.load(path, PolyhedralGravity(other, 2670.0))
+        load_grid(path, PolyhedralGravity(other, 2670.0))
     with pytest.raises(GridMismatchError, match="density"):
-        GravityGrid.load(path, PolyhedralGravity(shape, 2000.0))
+        load_grid(path, PolyhedralGravity(shape, 2000.0))
 
 
 @pytest.fixture(scope="module")
@@ -196,7 +199,7 @@ def eros_outer(shape):
 def test_outer_level_serves_far_points(shape, eros_outer):
     """Reference: direct evaluation.  Points 30 km out (beyond the coarse box) are interpolated by the outer
     level, not the fall-back, with small g error; points beyond the outer box fall back to exact gravity."""
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     grav, grid = eros_outer
     P = np.array([[30.0, 0.0, 0.0], [0.0, 30.0, 0.0], [0.0, 0.0, 30.0], [-21.0, 21.0, 3.0]])
@@ -271,15 +274,15 @@ def test_outer_save_load_and_v1(tmp_path, eros_outer):
     import pyarrow.parquet as pq
 
     grav, grid = eros_outer
-    path = grid.save(tmp_path / "g3.parquet")
-    g2 = GravityGrid.load(path, grav)
+    path = save_grid(grid, tmp_path / "g3.parquet")
+    g2 = load_grid(path, grav)
     assert g2.meta["format"] == "hoplib.gravity_grid/2" and g2.n_outer_nodes == grid.n_outer_nodes > 0
     P = np.random.default_rng(9).uniform(-33.0, 33.0, size=(300, 3))
     np.testing.assert_array_equal(grid.field(P)[0], g2.field(P)[0])
     np.testing.assert_array_equal(grid.field(P)[1], g2.field(P)[1])
     # version-1 file: coarse + fine only
     inner = GravityGrid(grav, grid.lo, grid.hc, grid.ncell, grid.m, grid.coarse, grid.fine, dict(grid.meta))
-    p1 = inner.save(tmp_path / "g1.parquet")
+    p1 = save_grid(inner, tmp_path / "g1.parquet")
     t = pq.read_table(p1)
     md = dict(t.schema.metadata)
     meta = json.loads(md[b"hoplib"])
@@ -287,7 +290,7 @@ def test_outer_save_load_and_v1(tmp_path, eros_outer):
     meta["format"] = "hoplib.gravity_grid/1"
     md[b"hoplib"] = json.dumps(meta).encode()
     pq.write_table(t.replace_schema_metadata(md), p1)
-    old = GravityGrid.load(p1, grav)
+    old = load_grid(p1, grav)
     assert old.outer is None
     np.testing.assert_array_equal(old.field(P)[0], inner.field(P)[0])
     with pytest.raises(ValueError, match="outer_blend_km"):

@@ -3,7 +3,7 @@
 References: closed-form second-degree coefficients of a homogeneous box and triaxial ellipsoid (from the
 inertia integrals; e.g. Scheeres, *Orbital Motion in Strongly Perturbed Environments*, 2012, Sec. 2.4),
 scipy's associated Legendre functions (an independent evaluation of the series), the exact polyhedral
-gravity (Werner & Scheeres 1996, ``hoplib.gravity``) far out, and the NEAR15A PDS label.
+gravity (Werner & Scheeres 1996, ``hoplib.models.gravity.polyhedron``) far out, and the NEAR15A PDS label.
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from conftest import find_data
 
-from hoplib.body import Shape
-from hoplib.gravity import PolyhedralGravity
-from hoplib.gravity_sh import (
+from hoplib.models.body import Shape
+from hoplib.models.gravity.polyhedron import PolyhedralGravity
+from hoplib.models.gravity.sh import (
     SHField,
     SHFormatError,
     brillouin_radius_km,

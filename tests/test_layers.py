@@ -17,8 +17,9 @@ PACKAGE = SRC / "hoplib"
 #: module name stands for everything under it.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("hoplib.config", "hoplib.io", "hoplib.data"),
-    ("hoplib.body",),
-    ("hoplib.gravity", "hoplib.gravity_sh", "hoplib.gravity_grid", "hoplib.geometry"),
+    ("hoplib.models.body",),
+    ("hoplib.models.geometry", "hoplib.models.gravity.polyhedron", "hoplib.models.gravity.sh"),
+    ("hoplib.models.gravity.grid",),
     ("hoplib.dynamics",),
     ("hoplib.warmstart",),
     ("hoplib.scp",),

@@ -10,10 +10,10 @@ import pytest
 from conftest import find_data
 from scipy.integrate import solve_ivp
 
-from hoplib.body import Shape, load_shape, mission_catalog
 from hoplib.config import BodyParams, SCPSettings, Spacecraft
 from hoplib.dynamics import hold_interpolate, rotating_acceleration
-from hoplib.geometry import closest_points, project_site, signed_clearance
+from hoplib.models.body import Shape, load_shape, mission_catalog
+from hoplib.models.geometry import closest_points, project_site, signed_clearance
 from hoplib.scp import HopModels, HopProblem, Reference, audit_hop, solve_hop
 from hoplib.scp.settings import Formulation
 
@@ -84,7 +84,7 @@ def test_sites_projected_onto_clearance_shape(shape, fine, config):
 @pytest.fixture(scope="module")
 def safe_m13(shape, fine, config):
     """M13 (P5 -> P2) at 2.5 h, N = 300, straight line, safe formulation on the 22,540-plate shape."""
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     sc = Spacecraft.from_config(config["spacecraft"])
     st = SCPSettings.from_config({**config["scp"], "formulation": "safe"})

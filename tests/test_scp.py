@@ -11,10 +11,10 @@ import pytest
 import scipy.linalg
 from scipy.integrate import solve_ivp
 
-from hoplib.body import mission_catalog
 from hoplib.config import BodyParams, SCPSettings, Spacecraft
 from hoplib.dynamics import hold_interpolate, rotating_acceleration
-from hoplib.geometry import signed_clearance
+from hoplib.models.body import mission_catalog
+from hoplib.models.geometry import signed_clearance
 from hoplib.scp import (
     FAMILY_NAMES,
     Formulation,
@@ -43,7 +43,7 @@ def shape(core_shape):
 
 @pytest.fixture(scope="module")
 def setup(shape, config):
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     sc = Spacecraft.from_config(config["spacecraft"])
     st = SCPSettings.from_config({**config["scp"], "formulation": "paper"})
@@ -124,7 +124,7 @@ def test_replay_with_dop853_on_exact_polyhedron(m03, setup):
 
 def test_constraints_hold(m03, setup):
     """Reference: the OCP constraints of Sec. II-B evaluated on the solution, exact clearance from
-    hoplib.geometry (point-triangle distances)."""
+    hoplib.models.geometry (point-triangle distances)."""
     m, sol = m03
     st, sc = setup["st"], setup["sc"]
     r0, rf = m.origin.position, m.target.position

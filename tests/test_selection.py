@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hoplib.geometry import cruise_mask
 from hoplib.mission.selection import select_utopia, utopia_distances
+from hoplib.models.geometry import cruise_mask
 
 M_WET, M_DRY = 250.0, 220.0  # kg, paper Table I: w_m = 250 / 30
 

@@ -8,8 +8,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hoplib.body import mission_catalog
 from hoplib.config import BodyParams, ConfigError, SCPSettings, Spacecraft, load_config
+from hoplib.models.body import mission_catalog
 from hoplib.scp import (
     Formulation,
     HopModels,
@@ -39,7 +39,7 @@ needs_qoco = pytest.mark.skipif(not _has_qoco(), reason="the qoco package is not
 
 @pytest.fixture(scope="module")
 def setup(core_shape, config):
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     bp = BodyParams.from_config(config["body"])
     cat = mission_catalog(core_shape, config["sites_km"], config["missions"], bp.mu_km3_s2, bp.mean_radius_km)

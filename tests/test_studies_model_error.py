@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from test_gravity_sh import icosphere
 
-from hoplib.body import Shape
-from hoplib.gravity import PolyhedralGravity
+from hoplib.models.body import Shape
+from hoplib.models.gravity.polyhedron import PolyhedralGravity
 from hoplib.studies import Trajectory
 from hoplib.studies import model_error as me
 from hoplib.studies.montecarlo import Reference, TrackerSettings
@@ -134,7 +134,7 @@ def _hover(body, design, n: int = 40, tf: float = 3000.0) -> Trajectory:
 def test_closed_loop_density_error_gives_pd_steady_state_offset(body, design):
     """Density +5% under a PD tracker (no dispersion, no noise): miss -> |da| / K_p with da = 0.05 g
     (final-value theorem; gravity-gradient and centrifugal stiffness ~1e-7 s^-2 << K_p shift it < 0.1%)."""
-    from hoplib.geometry import surface_index
+    from hoplib.models.geometry import surface_index
 
     tr = _hover(body, design)
     tracker = TrackerSettings(

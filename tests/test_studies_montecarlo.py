@@ -179,9 +179,9 @@ def test_audit_on_eros_matches_exact_clearance(core_shape):
     inside the body): the audit reports a penetration, and since deep points only get a certified
     bound, exact_min <= audited <= -cutoff.  (b) A descent along a vertex normal to 60 m above the
     surface: under the 150 m threshold the audit is the exact point-triangle distance of
-    hoplib.geometry.signed_clearance at the step ends."""
+    hoplib.models.geometry.signed_clearance at the step ends."""
     shape = core_shape  # the paper's mesh, or the stand-in body without the PDS files
-    from hoplib.geometry import signed_clearance, surface_index
+    from hoplib.models.geometry import signed_clearance, surface_index
 
     surf = surface_index(shape)
     st = _settings(runs=1, sigma_r0_km=0.0, sigma_actuation=0.0, substeps=2)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hoplib.body import snap_site
+from hoplib.models.body import snap_site
 from hoplib.studies.perturbation import perturbation_angles, tangent_offsets
 
 

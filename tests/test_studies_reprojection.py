@@ -18,9 +18,9 @@ def shape(core_shape):
 
 def test_clearance_profile_matches_exact_distance(shape):
     """A constant-velocity pass 0.3 km above a vertex: the node minimum equals
-    hoplib.geometry.signed_clearance at the cruise nodes; the dense samples contain the nodes, so the
+    hoplib.models.geometry.signed_clearance at the cruise nodes; the dense samples contain the nodes, so the
     dense minimum is never above the node minimum; the glide radius excludes the end nodes."""
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     k = int(np.argmax(shape.vertices[:, 2]))
     top, n = shape.vertices[k], shape.vertex_normals[k]

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import hoplib.mission.sweep as sw
-from hoplib.body import mission_catalog
 from hoplib.config import BodyParams, SCPSettings, Spacecraft
 from hoplib.mission.selection import select_utopia, utopia_distances
+from hoplib.models.body import mission_catalog
 from hoplib.scp import HopModels, HopProblem, HopSolution, Reference
 
 
@@ -96,7 +96,7 @@ def test_sweep_end_to_end_small(core_shape, config):
     (so the chain is reproducible), and the selection equals utopia_select on the converged points.
     N = 30 on the exact polyhedral gravity, M03 at 1.5 and 2.0 h."""
     shape = core_shape  # the paper's mesh, or the stand-in body without the PDS files
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
     from hoplib.scp import solve_hop
 
     sc = Spacecraft.from_config(config["spacecraft"])

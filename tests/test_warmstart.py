@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
-from hoplib.body import mission_catalog
 from hoplib.config import schema_defaults
+from hoplib.models.body import mission_catalog
 from hoplib.warmstart import (
     ACCEL_UNITS,
     BezierCost,
@@ -72,7 +72,7 @@ def catalog(shape, cfg):
 
 @pytest.fixture(scope="module")
 def gravity(shape, cfg):
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     return PolyhedralGravity(shape, cfg["body"]["density_kg_m3"])
 
@@ -85,7 +85,7 @@ def core_catalog(core_shape, cfg):
 
 @pytest.fixture(scope="module")
 def core_gravity(core_shape, cfg):
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     return PolyhedralGravity(core_shape, cfg["body"]["density_kg_m3"])
 
@@ -230,7 +230,7 @@ def test_bad_input_is_rejected():
 
 # ------------------------------------------------------------------------------------------- on Eros
 def test_straight_chords_penetrate_eros(shape, catalog, gravity, cfg):
-    """Reference: trimesh signed distance (independent of hoplib.geometry; sign flipped, trimesh is
+    """Reference: trimesh signed distance (independent of hoplib.models.geometry; sign flipped, trimesh is
     + inside).  The long-axis chord P2->P3 (M05) runs deep inside the body (> 1 km); M02 too."""
     import trimesh
 
@@ -279,7 +279,7 @@ def test_snap_to_box_puts_the_bits_optuna_loses_back_on_the_face():
 
 
 def test_bo_reference_beats_straight_line_on_m02(catalog, gravity, shape, cfg):
-    """Reference: hoplib.geometry clearance of both references and the exact Bezier through P1*.
+    """Reference: hoplib.models.geometry clearance of both references and the exact Bezier through P1*.
     The BO reference for M02 (P1->P3) clears the body; the straight chord penetrates by > 1 km."""
     m = catalog["M02"]
     bo = _m02_bo(catalog, gravity, shape, cfg, 0, n_trials=25)  # seed 0 clears from 25 trials on

@@ -1,6 +1,7 @@
 """Synthetic hop trajectories on the Eros mesh for the viewer and report-figure tests: an arc between two
 sites raised by h sin(pi tau) along the chord midpoint's outward direction, exact clearance from
-``hoplib.geometry.signed_clearance``, linear mass depletion, thrust along +z in the first and last tenth."""
+``hoplib.models.geometry.signed_clearance``, linear mass depletion, thrust along +z in the first and last
+tenth."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ SITES = {"P1": [-0.116, -3.076, 0.942], "P2": [-17.578, -1.471, -0.551], "P4": [
 
 def arc_trajectory(shape, a: str, b: str, mission: str, seed: int, height_km: float = 4.0,
                    n: int = 121, tf_s: float = 5400.0, fuel_kg: float = 1.5) -> Trajectory:
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     A, B = np.asarray(SITES[a], float), np.asarray(SITES[b], float)
     tau = np.linspace(0.0, 1.0, n)

@@ -36,10 +36,10 @@ import numpy as np
 import pandas as pd
 
 from hoplib.config import config_hash
-from hoplib.geometry import cruise_mask
 from hoplib.io import TRAJECTORY_UNITS, copy_file, read_parquet, trajectory_frame, write_parquet
 from hoplib.mission.inputs import load_gravity, mission_from_sites
 from hoplib.mission.solve import compute_warmstart, solve_single
+from hoplib.models.geometry import cruise_mask
 from hoplib.warmstart import read_warmstart
 
 __all__ = [
@@ -144,9 +144,11 @@ def build_gravity_grid(
     coarse box, ``outer_factor`` and ``outer_half_extent_km`` (3,) km of the outer level (null: none).
     Returns timing/metadata for the log.
     """
-    from hoplib.body import load_shape
-    from hoplib.gravity import PolyhedralGravity
-    from hoplib.gravity_grid import GravityGrid, OuterLevel
+    from hoplib.models.body import load_shape
+    from hoplib.models.gravity.grid.field import GravityGrid
+    from hoplib.models.gravity.grid.layout import OuterLevel
+    from hoplib.models.gravity.grid.store import save_grid
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     known = {"spacing_km", "half_extent_km", "outer_factor", "outer_half_extent_km"}
     if set(grid_cfg) - known:
@@ -158,7 +160,7 @@ def build_gravity_grid(
                              outer=OuterLevel.from_config(grid_cfg))
     build_s = time.perf_counter() - t0
     log.info("gravity grid built in %.1f s (%s)", build_s, grid.meta.get("build_s"))
-    grid.save(out)
+    save_grid(grid, out)
     return {"build_s": build_s}
 
 
@@ -224,7 +226,7 @@ def write_trajectory(
 ) -> dict:
     """Write a HopSolution as a per-node Parquet table; exact signed clearance (km) per node; the
     iteration log and run metadata in the schema metadata.  Returns the metadata."""
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     clearance = signed_clearance(shape, np.asarray(sol.r, float))
     cruise = cruise_mask(sol.r, mission.origin.position, mission.target.position, glide_radius_km)
@@ -292,8 +294,8 @@ def run_warmstart(
     ``gravity_source`` gravity ("grid" | "exact"); writes the reference nodes and its diagnostics
     (P1 km, J_BO, penetration km, clears, wall s) to ``out``.  Returns the metadata.  share: the shape,
     gravity and mission loaded by an earlier seed of the mission in this process (:class:`SolveShare`)."""
-    from hoplib.body import load_shape
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.body import load_shape
+    from hoplib.models.geometry import signed_clearance
 
     mission, seed, spacecraft, body = job.mission, job.seed, job.spacecraft, job.body
     key = (str(job.shape_path), str(job.grid_path), gravity_source, float(body["density_kg_m3"]),

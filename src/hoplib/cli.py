@@ -194,8 +194,8 @@ def check_tf_tags(tf_grid_h: Sequence[float]) -> list[float]:
 
 def check_on_surface(shape: Any, specs: Sequence[SiteSpec], tol_km: float) -> None:
     """CLIError if a site lies farther than ``tol_km`` (km) from the surface of ``shape`` (exact signed
-    distance, :func:`hoplib.geometry.signed_clearance`); the message gives the distance in km."""
-    from hoplib.geometry import signed_clearance
+    distance, :func:`hoplib.models.geometry.signed_clearance`); the message gives the distance in km."""
+    from hoplib.models.geometry import signed_clearance
 
     d = signed_clearance(shape, np.array([s.xyz_km for s in specs], float))
     for spec, dist in zip(specs, d, strict=True):
@@ -220,7 +220,7 @@ def _shape_path(cfg: dict, key: str = "shape") -> Path:
 
 
 def _mission(shape: Any, cfg: dict, a: SiteSpec, b: SiteSpec, out) -> Any:
-    from hoplib.body import Mission, ballistic_dv, snap_site
+    from hoplib.models.body import Mission, ballistic_dv, snap_site
 
     sa, sb = snap_site(shape, a.name, a.xyz_km), snap_site(shape, b.name, b.xyz_km)
     for spec, site in ((a, sa), (b, sb)):
@@ -244,9 +244,9 @@ class _Setup:
     """Everything a solve needs, prepared (and every input checked) before the first solve."""
 
     def __init__(self, args: argparse.Namespace, out) -> None:
-        from hoplib.body import load_shape
         from hoplib.config import config_hash, load_config
         from hoplib.mission.setup import load_models, setup_for
+        from hoplib.models.body import load_shape
 
         check_output(args.output, "file" if args.command == "hop" else "dir")
         cfg = load_config(args.config)
@@ -353,8 +353,8 @@ def _add_show_parser(sub: Any) -> None:
 def _cmd_show(args: argparse.Namespace, out) -> int:
     """``hoplib show``: the self-contained viewer (.html) or a static figure (.png) of one hop on the
     config's shape model, with the config's sites."""
-    from hoplib.body import load_shape
     from hoplib.config import load_config
+    from hoplib.models.body import load_shape
     from hoplib.report.viewer import show_hop
 
     src = Path(args.file)
@@ -485,9 +485,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
         for noisy in ("numba", "optuna", "matplotlib"):
             logging.getLogger(noisy).setLevel(logging.WARNING)
-    from hoplib.body import ShapeError
     from hoplib.config import ConfigError
     from hoplib.data import DataError
+    from hoplib.models.body import ShapeError
 
     try:
         return COMMANDS[args.command][1](args, sys.stdout)

@@ -23,8 +23,8 @@ from typing import Any, Protocol
 import numpy as np
 from numba import njit
 
-from hoplib.gravity import point_field
-from hoplib.gravity_grid import grid_point
+from hoplib.models.gravity.grid.kernels import grid_point
+from hoplib.models.gravity.polyhedron import point_field
 
 __all__ = [
     "GravityField",

@@ -541,9 +541,9 @@ class TourSettings:
 
 
 def snap_sites(shape: Any, sites_km: Mapping[str, Sequence[float]]) -> dict[str, Any]:
-    """Site name -> :class:`hoplib.body.Site` (``sites_km`` name -> [x, y, z] km, snapped to a vertex);
+    """Site name -> :class:`hoplib.models.body.Site` (``sites_km`` name -> [x, y, z] km, snapped to a vertex);
     TourError when two names snap to the same vertex."""
-    from hoplib.body import snap_site
+    from hoplib.models.body import snap_site
 
     out = {name: snap_site(shape, name, xyz) for name, xyz in sites_km.items()}
     seen: dict[int, str] = {}
@@ -555,7 +555,7 @@ def snap_sites(shape: Any, sites_km: Mapping[str, Sequence[float]]) -> dict[str,
 
 
 def _mission(sites: Mapping[str, Any], a: str, b: str, mid: str, body: Mapping[str, Any]) -> Any:
-    from hoplib.body import Mission, ballistic_dv
+    from hoplib.models.body import Mission, ballistic_dv
 
     d = float(np.linalg.norm(sites[b].position - sites[a].position))
     return Mission(mid or f"{a}->{b}", sites[a], sites[b], d,

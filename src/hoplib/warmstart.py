@@ -107,7 +107,7 @@ def _clearance_fn(surface: Any) -> Callable[[np.ndarray], np.ndarray]:
     if hasattr(surface, "signed_clearance"):
         return surface.signed_clearance
     if hasattr(surface, "vertices") and hasattr(surface, "faces"):
-        from hoplib.geometry import signed_clearance
+        from hoplib.models.geometry import signed_clearance
 
         return lambda pts: signed_clearance(surface, pts)
     raise TypeError(
@@ -437,7 +437,7 @@ def bo_warmstart(leg: WarmStartLeg, gravity: Any, surface: Any, settings: Any, s
     leg: :class:`WarmStartLeg` (r0, rf (3,) km departure/arrival sites (P0, P2), tf_s flight time s,
     omega_rad_s rad/s about +z).
     gravity: ``field(P (n,3) km) -> (g (n,3) km/s^2, J)``.  surface: a Shape (uses
-    ``hoplib.geometry.signed_clearance``), an object with ``signed_clearance(points)``, or a callable
+    ``hoplib.models.geometry.signed_clearance``), an object with ``signed_clearance(points)``, or a callable
     ``points (n,3) km -> (n,) km`` (+ outside).  settings: the ``warmstart`` config section (dict or
     ``WarmStartSettings``; every key present: the config schema holds the defaults).
     spacecraft: ``Spacecraft`` (uses

@@ -9,8 +9,8 @@ The mesh is generated, not derived from any NEAR data: an icosahedron subdivided
 semi-axes (16.3, 7.6, 5.45) km: Eros's length and about its volume (2500 km^3).  A radial graph r(u) > 0
 over the sphere stays a closed, non-self-intersecting, outward-oriented genus-0 surface, and a positive
 diagonal stretch keeps it so.
-Written in the PDS plate-model format that hoplib.body.load_shape reads (``v x y z`` km, then ``f i j k``,
-0-based), with this provenance in '#' comment lines at the top.
+Written in the PDS plate-model format that hoplib.models.body.load_shape reads (``v x y z`` km, then ``f i j
+k``, 0-based), with this provenance in '#' comment lines at the top.
 
     python tests/data/make_standin.py          # writes the file; the output is deterministic
 

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from hoplib.body import Shape, load_shape
-from hoplib.geometry import SurfaceIndex, signed_clearance, surface_index
+from hoplib.models.body import Shape, load_shape
+from hoplib.models.geometry import SurfaceIndex, signed_clearance, surface_index
 
 
 def _find_shape(argv: list[str]) -> Path:

@@ -4,11 +4,11 @@ Without ``--grid``: points/s of ``PolyhedralGravity.field`` (g + J) and of polyh
 ``GravityEvaluable`` (potential + g + second derivatives) on the same points in the same run, their ratio,
 the largest differences between the two, and the time of an exact evaluation at 300 points.
 
-With ``--grid``: builds the :class:`hoplib.gravity_grid.GravityGrid` (build time, nodes, memory,
+With ``--grid``: builds the :class:`hoplib.models.gravity.grid.field.GravityGrid` (build time, nodes, memory,
 Parquet size),
 measures single-point kernel evaluations/s in a serial njit loop (trajectory-like coherent points and random
 points), the fraction of points 0-40 km out that fall back to exact gravity, and the error table vs direct
-evaluation binned by signed clearance (hoplib.geometry) over the points the grid serves.
+evaluation binned by signed clearance (hoplib.models.geometry) over the points the grid serves.
 The shape is found through HOPLIB_DATA_DIR unless given.
 """
 
@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from hoplib.body import Shape, load_shape
-from hoplib.gravity import PolyhedralGravity
+from hoplib.models.body import Shape, load_shape
+from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
 
 def _find_shape(arg: str | None) -> Path:
@@ -140,11 +140,13 @@ class GridBench:
 
 def _grid_for_bench(grav: PolyhedralGravity, opts: GridBench):
     """(grid, build s, save s, load s, Parquet bytes): the saved grid loaded, or one built, saved, loaded."""
-    from hoplib.gravity_grid import GravityGrid, OuterLevel
+    from hoplib.models.gravity.grid.field import GravityGrid
+    from hoplib.models.gravity.grid.layout import OuterLevel
+    from hoplib.models.gravity.grid.store import load_grid, save_grid
 
     t0 = time.perf_counter()
     if opts.load:
-        grid = GravityGrid.load(opts.load, grav)
+        grid = load_grid(opts.load, grav)
         t_load = time.perf_counter() - t0
         disk = Path(opts.load).stat().st_size
         return grid, float(grid.meta["build_s"]["total"]), float("nan"), t_load, disk
@@ -157,11 +159,11 @@ def _grid_for_bench(grav: PolyhedralGravity, opts: GridBench):
     with tempfile.TemporaryDirectory() as td:
         path = Path(opts.save) if opts.save else Path(td) / "grid.parquet"
         t0 = time.perf_counter()
-        grid.save(path)
+        save_grid(grid, path)
         t_save = time.perf_counter() - t0
         disk = path.stat().st_size
         t0 = time.perf_counter()
-        GravityGrid.load(path, grav)
+        load_grid(path, grav)
         t_load = time.perf_counter() - t0
     return grid, t_build, t_save, t_load, disk
 
@@ -188,7 +190,7 @@ def _print_layout(grid, band_cells: int, times: tuple, disk: int) -> None:
 def _errors_by_altitude(shape: Shape, grav: PolyhedralGravity, grid, n: int) -> np.ndarray:
     """Print the grid's relative g and J errors against direct evaluation by clearance bin and the
     fall-backs to exact gravity; returns the points (km) the grid served."""
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     P = np.vstack(
         [

@@ -59,10 +59,10 @@ def _time(ref, grav, settings, dr0, xi, surface, reps=1):
 
 
 def main(argv: list[str] | None = None) -> None:
-    from hoplib.body import load_shape
     from hoplib.config import schema_defaults
-    from hoplib.geometry import surface_index
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.body import load_shape
+    from hoplib.models.geometry import surface_index
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
     from hoplib.studies import read_trajectory
     from hoplib.studies.montecarlo import TrackerSettings, draw_dispersions, reference_from_solution
 
@@ -84,9 +84,9 @@ def main(argv: list[str] | None = None) -> None:
     rows = []
     grid_rate = None
     if args.grid.is_file():
-        from hoplib.gravity_grid import GravityGrid
+        from hoplib.models.gravity.grid.store import load_grid
 
-        grid = GravityGrid.load(args.grid, exact)
+        grid = load_grid(args.grid, exact)
         dt, out = _time(ref, grid, st, dr0, xi, surf)
         grid_rate = args.runs / dt
         rows.append(("grid", args.runs, dt, grid_rate, float(np.mean(out["miss_m"]))))

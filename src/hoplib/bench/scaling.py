@@ -114,7 +114,7 @@ def extend_sites(shape: Any, sites_km: Mapping[str, Sequence[float]], n_total: i
     ``shape`` (km) chosen by farthest-point sampling (each the vertex farthest, in straight-line distance,
     from every site chosen so far, the given sites snapped to their nearest vertices; ties to the lowest
     vertex index).  Deterministic; raises if the mesh has too few distinct vertices."""
-    from hoplib.body import snap_site
+    from hoplib.models.body import snap_site
 
     if n_total < len(sites_km):
         raise ValueError(f"n_total = {n_total} is below the {len(sites_km)} given sites")
@@ -284,8 +284,8 @@ def _log(msg: str) -> None:
 def _context(a: argparse.Namespace) -> _Ctx:
     from hoplib.config import Spacecraft, load_config
     from hoplib.data import locate
-    from hoplib.geometry import surface_index
     from hoplib.mission.setup import load_models
+    from hoplib.models.geometry import surface_index
 
     cfg = load_config(a.config)
     d = cfg["data"]
@@ -405,8 +405,8 @@ def _part_intervals(ctx: _Ctx, plan: Plan) -> str:
 def _part_meshes(ctx: _Ctx, plan: Plan) -> str:
     """Part 2: one safe iteration (N = 300) against the clearance mesh's plate count."""
     from hoplib.bench.scp import TF_H
-    from hoplib.body import load_shape
-    from hoplib.geometry import surface_index
+    from hoplib.models.body import load_shape
+    from hoplib.models.geometry import surface_index
 
     m0 = plan.missions[0]
     plates, timers = [], []

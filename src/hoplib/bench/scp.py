@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hoplib.body import load_shape, mission_catalog
 from hoplib.config import BodyParams, SCPSettings, Spacecraft, load_config
+from hoplib.models.body import load_shape, mission_catalog
 
 TF_H = {"M01": 4.0, "M03": 1.5, "M08": 1.5, "M13": 2.5}
 MESHES = ("eros001708.tab", "eros007790.tab", "eros022540.tab")
@@ -70,7 +70,7 @@ def _iteration_parts(ctx: dict, name: str, clearance) -> dict[str, float]:
 
 
 def _context(args) -> dict:
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
     from hoplib.scp import HopProblem
 
     cfg = load_config(args.config)
@@ -82,9 +82,9 @@ def _context(args) -> dict:
     exact = PolyhedralGravity(shape, bp.density_kg_m3)
     grav = exact
     if args.grid:
-        from hoplib.gravity_grid import GravityGrid
+        from hoplib.models.gravity.grid.store import load_grid
 
-        grav = GravityGrid.load(args.grid, exact)
+        grav = load_grid(args.grid, exact)
     m = cat["M01"]
     N = st.n_intervals
     sites = (m.origin.position, m.origin.normal, m.target.position, m.target.normal)
@@ -96,7 +96,7 @@ def _context(args) -> dict:
 
 
 def _setup_section(ctx: dict, meshes: dict) -> None:
-    from hoplib.geometry import surface_index
+    from hoplib.models.geometry import surface_index
 
     print(f"{'one-time set-up per process':48s} {'s':>9s}")
     for name in MESHES:
@@ -137,7 +137,7 @@ def _mesh_section(ctx: dict, meshes: dict) -> None:
 
 
 def _mission_section(ctx: dict, meshes: dict, missions: list[str], quality: bool) -> None:
-    from hoplib.geometry import project_site
+    from hoplib.models.geometry import project_site
     from hoplib.scp import HopModels, HopProblem, Reference, solve_hop
     from hoplib.warmstart import WarmStartLeg, bo_warmstart
 

@@ -67,7 +67,7 @@ class Captured:
 def _hop(ctx: dict, fine, mid: str, form: str):
     """(problem, models, straight-line reference) of mission ``mid`` for formulation ``form``,
     as :mod:`hoplib.bench.scp` builds them."""
-    from hoplib.geometry import project_site
+    from hoplib.models.geometry import project_site
     from hoplib.scp import HopModels, HopProblem, Reference
 
     st, m = ctx["st"], ctx["cat"][mid]
@@ -106,7 +106,7 @@ def collect(ctx: dict, missions: list[str]) -> list[Captured]:
 
 def load_fine():
     """The clearance and audit shape of the safe formulation (the finest plate model)."""
-    from hoplib.body import load_shape
+    from hoplib.models.body import load_shape
 
     return load_shape(_find(MESHES[-1]))
 

@@ -26,10 +26,10 @@ import numpy as np
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from hoplib.body import load_shape, mission_catalog  # noqa: E402
 from hoplib.config import BodyParams, Spacecraft, load_config  # noqa: E402
 from hoplib.data import locate  # noqa: E402
-from hoplib.gravity import PolyhedralGravity  # noqa: E402
+from hoplib.models.body import load_shape, mission_catalog  # noqa: E402
+from hoplib.models.gravity.polyhedron import PolyhedralGravity  # noqa: E402
 from hoplib.warmstart import ACCEL_UNITS, BezierCost, WarmStartLeg, bo_warmstart, line_warmstart  # noqa: E402
 
 TIMING_MISSIONS = ("M02", "M05", "M08", "M14")

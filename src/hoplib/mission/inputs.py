@@ -1,5 +1,6 @@
 """A job's inputs from config slices: the gravity field (grid or exact polyhedron), a
-:class:`hoplib.body.Mission` from a workflow mission slice, and the (shape, gravity, exact gravity) triple
+:class:`hoplib.models.body.Mission` from a workflow mission slice, and the (shape, gravity, exact gravity)
+triple
 of a study job.  Shared by :mod:`hoplib.campaign`, :mod:`hoplib.mission.solve` and :mod:`hoplib.studies`
 (which must not import the campaign module).  Units: km, s, kg; density kg/m^3.
 """
@@ -23,21 +24,21 @@ def load_gravity(
     ``shape`` and ``density_kg_m3`` kg/m^3) or ``"exact"`` (the polyhedron itself).  With ``fallback``, a
     missing or mismatching grid falls back to exact gravity (said in the description); otherwise it raises.
     """
-    from hoplib.gravity import PolyhedralGravity
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     exact = PolyhedralGravity(shape, density_kg_m3)
     if source == "exact":
         return exact, "exact polyhedral gravity"
     if source != "grid":
         raise ValueError(f"gravity source must be 'grid' or 'exact', got {source!r}")
-    from hoplib.gravity_grid import GravityGrid, GridMismatchError
+    from hoplib.models.gravity.grid.store import GridMismatchError, load_grid
 
     if grid_path is None or not Path(grid_path).is_file():
         if fallback:
             return exact, f"exact polyhedral gravity (no grid file at {grid_path})"
         raise FileNotFoundError(f"scp.gravity_source is 'grid' but the grid file {grid_path} does not exist")
     try:
-        return GravityGrid.load(grid_path, exact), f"gravity grid {grid_path}"
+        return load_grid(grid_path, exact), f"gravity grid {grid_path}"
     except GridMismatchError as exc:
         if fallback:
             return exact, f"exact polyhedral gravity (grid does not match: {exc})"
@@ -45,8 +46,9 @@ def load_gravity(
 
 
 def mission_from_sites(shape: Any, mission: Mapping[str, Any], body: Mapping[str, Any]):
-    """:class:`hoplib.body.Mission` from a mission slice ``{id, origin, target, sites_km: {name: xyz}}``."""
-    from hoplib.body import mission_catalog
+    """:class:`hoplib.models.body.Mission` from a mission slice ``{id, origin, target, sites_km: {name:
+    xyz}}``."""
+    from hoplib.models.body import mission_catalog
 
     mid = mission["id"]
     cat = mission_catalog(
@@ -65,7 +67,7 @@ def load_inputs(
 ) -> tuple[Any, Any, Any]:
     """(shape, gravity, exact gravity) for a study job: the grid when ``gravity_source`` is 'grid' and
     ``grid_path`` is given, else the exact polyhedron (km, km/s^2; density kg/m^3)."""
-    from hoplib.body import load_shape
+    from hoplib.models.body import load_shape
 
     shape = load_shape(shape_path)
     src = gravity_source if (gravity_source == "exact" or grid_path) else "exact"

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from hoplib.body import Mission, Shape
+from hoplib.models.body import Mission, Shape
 from hoplib.scp import HopModels, HopProblem, Reference
 
 __all__ = ["HopSetup", "load_models", "setup_for", "load_setup", "project_mission", "site_moves",
@@ -48,8 +48,8 @@ class HopSetup:
 
 
 def project_mission(mission: Mission, shape: Shape, normal_radius_km: float) -> Mission:
-    """The mission with both sites projected onto ``shape`` (:func:`hoplib.geometry.project_site`)."""
-    from hoplib.geometry import project_site
+    """The mission with both sites projected onto ``shape`` (:func:`hoplib.models.geometry.project_site`)."""
+    from hoplib.models.geometry import project_site
 
     o = project_site(shape, mission.origin, normal_radius_km)
     t = project_site(shape, mission.target, normal_radius_km)
@@ -73,9 +73,9 @@ def load_models(paths: Mapping[str, PathLike | None], scp_cfg: Mapping[str, Any]
     ``clearance`` and ``audit`` (plate models; default: ``shape``), ``grid`` (gravity grid Parquet or
     None; with ``fallback`` a missing grid falls back to exact gravity).  The clearance shape is the
     gravity mesh itself in the paper formulation."""
-    from hoplib.body import load_shape
-    from hoplib.gravity import PolyhedralGravity
     from hoplib.mission.inputs import load_gravity
+    from hoplib.models.body import load_shape
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     shape = load_shape(paths["shape"])
     density = float(body["density_kg_m3"])

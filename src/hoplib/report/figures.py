@@ -146,7 +146,7 @@ def pareto_figure(path, fronts, trajs, mission="M02") -> None:
 
 
 def clearance_figure(path, shape, trajs, seed: int, d_safe_km: float, mission="M13") -> None:
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
     from hoplib.studies.montecarlo import reference_at, reference_from_solution
 
     ts = [t for t in trajs if t.mission_id == mission and t.seed == seed]
@@ -174,7 +174,7 @@ def clearance_figure(path, shape, trajs, seed: int, d_safe_km: float, mission="M
 
 
 def ablation_figure(path, shape, warmstarts, mission="M02") -> None:
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     ws = [w for w in warmstarts if w[1].get("mission") == mission]
     if not ws:
@@ -201,8 +201,8 @@ def ablation_figure(path, shape, warmstarts, mission="M02") -> None:
 def render_all(selected_files, front_files, warmstart_files, shape_path, outputs: dict, seed: int,
                scp_cfg: dict) -> None:
     """Render every figure; ``outputs`` maps catalog, p2, basins, pareto, clearance, ablation to PNG paths."""
-    from hoplib.body import load_shape
     from hoplib.io import read_parquet
+    from hoplib.models.body import load_shape
     from hoplib.studies import read_trajectory
 
     shape = load_shape(shape_path)

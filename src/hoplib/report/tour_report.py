@@ -227,8 +227,8 @@ def render_tour(
     """Write ``outputs["md"]``, ``outputs["csv"]`` (per-order summary) and ``outputs["png"]`` (best order)
     from the planner's tour and legs tables.  paper: ``order`` ("P1-P2-P3-P4-P5"), ``fuel_kg``,
     ``budget_pct`` of the paper's fixed tour.  Returns the per-order summary."""
-    from hoplib.body import load_shape
     from hoplib.io import read_parquet
+    from hoplib.models.body import load_shape
 
     tour, md = read_parquet(tour_path)
     legs, _ = read_parquet(legs_path)

@@ -226,7 +226,7 @@ def write_viewer_files(selected_files: Sequence[str | os.PathLike], shape_path: 
                        color_by: str = "clearance", initial_seed: int = 0) -> Path:
     """Workflow step: the catalog viewer of the selected trajectory files (``hoplib.studies`` tables)
     on the shape model file, with the named sites (km)."""
-    from hoplib.body import load_shape
+    from hoplib.models.body import load_shape
     from hoplib.studies import read_trajectory
 
     trs = [read_trajectory(f) for f in selected_files]

@@ -47,7 +47,7 @@ class Audit:
 
 def _minima(shape: Any, P: np.ndarray, problem: HopProblem, glide_km: float) -> tuple[float, float]:
     """(min clearance over cruise points, min over glide-region points) of P (n,3) km."""
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     clr = signed_clearance(shape, P)
     near = (np.linalg.norm(P - problem.r0, axis=1) <= glide_km) | (

@@ -111,7 +111,7 @@ def worst_taus(shape: Any, r: np.ndarray, v: np.ndarray, dt_s: float) -> np.ndar
     v (N+1,3) km/s, step dt_s s) is nearest the surface of ``shape``, among 15 equally spaced
     interior samples: the in-interval minimum the adaptive clearance point linearizes at (the
     gradient of min_tau phi(r(tau)) is the gradient at the minimizer)."""
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     P = hermite_points(r, v, dt_s, _DENSE)
     phi = signed_clearance(shape, P.reshape(-1, 3)).reshape(P.shape[:2])
@@ -130,12 +130,12 @@ def clearance_model(shape: Any, points: np.ndarray, mode: str, d_safe_km: float)
     (n,3) km on ``shape``: mode "distance" (closest point and clearance gradient) or "facet"
     (nearest facet's normal and centroid, the paper's half-spaces)."""
     if mode == "distance":
-        from hoplib.geometry import closest_points
+        from hoplib.models.geometry import closest_points
 
         q, _, grad = closest_points(shape, points)
         return grad, np.einsum("ij,ij->i", grad, q) + d_safe_km
     if mode == "facet":
-        from hoplib.geometry import nearest_facet
+        from hoplib.models.geometry import nearest_facet
 
         _, fn, fc, _ = nearest_facet(shape, points)
         return fn, np.einsum("ij,ij->i", fn, fc) + d_safe_km

@@ -232,7 +232,7 @@ class HopSolver:
                           sigma=b["sigma"] * p.a0_kms2, fuel_kg=float(p.m_wet_kg - m[-1]),
                           iterations=state.iteration, converged=status == "converged", status=status, log=log,
                           **common)
-        from hoplib.geometry import signed_clearance
+        from hoplib.models.geometry import signed_clearance
 
         clear = signed_clearance(self.models.clearance, sol.r)
         cruise = (np.linalg.norm(sol.r - p.r0, axis=1) > self.f.glide_radius_km) & (

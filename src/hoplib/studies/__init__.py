@@ -71,7 +71,7 @@ class StudyJob:
         return load_inputs(self.shape_path, self.grid_path, self.body["density_kg_m3"], src)
 
     def mission_of(self, shape: Any) -> Any:
-        """The job's :class:`hoplib.body.Mission` on ``shape``."""
+        """The job's :class:`hoplib.models.body.Mission` on ``shape``."""
         if self.mission is None:
             raise ValueError("this study job has no mission slice")
         return mission_of(shape, dict(self.mission), dict(self.body))
@@ -120,7 +120,7 @@ def load_inputs(shape_path, grid_path, density_kg_m3: float, gravity_source: str
 
 
 def mission_of(shape, mission_slice: dict, body: dict):
-    """:class:`hoplib.body.Mission` of a workflow mission slice {id, origin, target, sites_km}."""
+    """:class:`hoplib.models.body.Mission` of a workflow mission slice {id, origin, target, sites_km}."""
     from hoplib.mission.inputs import mission_from_sites
 
     return mission_from_sites(shape, mission_slice, body)

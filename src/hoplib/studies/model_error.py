@@ -40,10 +40,10 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
-from hoplib.body import G_KM3_KG_S2, Shape
-from hoplib.geometry import _bounded_kernel
-from hoplib.gravity import point_field
-from hoplib.gravity_grid import grid_point
+from hoplib.models.body import G_KM3_KG_S2, Shape
+from hoplib.models.geometry import bounded_kernel
+from hoplib.models.gravity.grid.kernels import grid_point
+from hoplib.models.gravity.polyhedron import point_field
 from hoplib.studies.montecarlo import _fly_one, register_compiled
 
 __all__ = [
@@ -341,7 +341,7 @@ def _truth_exact_grid(s, dx, dy, dz, w2, v2, f2, e2, E2, n2, r2, v1, f1, e1, E1,
 def _mc_tube_grid_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
                           r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
     for i in prange(r0.shape[0]):
-        _fly_one(_truth_tube_grid, gargs, _bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
+        _fly_one(_truth_tube_grid, gargs, bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
                  tmax, substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
 
 
@@ -349,12 +349,12 @@ def _mc_tube_grid_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
 def _mc_exact_grid_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
                            r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
     for i in prange(r0.shape[0]):
-        _fly_one(_truth_exact_grid, gargs, _bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
+        _fly_one(_truth_exact_grid, gargs, bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
                  tmax, substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
 
 
-register_compiled(_truth_tube_grid, _bounded_kernel, _mc_tube_grid_surface)
-register_compiled(_truth_exact_grid, _bounded_kernel, _mc_exact_grid_surface)
+register_compiled(_truth_tube_grid, bounded_kernel, _mc_tube_grid_surface)
+register_compiled(_truth_exact_grid, bounded_kernel, _mc_exact_grid_surface)
 
 
 @njit
@@ -411,8 +411,8 @@ def build_truth(
 ) -> ResolvedTruth:
     """Resolve ``model`` against the design polyhedron (``design_shape``, its exact gravity
     ``design_exact``, density kg/m^3), the truth shape (when the model names one) and the NEAR15A field
-    (:class:`hoplib.gravity_sh.SHField`, needed for the 'near15a' keywords)."""
-    from hoplib.gravity import PolyhedralGravity
+    (:class:`hoplib.models.gravity.sh.SHField`, needed for the 'near15a' keywords)."""
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     if model.needs_near15a and near15a is None:
         raise ValueError(f"truth model {model.name}: 'near15a' needs the NEAR15A field")
@@ -458,7 +458,8 @@ def truth_gravity(truth: ResolvedTruth, design, omega_rad_s: float, tube=None, e
         parts = []
         for grav in (truth.shape_gravity, truth.design_exact):
             if len(grav.kernel_args) != 6:
-                raise ValueError("the exact shape difference needs hoplib.gravity.PolyhedralGravity kernels")
+                raise ValueError("the exact shape difference needs "
+                                 "hoplib.models.gravity.polyhedron.PolyhedralGravity kernels")
             parts.append((grav.kernel, *grav.kernel_args))
         name = f"{truth.model.name} (exact shape difference)"
         if design.kernel is grid_point and all(p[0] is point_field for p in parts):
@@ -638,10 +639,10 @@ def run_model(model_entry: dict | None, inputs: ModelInputs, config: dict, out_t
     body, spacecraft, montecarlo, scp, model_error."""
     import pandas as pd
 
-    from hoplib.body import load_shape
-    from hoplib.geometry import surface_index
-    from hoplib.gravity_sh import read_near15a
     from hoplib.io import write_parquet
+    from hoplib.models.body import load_shape
+    from hoplib.models.geometry import surface_index
+    from hoplib.models.gravity.sh import read_near15a
     from hoplib.studies import load_inputs, read_trajectory
     from hoplib.studies.montecarlo import TrackerSettings
 
@@ -824,7 +825,7 @@ def gravity_comparison(
     ``density_kg_m3`` and with its GM scaled to NEAR15A's; info dict: Brillouin radius km, GMs, centroids)."""
     import pandas as pd
 
-    from hoplib.gravity_sh import brillouin_radius_km, polyhedron_coefficients
+    from hoplib.models.gravity.sh import brillouin_radius_km, polyhedron_coefficients
 
     R = near15a.ref_radius_km
     rb = max(brillouin_radius_km(s) for s in shapes.values())
@@ -889,8 +890,8 @@ def _acceleration_rows(shapes: dict, near, density_kg_m3: float, rb: float, radi
     """Rows of |g_poly - g_NEAR15A| per shape and radius (km/s^2), at the design density and GM-matched, and
     for the coarsest shape the truncation error of its own degree-L expansion (L = NEAR15A's degree) against
     its exact gravity: how much of the difference near the Brillouin sphere is truncation alone."""
-    from hoplib.gravity import PolyhedralGravity
-    from hoplib.gravity_sh import polyhedron_coefficients, sphere_points
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
+    from hoplib.models.gravity.sh import polyhedron_coefficients, sphere_points
 
     coarse = min(shapes, key=lambda k: len(shapes[k].faces))
     own = polyhedron_coefficients(shapes[coarse], near.degree, near.ref_radius_km, density_kg_m3)

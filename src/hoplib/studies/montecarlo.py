@@ -36,9 +36,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from hoplib.geometry import _bounded_kernel
-from hoplib.gravity import point_field
-from hoplib.gravity_grid import grid_point
+from hoplib.models.geometry import bounded_kernel
+from hoplib.models.gravity.grid.kernels import grid_point
+from hoplib.models.gravity.polyhedron import point_field
 
 __all__ = [
     "TrackerSettings",
@@ -313,7 +313,7 @@ def _mc_grid_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax
                      r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
     """:func:`_mc_kernel` on the gravity grid, audited on a SurfaceIndex (cached)."""
     for i in prange(r0.shape[0]):
-        _fly_one(grid_point, gargs, _bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax,
+        _fly_one(grid_point, gargs, bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax,
                  substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
 
 
@@ -322,13 +322,13 @@ def _mc_polyhedron_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv
                            r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
     """:func:`_mc_kernel` on the exact polyhedron, audited on a SurfaceIndex (cached)."""
     for i in prange(r0.shape[0]):
-        _fly_one(point_field, gargs, _bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax,
+        _fly_one(point_field, gargs, bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax,
                  substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
 
 
 #: (gravity kernel, surface kernel) -> cached specialization of _mc_kernel without the two kernels
-_COMPILED: dict = {(grid_point, _bounded_kernel): _mc_grid_surface,
-                   (point_field, _bounded_kernel): _mc_polyhedron_surface}
+_COMPILED: dict = {(grid_point, bounded_kernel): _mc_grid_surface,
+                   (point_field, bounded_kernel): _mc_polyhedron_surface}
 
 
 def register_compiled(gravity_kernel, surface_kernel, compiled) -> None:
@@ -372,7 +372,7 @@ def cruise_mask(ref: Reference, substeps: int, glide_radius_km: float) -> np.nda
     there is farther than glide_radius_km (km) from both the departure and the arrival node."""
     n = ref.n_intervals * substeps
     T = ref.t0_s + ref.h_s / substeps * np.arange(1, n + 1)
-    from hoplib.geometry import cruise_mask as _cruise
+    from hoplib.models.geometry import cruise_mask as _cruise
 
     return _cruise(reference_at(ref, T)[:, :3], ref.r[0], ref.r[-1], glide_radius_km)
 
@@ -394,7 +394,7 @@ def simulate(ref: Reference, gravity, problem: TrackingProblem, dr0: np.ndarray,
 
     gravity: object with njit ``kernel`` and ``kernel_args`` (kernel(*args, x, y, z, g_out(3,),
     J_out(3,3)), km and km/s^2).  surface: object with njit ``bounded_kernel`` and ``kernel_args``
-    (``hoplib.geometry.SurfaceIndex``) or None for no audit.  problem: :class:`TrackingProblem`
+    (``hoplib.models.geometry.SurfaceIndex``) or None for no audit.  problem: :class:`TrackingProblem`
     (omega_rad_s rad/s about +z, thrust_max_kN kN, tracker settings, glide_radius_km km),
     dr0 (n,3) km, xi (n, N*substeps).
 
@@ -599,9 +599,9 @@ def run_files(job, selected_files, mc_cfg: dict, outputs: dict, exact_seeds=(0,)
     (exact polyhedron when no grid), exact-gravity subset for ``exact_seeds``; writes the per-trajectory
     table ``outputs["summary"]`` and the per-run table ``outputs["runs"]``.  Every run's clearance is
     audited on the plate model ``job.audit_path`` (default: the gravity mesh)."""
-    from hoplib.body import load_shape
-    from hoplib.geometry import surface_index
     from hoplib.io import write_parquet
+    from hoplib.models.body import load_shape
+    from hoplib.models.geometry import surface_index
     from hoplib.studies import read_trajectory
 
     shape, grav, exact = job.load("grid" if job.grid_path else "exact")

@@ -66,7 +66,7 @@ def perturb_solution(traj, setup, job, settings: Mapping[str, Any],
     min_clearance_m (cruise nodes, exact), error (empty; for a re-optimization that raised: status
     "error", the reason here and NaN results).
     """
-    from hoplib.geometry import closest_points
+    from hoplib.models.geometry import closest_points
     from hoplib.scp import HopProblem, Reference, solve_hop
 
     mission = setup.mission

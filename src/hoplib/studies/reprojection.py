@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hoplib.geometry import cruise_mask
+from hoplib.models.geometry import cruise_mask
 from hoplib.studies.montecarlo import reference_at, reference_from_solution
 
 __all__ = ["clearance_profile", "reproject", "REPROJ_UNITS"]
@@ -23,7 +23,7 @@ def clearance_profile(sol, shape, r0: np.ndarray, rf: np.ndarray, glide_radius_k
     """Exact cruise clearance of ``sol`` (fields t, r, v, u, m) on ``shape``: node minimum and dense
     minimum (``samples`` Hermite points per interval), km; both over points farther than the glide
     radius (km) from r0 and rf (km)."""
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     r = np.asarray(sol.r, float)
     cr = cruise_mask(r, r0, rf, glide_radius_km)
@@ -48,7 +48,8 @@ REPROJ_UNITS = {
 
 def reproject(traj, setup, job, trust_km: float, samples: int = 10) -> tuple[dict, object]:
     """One re-projection pass of ``traj`` (:class:`hoplib.studies.Trajectory`) for ``mission``
-    (:class:`hoplib.body.Mission`) with the config slices of ``job`` (:class:`hoplib.studies.StudyJob`): SCP
+    (:class:`hoplib.models.body.Mission`) with the config slices of ``job``
+    (:class:`hoplib.studies.StudyJob`): SCP
     from the converged trajectory with trust radius ``trust_km`` (km, initial and maximum); clearances on
     ``shape`` and the finer ``audit_shape``.  Returns (row with :data:`REPROJ_UNITS` columns, the new
     HopSolution)."""

@@ -111,8 +111,8 @@ def site_moves_table(shape: Any, clearance: Any, sites_km: Mapping[str, Any], no
     """Per site: the paper's coordinates snapped to the gravity mesh (vertex), projected onto the
     clearance shape; moved_m (distance between the two, m), normal_deg (angle between the vertex
     normal and the clearance shape's local normal), clearance of the vertex on the clearance shape (m)."""
-    from hoplib.body import snap_site
-    from hoplib.geometry import project_site, signed_clearance
+    from hoplib.models.body import snap_site
+    from hoplib.models.geometry import project_site, signed_clearance
 
     rows = []
     for name, xyz in sites_km.items():
@@ -206,8 +206,8 @@ def run_files(
     """Workflow step: inputs = {sweeps, selected, paper_selected} trajectory files; tables = {ablation,
     perturbation, montecarlo} study Parquets; shapes = {shape, clearance} plate models; writes
     outputs {audit, csv, md, price_csv, price_md, sites_csv, sites_md}."""
-    from hoplib.body import load_shape
     from hoplib.io import write_parquet
+    from hoplib.models.body import load_shape
     from hoplib.studies import write_table
 
     sweeps = solve_rows(inputs["sweeps"], "sweep")

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hoplib.body import G_KM3_KG_S2, Shape
+from hoplib.models.body import G_KM3_KG_S2, Shape
 
 __all__ = [
     "MAX_DEGREE",

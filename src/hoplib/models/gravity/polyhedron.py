@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from hoplib.body import G_KM3_KG_S2, Shape
+from hoplib.models.body import G_KM3_KG_S2, Shape
 
 __all__ = ["PolyhedralGravity", "polyhedron_dyads", "point_field"]
 
@@ -420,7 +420,7 @@ def field_scalar(verts, faces, edges, E, normals, grho, P, U, g, J, W):
 class PolyhedralGravity:
     """Exact gravity of a constant-density polyhedron (Werner & Scheeres 1996).
 
-    shape: closed outward-oriented :class:`hoplib.body.Shape` (vertices in km).
+    shape: closed outward-oriented :class:`hoplib.models.body.Shape` (vertices in km).
     density_kg_m3: bulk density, kg/m^3.
     All evaluation methods take P (n, 3) or (3,) in km.
     Conventions: U > 0, g = grad U points toward the body.

@@ -28,7 +28,7 @@ from collections import OrderedDict
 import numpy as np
 from numba import njit, prange
 
-from hoplib.body import Shape
+from hoplib.models.body import Shape
 
 __all__ = [
     "SurfaceIndex",
@@ -236,7 +236,7 @@ def _signed_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, ep
 
 
 @njit(cache=True)
-def _bounded_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
+def bounded_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
                     g_origin, g_h, g_n, g_vals, g_tri, px, py, pz, cutoff):
     """Signed clearance, exact whenever |phi| < cutoff (km).
 
@@ -269,7 +269,7 @@ def _batch_signed(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn
 def _batch_bounded(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
                    g_origin, g_h, g_n, g_vals, g_tri, P, cutoff, out):
     for n in prange(P.shape[0]):
-        out[n] = _bounded_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
+        out[n] = bounded_kernel(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
                                  g_origin, g_h, g_n, g_vals, g_tri, P[n, 0], P[n, 1], P[n, 2], cutoff)
 
 
@@ -411,11 +411,11 @@ class SurfaceIndex:
     # the kernel itself, e.g. for montecarlo's lookup of its cached specializations)
     kernel = staticmethod(_signed_kernel)
     facet_kernel = staticmethod(_facet_query)
-    bounded_kernel = staticmethod(_bounded_kernel)
+    bounded_kernel = staticmethod(bounded_kernel)
 
     def __init__(self, shape: Shape, grid_cells: int = 128) -> None:
         if not isinstance(shape, Shape):
-            raise TypeError(f"SurfaceIndex needs a hoplib.body.Shape, got {type(shape).__name__}")
+            raise TypeError(f"SurfaceIndex needs a hoplib.models.body.Shape, got {type(shape).__name__}")
         if int(grid_cells) < 1:
             raise ValueError(f"grid_cells must be >= 1, got {grid_cells}")
         v = np.ascontiguousarray(shape.vertices, np.float64)
@@ -498,7 +498,7 @@ def surface_index(shape: Shape) -> SurfaceIndex:
         key = ent[1]
     if key is None:
         if not isinstance(shape, Shape):
-            raise TypeError(f"expected a hoplib.body.Shape, got {type(shape).__name__}")
+            raise TypeError(f"expected a hoplib.models.body.Shape, got {type(shape).__name__}")
         key = _content_key(shape)
         if len(_BY_ID) > 64:  # drop entries of shapes that no longer exist
             for k in [k for k, (r, _) in _BY_ID.items() if r() is None]:
@@ -584,12 +584,12 @@ def closest_points(shape: Shape, points) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 def project_site(shape: Shape, site, normal_radius_km: float):
-    """A :class:`hoplib.body.Site` moved onto ``shape``: position = the closest surface point of
+    """A :class:`hoplib.models.body.Site` moved onto ``shape``: position = the closest surface point of
     ``shape`` to ``site.position`` (km), normal = the normalized area-weighted mean of the normals of
     the facets of ``shape`` whose centroids lie within ``normal_radius_km`` (km) of it (the facet
     holding it when none does).  ``vertex`` is -1; ``snap_km`` is the distance from the requested
     coordinates."""
-    from hoplib.body import Site, tangent_basis
+    from hoplib.models.body import Site, tangent_basis
 
     if not normal_radius_km > 0:
         raise ValueError(f"normal_radius_km must be positive, got {normal_radius_km}")
