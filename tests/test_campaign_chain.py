@@ -13,6 +13,8 @@ from conftest import STANDIN
 
 from hoplib import campaign
 from hoplib.io import read_parquet
+from hoplib.mission.solve import compute_warmstart, solve_single
+from hoplib.mission.timegrid import tf_tag
 
 N = 30
 TF_GRID = [1.5, 2.0]
@@ -43,7 +45,7 @@ def setup():
 
 def _files(folder) -> campaign.ChainFiles:
     return campaign.ChainFiles(folder / "warmstart.parquet",
-                               [folder / f"tf{campaign.tf_tag(t)}.parquet" for t in TF_GRID],
+                               [folder / f"tf{tf_tag(t)}.parquet" for t in TF_GRID],
                                folder / "front.parquet", folder / "selected.parquet")
 
 
@@ -311,10 +313,10 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     assert list(line["tf_h"]) == pytest.approx(other)
     # by hand: the line start at t*, then one chained solve to the other time
     setup_ = sjob.setup()
-    ws = campaign.compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
+    ws = compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
                                     t_star, {"warmstart": cfg["warmstart"], "spacecraft": cfg["spacecraft"],
                                      "body": cfg["body"]})
-    sol = campaign.solve_single(setup_, ws, t_star, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+    sol = solve_single(setup_, ws, t_star, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
     assert sol.fuel_kg == cand.loc[0, "fuel_kg"]
     r, v, z = rescale_reference(sol, other[0] * 3600.0)
     prob = setup_.problem(other[0], N, cfg["spacecraft"], cfg["body"]["omega_rad_s"], 0)
@@ -370,7 +372,7 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
         tr = read_trajectory(f)
         assert tr.meta["formulation"] == "paper"
         t = float(tr.meta["tf_h"])
-        hand = campaign.solve_single(setup_, PathStart(np.asarray(tr.r), t * 3600.0, "paper_start"), t,
+        hand = solve_single(setup_, PathStart(np.asarray(tr.r), t * 3600.0, "paper_start"), t,
                                      cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
         want = candidate_row(hand, "M01", 0, "paper_start", None, floors, 0.0)
         assert row["fuel_kg"] == hand.fuel_kg and row["iterations"] == hand.iterations
@@ -405,9 +407,9 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     sections = {"warmstart": cfg["warmstart"], "spacecraft": cfg["spacecraft"], "body": cfg["body"]}
     sols = {}
     for t in TF_GRID:
-        ws = campaign.compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
+        ws = compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
                                         t, sections)
-        sols[t] = campaign.solve_single(setup_, ws, t, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+        sols[t] = solve_single(setup_, ws, t, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
     rows = {t: {**candidate_row(s, "M01", 0, "line", None, floors, 0.0), "corridor": 0,
                 "start_candidate": "line", "start_tf_h": t} for t, s in sols.items()}
     assert all(r["found"] for r in rows.values()), "both stand-in line hops must be found for this test"

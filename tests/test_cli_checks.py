@@ -34,6 +34,7 @@ def env(tmp_path, monkeypatch):
     """A config on the stand-in body (sites P1, P3 on two of its vertices), cwd in an empty folder, and the
     first steps of any solve replaced by WorkStarted."""
     from hoplib import campaign
+    from hoplib.mission import solve
 
     body = load_shape(STANDIN)
     cfg = yaml.safe_load(DEFAULT_CONFIG.read_text())
@@ -54,7 +55,7 @@ def env(tmp_path, monkeypatch):
         raise WorkStarted("the solve was set up although the input is bad")
 
     monkeypatch.setattr(campaign, "load_gravity", refuse)
-    monkeypatch.setattr(campaign, "compute_warmstart", refuse)
+    monkeypatch.setattr(solve, "compute_warmstart", refuse)
     return {"cfg": cfg, "config": cp, "work": work, "body": body}
 
 
@@ -117,7 +118,7 @@ def test_output_under_a_file_or_onto_a_folder(env, capsys):
 
 def test_sweep_refuses_colliding_tf_tags(env, tmp_path, capsys):
     """1.501 h and 1.504 h share the file tag 1.50 (hoplib.campaign.tf_tag): refused like the workflow."""
-    from hoplib.campaign import tf_tag
+    from hoplib.mission.timegrid import tf_tag
 
     assert tf_tag(1.501) == tf_tag(1.504)
     cfg = dict(env["cfg"], tf_grid_h=[1.501, 1.504, 2.0])

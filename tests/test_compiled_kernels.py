@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 from test_gravity_grid import cube
 
+from hoplib.dynamics import tracker as tk
 from hoplib.models.geometry import surface_index
 from hoplib.models.gravity.grid.field import GravityGrid
 from hoplib.models.gravity.polyhedron import PolyhedralGravity
 from hoplib.studies import model_error as me
-from hoplib.studies import montecarlo as mc
 
 OMEGA = 3.312e-4
 RHO = 2670.0
@@ -49,15 +49,15 @@ def _hover_flight(grav, runs=3, substeps=3):
     r = np.tile([0.2, -0.1, 2.5], (n + 1, 1))
     g, _ = grav.field(r)
     u = -g - mc_rot(r)
-    ref = mc.Reference(t0_s=0.0, h_s=60.0, r=r, v=np.zeros_like(r), u=u, z=np.log(np.full(n + 1, 500.0)))
-    st = mc.TrackerSettings.from_config({**_defaults(), "runs": runs, "substeps": substeps,
+    ref = tk.Reference(t0_s=0.0, h_s=60.0, r=r, v=np.zeros_like(r), u=u, z=np.log(np.full(n + 1, 500.0)))
+    st = tk.TrackerSettings.from_config({**_defaults(), "runs": runs, "substeps": substeps,
                                          "audit_threshold_km": 5.0})
-    dr0, xi = mc.draw_dispersions("M01", 0, runs, n * substeps, st)
-    return ref, mc.TrackingProblem(OMEGA, 1e-3, st, 0.0), dr0, xi
+    dr0, xi = tk.draw_dispersions("M01", 0, runs, n * substeps, st)
+    return ref, tk.TrackingProblem(OMEGA, 1e-3, st, 0.0), dr0, xi
 
 
 def mc_rot(r):
-    from hoplib.dynamics import rotating_acceleration
+    from hoplib.dynamics.propagation import rotating_acceleration
 
     return rotating_acceleration(r, np.zeros_like(r), OMEGA)
 
@@ -71,17 +71,17 @@ def _defaults():
 def _both(monkeypatch, grav, surface, key):
     """simulate() through the registered specialization, then through the generic kernel."""
     ref, prob, dr0, xi = _hover_flight(grav)
-    compiled, calls = mc._COMPILED[key], []
+    compiled, calls = tk.COMPILED[key], []
 
     def counted(*args):
         calls.append(1)
         return compiled(*args)
 
-    monkeypatch.setitem(mc._COMPILED, key, counted)
-    fast = mc.simulate(ref, grav, prob, dr0, xi, surface)
+    monkeypatch.setitem(tk.COMPILED, key, counted)
+    fast = tk.simulate(ref, grav, prob, dr0, xi, surface)
     assert calls == [1]  # the specialization flew the runs
-    monkeypatch.delitem(mc._COMPILED, key)
-    slow = mc.simulate(ref, grav, prob, dr0, xi, surface)
+    monkeypatch.delitem(tk.COMPILED, key)
+    slow = tk.simulate(ref, grav, prob, dr0, xi, surface)
     return fast, slow
 
 
@@ -127,13 +127,13 @@ def test_truth_fields_on_grid_equal_generic(monkeypatch, body, exact, grid):
         np.testing.assert_allclose(tg.field(P)[0], gen.field(P)[0], rtol=1e-14, atol=1e-20)
         surf = surface_index(body)
         key = (tg.kernel, bounded_kernel)
-        compiled, calls = mc._COMPILED[key], []
-        monkeypatch.setitem(mc._COMPILED, key, lambda *a, c=compiled, n=calls: (n.append(1), c(*a)))
-        fast = mc.simulate(ref, tg, prob, dr0, xi, surf)
+        compiled, calls = tk.COMPILED[key], []
+        monkeypatch.setitem(tk.COMPILED, key, lambda *a, c=compiled, n=calls: (n.append(1), c(*a)))
+        fast = tk.simulate(ref, tg, prob, dr0, xi, surf)
         assert calls == [1]
-        # the flight itself is _fly_one as in the grid test above (checked there against the generic
+        # the flight itself is fly_one as in the grid test above (checked there against the generic
         # kernel); here the specialization must fly the truth field: a 2 % denser body pulls harder
-        nominal = mc.simulate(ref, grid, prob, dr0, xi, surf)
+        nominal = tk.simulate(ref, grid, prob, dr0, xi, surf)
         assert np.all(np.isfinite(fast["min_clearance_m"]))
         assert not np.allclose(fast["r_end"], nominal["r_end"], rtol=0, atol=1e-9)
 
@@ -141,11 +141,11 @@ def test_truth_fields_on_grid_equal_generic(monkeypatch, body, exact, grid):
 def test_a_fresh_process_loads_the_specializations_from_the_cache(body, exact, grid):
     """After one in-process call has compiled (and cached) them, a new interpreter must find the
     Monte Carlo and replay specializations in numba's cache: no compilation."""
-    from hoplib.dynamics import Propagation, propagate
+    from hoplib.dynamics.propagation import Propagation, propagate
 
     ref, prob, dr0, xi = _hover_flight(grid)
     surf = surface_index(body)
-    mc.simulate(ref, grid, prob, dr0, xi, surf)
+    tk.simulate(ref, grid, prob, dr0, xi, surf)
     propagate(ref.r[0], np.zeros(3), 500.0, np.linspace(0, 60, 3), np.zeros((3, 3)), exact,
               Propagation(OMEGA, 2.157))
     code = textwrap.dedent(f"""
@@ -155,16 +155,17 @@ def test_a_fresh_process_loads_the_specializations_from_the_cache(body, exact, g
         from hoplib.models.geometry import surface_index
         from hoplib.models.gravity.polyhedron import PolyhedralGravity
         from hoplib.models.gravity.grid.field import GravityGrid
+        from hoplib.dynamics import tracker as tk
         from hoplib.studies import montecarlo as mc
-        from hoplib import dynamics
+        from hoplib.dynamics import propagation as dynamics
         body = cube(1.0)
         exact = PolyhedralGravity(body, RHO)
         grid = GravityGrid.build(exact, 0.25, [2.5, 2.5, 2.5], coarse_factor=2, band_cells=1)
         ref, prob, dr0, xi = _hover_flight(grid)
-        mc.simulate(ref, grid, prob, dr0, xi, surface_index(body))
+        tk.simulate(ref, grid, prob, dr0, xi, surface_index(body))
         dynamics.propagate(ref.r[0], np.zeros(3), 500.0, np.linspace(0, 60, 3), np.zeros((3, 3)), exact,
                            dynamics.Propagation(OMEGA, 2.157))
-        for f in (mc._mc_grid_surface, dynamics._propagate_polyhedron):
+        for f in (tk.tracker_grid_surface, dynamics._propagate_polyhedron):
             print(sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))
     """)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,

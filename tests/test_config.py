@@ -41,7 +41,7 @@ def test_missing_config_file(tmp_path):
 # ------------------------------------------------------------------------------ defaults: one home
 def _settings_classes():
     from hoplib.config import BodyParams, SCPSettings, WarmStartSettings
-    from hoplib.studies.montecarlo import TrackerSettings
+    from hoplib.dynamics.tracker import TrackerSettings
 
     return {"spacecraft": Spacecraft, "body": BodyParams, "scp": SCPSettings, "warmstart": WarmStartSettings,
             "montecarlo": TrackerSettings}
@@ -74,7 +74,7 @@ def test_schema_is_the_only_home_of_defaults():
         assert with_default == [], f"{cls.__name__} carries defaults of its own: {with_default}"
         keys = set(schema["properties"][section]["properties"])
         if section == "montecarlo":  # montecarlo.truth_models configures the model-error study
-            from hoplib.studies.montecarlo import NOT_TRACKER_KEYS
+            from hoplib.dynamics.tracker import NOT_TRACKER_KEYS
 
             keys -= set(NOT_TRACKER_KEYS)
         assert {f.name for f in fields} == keys, section

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from hoplib.dynamics import Propagation, hold_interpolate, propagate, rotating_acceleration
+from hoplib.dynamics.propagation import Propagation, hold_interpolate, propagate, rotating_acceleration
 
 OMEGA = 3.312e-4  # rad/s, paper Table II
 V_EX = 220.0 * 9.80665 / 1000.0  # km/s
@@ -152,7 +152,7 @@ class _PointByPoint:
 def test_compiled_kernel_loop_equals_python_stages(shape, hold, control, dense, monkeypatch):
     """Reference: the generic stage-by-stage RK4 (Python, one ``field`` call per stage) on the same
     point kernel; the compiled single-trajectory loop must give the same numbers."""
-    from hoplib import dynamics
+    from hoplib.dynamics import propagation as dynamics
     from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     calls = []

@@ -35,6 +35,10 @@ import pytest
 import yaml
 from conftest import REPO, STANDIN, find_data
 
+from hoplib.mission.inputs import mission_from_sites
+from hoplib.mission.solve import compute_sweep, compute_warmstart
+from hoplib.mission.timegrid import tf_tag
+
 pytestmark = pytest.mark.faults
 
 # ------------------------------------------------------------------------------ in-process sweep chain
@@ -62,11 +66,11 @@ def chain(tmp_path_factory):
     a = int(np.argmax(shape.vertices[:, 2]))
     b = int(np.argmin(np.abs(np.linalg.norm(shape.vertices - shape.vertices[a], axis=1) - 8.0)))
     sites = {"A": shape.vertices[a].tolist(), "B": shape.vertices[b].tolist()}
-    ms = campaign.mission_from_sites(shape, {"id": "M01", "origin": "A", "target": "B", "sites_km": sites},
+    ms = mission_from_sites(shape, {"id": "M01", "origin": "A", "target": "B", "sites_km": sites},
                                      cfg["body"])
     # the paper formulation: this test is about how a failure travels, not about the safety audit
     sc, body, scp = cfg["spacecraft"], cfg["body"], {**cfg["scp"], "formulation": "paper"}
-    ws = campaign.compute_warmstart(shape, gravity, ms, 0, "line", TF_GRID[0], cfg)
+    ws = compute_warmstart(shape, gravity, ms, 0, "line", TF_GRID[0], cfg)
 
     real = hsweep.solve_hop
     injected = []
@@ -84,13 +88,13 @@ def chain(tmp_path_factory):
     mp = pytest.MonkeyPatch()
     mp.setattr(hsweep, "solve_hop", failing_at_2h)
     try:
-        sols = campaign.compute_sweep(setup, ws, TF_GRID, scp, sc, body, 0)
+        sols = compute_sweep(setup, ws, TF_GRID, scp, sc, body, 0)
     finally:
         mp.undo()
     out = tmp_path_factory.mktemp("chain")
     files = []
     for sol, tf in zip(sols, TF_GRID, strict=True):
-        files.append(out / "sweep" / f"tf{campaign.tf_tag(tf)}.parquet")
+        files.append(out / "sweep" / f"tf{tf_tag(tf)}.parquet")
         campaign.write_trajectory(sol, files[-1], ms, sc, shape, float(scp["glide_radius_km"]), {})
     sel = campaign.run_selection(files, sc, "utopia", out / "pareto.parquet", out / "selected.parquet")
     campaign.build_catalog([out / "pareto.parquet"], out / "catalog.parquet", out / "points.parquet")
@@ -214,7 +218,7 @@ def _core_targets() -> list[str]:
     sweep points, front, selection), the catalog and the tables built from them; the studies are left out to
     keep the killed-and-resumed runs short."""
     cfg = yaml.safe_load((REPO / "config" / "smoke.yaml").read_text())
-    from hoplib.campaign import tf_tag
+    from hoplib.mission.timegrid import tf_tag
 
     out = ["results/catalog.parquet", "results/sweep_points.parquet", "results/tables/table3.csv",
            "results/tables/summary.csv"]

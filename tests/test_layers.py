@@ -1,6 +1,7 @@
 """The layer contract of the library, over its import graph (every ``import hoplib...`` in every module,
-at module level or inside a function): no import cycle among modules, nothing imports the file steps
-(``hoplib.steps``), the validation studies import neither the multi-start portfolio nor the tour planner,
+at module level or inside a function): no import cycle among modules, nothing but the command line imports
+the file steps (``hoplib.steps``; the workflow scripts call them), the validation studies import neither the
+multi-start portfolio nor the tour planner,
 and no module reaches down to a later layer (the layers of ``src/hoplib/README.md``)."""
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("hoplib.report",),
     ("hoplib.bench", "hoplib.cli", "hoplib.api", "hoplib"),
 )
+#: the modules of the library that may call the file steps
+STEP_CALLERS = ("hoplib.steps", "hoplib.cli")
 #: (importer, imported) pairs the contract forbids beyond the layer order
 FORBIDDEN = (("hoplib.studies", "hoplib.multistart"), ("hoplib.studies", "hoplib.tour"))
 
@@ -138,8 +141,10 @@ def test_no_import_cycle(graph):
 
 
 def test_nothing_imports_the_file_steps(graph):
+    """Only the front doors call the file steps: the workflow scripts (not modules of the library) and the
+    command line."""
     bad = sorted((m, t) for m, ts in graph.items() for t in ts
-                 if _under(t, "hoplib.steps") and not _under(m, "hoplib.steps"))
+                 if _under(t, "hoplib.steps") and not any(_under(m, p) for p in STEP_CALLERS))
     assert bad == []
 
 

@@ -11,7 +11,7 @@ from conftest import find_data
 from scipy.integrate import solve_ivp
 
 from hoplib.config import BodyParams, SCPSettings, Spacecraft
-from hoplib.dynamics import hold_interpolate, rotating_acceleration
+from hoplib.dynamics.propagation import hold_interpolate, rotating_acceleration
 from hoplib.models.body import Shape, load_shape, mission_catalog
 from hoplib.models.geometry import closest_points, project_site, signed_clearance
 from hoplib.scp import HopModels, HopProblem, Reference, audit_hop, solve_hop

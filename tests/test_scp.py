@@ -12,7 +12,7 @@ import scipy.linalg
 from scipy.integrate import solve_ivp
 
 from hoplib.config import BodyParams, SCPSettings, Spacecraft
-from hoplib.dynamics import hold_interpolate, rotating_acceleration
+from hoplib.dynamics.propagation import hold_interpolate, rotating_acceleration
 from hoplib.models.body import mission_catalog
 from hoplib.models.geometry import signed_clearance
 from hoplib.scp import (

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from test_gravity_sh import icosphere
 
+from hoplib.dynamics.tracker import Reference, TrackerSettings
 from hoplib.models.body import Shape
 from hoplib.models.gravity.polyhedron import PolyhedralGravity
 from hoplib.studies import Trajectory
 from hoplib.studies import model_error as me
-from hoplib.studies.montecarlo import Reference, TrackerSettings
 
 OMEGA = 3.312e-4
 RHO = 2670.0

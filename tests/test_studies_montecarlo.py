@@ -11,12 +11,13 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from hoplib.config import schema_defaults
+from hoplib.dynamics import tracker as tk
 from hoplib.studies import montecarlo as mc
 
 
-def _settings(**kw) -> mc.TrackerSettings:
+def _settings(**kw) -> tk.TrackerSettings:
     """Tracker settings: the schema's defaults (their only home) with ``kw`` overriding."""
-    return mc.TrackerSettings.from_config({**schema_defaults("montecarlo"), **kw})
+    return tk.TrackerSettings.from_config({**schema_defaults("montecarlo"), **kw})
 
 
 @njit(cache=True)
@@ -54,13 +55,13 @@ def _sol(t, r, v, u, m):
 
 
 def _fly(sol, gravity, omega, settings, runs=1, surface=None, tmax=1e3, dr0=None):
-    ref = mc.reference_from_solution(sol)
+    ref = tk.reference_from_solution(sol)
     n = ref.n_intervals * settings.substeps
     if dr0 is None:
-        dr0, xi = mc.draw_dispersions("M01", 0, runs, n, settings)
+        dr0, xi = tk.draw_dispersions("M01", 0, runs, n, settings)
     else:
         xi = np.zeros((len(dr0), n))
-    return mc.simulate(ref, gravity, mc.TrackingProblem(omega, tmax, settings, 0.8), dr0, xi, surface)
+    return tk.simulate(ref, gravity, tk.TrackingProblem(omega, tmax, settings, 0.8), dr0, xi, surface)
 
 
 def test_exact_discrete_solution_zero_miss():
@@ -76,9 +77,9 @@ def test_exact_discrete_solution_zero_miss():
     v = a * t[:, None]
     u = np.tile(a, (N + 1, 1))
     sol = _sol(t, r, v, u, np.full(N + 1, 250.0))
-    ref = mc.reference_from_solution(sol)
+    ref = tk.reference_from_solution(sol)
     T = np.linspace(0.0, tf, 77)
-    np.testing.assert_allclose(mc.reference_at(ref, T)[:, :3], r0 + 0.5 * a * T[:, None] ** 2, atol=1e-13)
+    np.testing.assert_allclose(tk.reference_at(ref, T)[:, :3], r0 + 0.5 * a * T[:, None] ** 2, atol=1e-13)
     out = _fly(sol, ZERO, 0.0, QUIET, runs=3)
     assert np.all(out["miss_m"] < 1e-3)
     assert np.all(out["vterm_mms"] < 1e-2)
@@ -153,13 +154,13 @@ def test_determinism_and_seed_dependence():
     do not depend on how many runs are requested."""
     s = _settings(runs=16, substeps=2)
     sol = _line_solution()
-    a = mc.run_trajectory(sol, "M03", 4, ZERO, mc.TrackingProblem(0.0, 1.0, s, 0.8))
-    b = mc.run_trajectory(sol, "M03", 4, ZERO, mc.TrackingProblem(0.0, 1.0, s, 0.8))
-    c = mc.run_trajectory(sol, "M03", 5, ZERO, mc.TrackingProblem(0.0, 1.0, s, 0.8))
+    a = mc.run_trajectory(sol, "M03", 4, ZERO, tk.TrackingProblem(0.0, 1.0, s, 0.8))
+    b = mc.run_trajectory(sol, "M03", 4, ZERO, tk.TrackingProblem(0.0, 1.0, s, 0.8))
+    c = mc.run_trajectory(sol, "M03", 5, ZERO, tk.TrackingProblem(0.0, 1.0, s, 0.8))
     assert a == b
     assert a["miss_mean_m"] != c["miss_mean_m"]
-    d1, x1 = mc.draw_dispersions("M03", 4, 16, 80, s)
-    d2, x2 = mc.draw_dispersions("M03", 4, [3, 7], 80, s)
+    d1, x1 = tk.draw_dispersions("M03", 4, 16, 80, s)
+    d2, x2 = tk.draw_dispersions("M03", 4, [3, 7], 80, s)
     np.testing.assert_array_equal(d1[[3, 7]], d2)
     np.testing.assert_array_equal(x1[[3, 7]], x2)
     assert abs(np.std(x1) - 0.02) < 0.003
@@ -198,18 +199,18 @@ def test_audit_on_eros_matches_exact_clearance(core_shape):
     P3 = np.array([15.032, -3.657, 0.466])
     sol = line(P1, P3)
     out = _fly(sol, ZERO, 0.0, st, runs=1, surface=surf)
-    ref = mc.reference_from_solution(sol)
-    pts = mc.reference_at(ref, T)[mc.cruise_mask(ref, 2, 0.8), :3]
+    ref = tk.reference_from_solution(sol)
+    pts = tk.reference_at(ref, T)[tk.step_cruise_mask(ref, 2, 0.8), :3]
     exact = signed_clearance(shape, pts).min() * 1e3
     assert exact <= out["min_clearance_m"][0] <= -150.0
 
     k = int(np.argmax(shape.vertices[:, 2]))
     top, n = shape.vertices[k], shape.vertex_normals[k]
     sol = line(top + 2.0 * n, top + 0.06 * n)
-    ref = mc.reference_from_solution(sol)
-    out = mc.simulate(ref, ZERO, mc.TrackingProblem(0.0, 1e3, st, 0.0), np.zeros((1, 3)),
+    ref = tk.reference_from_solution(sol)
+    out = tk.simulate(ref, ZERO, tk.TrackingProblem(0.0, 1e3, st, 0.0), np.zeros((1, 3)),
                       np.zeros((1, 2 * N)), surf)
-    pts = mc.reference_at(ref, T)[mc.cruise_mask(ref, 2, 0.0), :3]  # all but the final node
+    pts = tk.reference_at(ref, T)[tk.step_cruise_mask(ref, 2, 0.0), :3]  # all but the final node
     exact = signed_clearance(shape, pts).min() * 1e3
     assert 60.0 < exact < 150.0
     assert out["min_clearance_m"][0] == pytest.approx(exact, abs=1e-6)
@@ -218,20 +219,20 @@ def test_audit_on_eros_matches_exact_clearance(core_shape):
 def test_saturation_and_bad_input():
     """A command far above T_max/m is clipped (saturated fraction 1); malformed input is refused."""
     sol = _line_solution(N=10)
-    ref = mc.reference_from_solution(sol)
+    ref = tk.reference_from_solution(sol)
     s = _settings(runs=1, substeps=1, sigma_actuation=0.0, sigma_r0_km=0.0)
-    out = mc.simulate(ref, ZERO, mc.TrackingProblem(0.0, 1e-12, s, 0.8), np.array([[1.0, 0.0, 0.0]]),
+    out = tk.simulate(ref, ZERO, tk.TrackingProblem(0.0, 1e-12, s, 0.8), np.array([[1.0, 0.0, 0.0]]),
                       np.zeros((1, 10)))
     assert out["sat_frac"][0] == 1.0
     with pytest.raises(ValueError, match="xi must be"):
-        mc.simulate(ref, ZERO, mc.TrackingProblem(0.0, 1.0, s, 0.8), np.zeros((1, 3)), np.zeros((1, 7)))
+        tk.simulate(ref, ZERO, tk.TrackingProblem(0.0, 1.0, s, 0.8), np.zeros((1, 3)), np.zeros((1, 7)))
     bad = _line_solution(N=10)
     bad.t = bad.t.copy()
     bad.t[3] += 1.0
     with pytest.raises(ValueError, match="uniformly spaced"):
-        mc.reference_from_solution(bad)
+        tk.reference_from_solution(bad)
     with pytest.raises(ValueError, match="no number"):
-        mc.mission_number("Mxx")
+        tk.mission_number("Mxx")
 
 
 def test_a_failing_trajectory_is_a_row_not_a_lost_study():
@@ -250,7 +251,7 @@ def test_a_failing_trajectory_is_a_row_not_a_lost_study():
 
     bad_t = good_sol.t.copy()
     bad_t[3] += 0.5 * (bad_t[4] - bad_t[3])
-    problem = mc.TrackingProblem(0.0, 1e3, _settings(runs=2, substeps=2), 0.8)
+    problem = tk.TrackingProblem(0.0, 1e3, _settings(runs=2, substeps=2), 0.8)
     per, runs = mc.run_study([traj(good_sol.t, "M01"), traj(bad_t, "M02")], ZERO, None, None, problem)
     assert list(per["status"]) == ["ok", "error"]
     assert per.loc[1, "error"].startswith("ValueError: ") and "uniformly spaced" in per.loc[1, "error"]

@@ -12,20 +12,22 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from hoplib.tour import (
+from hoplib.tour.chain import (
     ChainResult,
     LegResult,
-    TourError,
     TrajectoryReference,
-    _min_in_bound,
-    brute_force_orders,
-    budget_choice,
     chain_order,
     check_chain,
+    plan_orders,
+)
+from hoplib.tour.search import (
+    TourError,
+    brute_force_orders,
+    budget_choice,
     completion_table,
     k_best_orders,
+    min_in_bound,
     order_cost,
-    plan_orders,
 )
 
 BOUNDS = ("held_karp", "min_in", "none")
@@ -86,7 +88,7 @@ def test_bounds_are_admissible():
         exact = min((order_cost(c, (j, *p)) for p in itertools.permutations(unv)), default=0.0)
         mask = sum(1 << u for u in unv)
         assert table[mask, j] == pytest.approx(exact, abs=1e-12)
-        assert _min_in_bound(c, j, unv) <= exact + 1e-12
+        assert min_in_bound(c, j, unv) <= exact + 1e-12
 
 
 def test_completion_table_gives_the_optimum():

@@ -38,27 +38,17 @@ import pandas as pd
 from hoplib.config import config_hash
 from hoplib.io import TRAJECTORY_UNITS, copy_file, read_parquet, trajectory_frame, write_parquet
 from hoplib.mission.inputs import load_gravity, mission_from_sites
-from hoplib.mission.solve import compute_warmstart, solve_single
+from hoplib.mission.solve import compute_sweep, compute_warmstart
 from hoplib.models.geometry import cruise_mask
 from hoplib.warmstart import read_warmstart
 
 __all__ = [
-    "tf_tag",
     "script_session",
     "provision",
     "build_gravity_grid",
-    "load_gravity",
-    "mission_from_sites",
-    "cruise_mask",
-    "TRAJECTORY_UNITS",
-    "trajectory_frame",
     "write_trajectory",
-    "compute_warmstart",
-    "solve_single",
     "MissionJob",
     "run_warmstart",
-    "read_warmstart",
-    "compute_sweep",
     "run_sweep",
     "run_selection",
     "ChainFiles",
@@ -69,11 +59,6 @@ __all__ = [
 ]
 
 log = logging.getLogger("hoplib.campaign")
-
-
-def tf_tag(tf_h: float) -> str:
-    """File tag of a flight time in hours: two decimals (``1.5 -> "1.50"``)."""
-    return f"{float(tf_h):.2f}"
 
 
 # ------------------------------------------------------------------------------------------ scripts
@@ -341,24 +326,6 @@ def run_warmstart(
 
 
 # --------------------------------------------------------------------------------------------- sweep
-def compute_sweep(setup: Any, ws: Any, tf_grid_h: Sequence[float], scp_cfg: Mapping[str, Any],
-                  spacecraft: Mapping[str, Any], body: Mapping[str, Any], seed: int) -> list:
-    """The t_f sweep of :func:`hoplib.mission.sweep.sweep` over ``tf_grid_h`` (h, ascending) of
-    ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`) from the warm start (its reference resampled
-    on ``scp.n_intervals + 1`` nodes): one HopSolution per flight time."""
-    from hoplib.mission.sweep import sweep
-    from hoplib.scp import Reference
-
-    grid = [float(t) for t in tf_grid_h]
-    if grid != sorted(grid):
-        raise ValueError(f"tf_grid_h must be ascending, got {grid}")
-    n = int(scp_cfg["n_intervals"])
-    r_ref, _ = ws.reference(n + 1)
-    problem = setup.problem(grid[0], n, dict(spacecraft), float(body["omega_rad_s"]), int(seed))
-    res = sweep(problem, Reference(r_ref, None, None, ws.init), setup.models, dict(scp_cfg), grid)
-    return list(res.solutions)
-
-
 @dataclass
 class SolveShare:
     """What the chains of one mission share inside one process (rule optimize runs all the seeds of a

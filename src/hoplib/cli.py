@@ -183,7 +183,7 @@ def check_output(path: Path, kind: str) -> None:
 
 def check_tf_tags(tf_grid_h: Sequence[float]) -> list[float]:
     """The t_f grid (h) as floats; CLIError if two flight times share a file tag (two decimals)."""
-    from hoplib.campaign import tf_tag
+    from hoplib.mission.timegrid import tf_tag
 
     tf = [float(t) for t in tf_grid_h]
     tags = [tf_tag(t) for t in tf]
@@ -269,9 +269,9 @@ class _Setup:
 
     def warmstart(self, seed: int, init: str, tf_h: float) -> Any:
         """The warm start of this mission at flight time ``tf_h`` (h)."""
-        from hoplib import campaign
+        from hoplib.mission.solve import compute_warmstart
 
-        return campaign.compute_warmstart(
+        return compute_warmstart(
             self.shape,
             self.gravity,
             self.setup.coarse_mission,
@@ -292,11 +292,11 @@ class _Setup:
 
 
 def _cmd_hop(args: argparse.Namespace, out) -> int:
-    from hoplib import campaign
+    from hoplib.mission.solve import solve_single
 
     s = _Setup(args, out)
     ws = s.warmstart(args.seed, args.init, args.tf)
-    sol = campaign.solve_single(s.setup, ws, args.tf, s.scp, s.sc, s.body, args.seed)
+    sol = solve_single(s.setup, ws, args.tf, s.scp, s.sc, s.body, args.seed)
     meta = s.write(sol, args.output, {"warmstart": {"init": ws.init, "p1_km": ws.p1_km, "clears": ws.clears}})
     print(
         f"{s.mission.pair} t_f {args.tf:g} h: fuel {meta['fuel_kg']:.4f} kg, "
@@ -309,13 +309,15 @@ def _cmd_hop(args: argparse.Namespace, out) -> int:
 
 def _cmd_sweep(args: argparse.Namespace, out) -> int:
     from hoplib import campaign
+    from hoplib.mission.solve import compute_sweep
+    from hoplib.mission.timegrid import tf_tag
 
     s = _Setup(args, out)
     ws = s.warmstart(args.seed, "bo", s.tf_grid[0])
-    sols = campaign.compute_sweep(s.setup, ws, s.tf_grid, s.scp, s.sc, s.body, args.seed)
+    sols = compute_sweep(s.setup, ws, s.tf_grid, s.scp, s.sc, s.body, args.seed)
     files = []
     for sol, tf in zip(sols, s.tf_grid, strict=True):
-        f = args.output / f"tf{campaign.tf_tag(tf)}.parquet"
+        f = args.output / f"tf{tf_tag(tf)}.parquet"
         m = s.write(sol, f, {})
         print(
             f"t_f {tf:g} h: fuel {m['fuel_kg']:.4f} kg, {m['iterations']} iterations, {m['status']} -> {f}",
@@ -400,8 +402,8 @@ def _add_tour(sub: Any) -> None:
 
 
 def _tour_catalog(path: Path | None, cfg: dict, seed: int) -> dict | None:
-    """The catalog slice of :func:`hoplib.tour.run_tour`: the table and the trajectory files beside it."""
-    from hoplib.campaign import tf_tag
+    """The catalog slice of :func:`hoplib.run_tour`: the table and the trajectory files beside it."""
+    from hoplib.mission.timegrid import tf_tag
 
     if path is None:
         return None
@@ -417,9 +419,12 @@ def _tour_catalog(path: Path | None, cfg: dict, seed: int) -> dict | None:
 
 
 def _cmd_tour(args: argparse.Namespace, out) -> int:
-    from hoplib import tour
     from hoplib.config import load_config
     from hoplib.report.tour_report import render_tour
+    from hoplib.steps.tour import run_tour
+    from hoplib.tour.chain import order_name
+    from hoplib.tour.search import TourError
+    from hoplib.tour.tables import paper_tour_reference, settings_from_config
 
     if args.output.exists() and not args.output.is_dir():
         raise CLIError(f"-o {args.output}: exists and is not a folder")
@@ -446,7 +451,7 @@ def _cmd_tour(args: argparse.Namespace, out) -> int:
     for key, val in (("k", args.k), ("time_budget_h", args.budget), ("seed", args.seed), ("init", args.init)):
         if val is not None:
             tcfg[key] = val
-    settings = tour.settings_from_config(cfg, tcfg)
+    settings = settings_from_config(cfg, tcfg)
     o = args.output
     outputs = {"tour": o / "tour.parquet", "legs": o / "legs.parquet", "hops": o / "hops.parquet"}
     try:
@@ -454,14 +459,14 @@ def _cmd_tour(args: argparse.Namespace, out) -> int:
         paths = {"shape": _shape_path(cfg), "grid": args.grid, "audit": _shape_path(cfg, "audit_shape")}
         if cfg["scp"]["formulation"] == "safe":
             paths["clearance"] = _shape_path(cfg, "clearance_shape")
-        plan = tour.run_tour(paths, settings, sites_km, tcfg, catalog, outputs, gravity_fallback=True)
-    except tour.TourError as exc:
+        plan = run_tour(paths, settings, sites_km, tcfg, catalog, outputs, gravity_fallback=True)
+    except TourError as exc:
         raise CLIError(str(exc)) from exc
-    paper = tour.paper_tour_reference(cfg["missions"], cfg.get("paper", {}).get("catalog", {}))
+    paper = paper_tour_reference(cfg["missions"], cfg.get("paper", {}).get("catalog", {}))
     render_tour(outputs["tour"], outputs["legs"], _shape_path(cfg),
                 {"md": o / "tour.md", "csv": o / "tour.csv", "png": o / "tour_best.png"}, paper)
     rank, csum, best = plan.best()
-    print(f"best order {tour.order_name(best.order)}: chained {best.fuel_kg:.4f} kg (summed catalog "
+    print(f"best order {order_name(best.order)}: chained {best.fuel_kg:.4f} kg (summed catalog "
           f"{csum:.4f} kg), {best.tf_total_h:.2f} h, converged {best.converged} -> {o / 'tour.md'}", file=out)
     return 0 if best.converged else 3
 

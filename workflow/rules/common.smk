@@ -5,7 +5,7 @@ from pathlib import Path
 
 import yaml
 
-from hoplib.campaign import tf_tag
+from hoplib.mission.timegrid import tf_tag
 from hoplib.config import validate_config
 from hoplib.multistart.settings import CorridorSweepSettings
 from hoplib.multistart.starts import reverse_mission

@@ -3,7 +3,7 @@
 # previous leg left; hops the catalog lacks are computed on the fly.  Then the table beside the paper's fixed
 # tour (Sec. IV-A) and the best tour on the shape.
 
-from hoplib.tour import paper_tour_reference
+from hoplib.tour.tables import paper_tour_reference
 
 TOUR = config["tour"]
 TOUR_SITES = list(TOUR["sites"] or config["sites_km"])

@@ -1,7 +1,8 @@
 """Rule tour: rank the visiting orders on catalog costs and re-fly the best ones with chained masses."""
 
 from hoplib.campaign import script_session
-from hoplib.tour import TourSettings, run_tour
+from hoplib.steps.tour import run_tour
+from hoplib.tour.legs import TourSettings
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "tour"):

@@ -48,7 +48,7 @@ def _synthetic(shape, gravity, omega: float):
 
 
 def _time(ref, grav, settings, dr0, xi, surface, reps=1):
-    from hoplib.studies.montecarlo import TrackingProblem, simulate
+    from hoplib.dynamics.tracker import TrackingProblem, simulate
 
     problem = TrackingProblem(3.312e-4, 0.01, settings, 0.8)
     simulate(ref, grav, problem, dr0[:2], xi[:2], surface)  # compile / warm
@@ -60,11 +60,11 @@ def _time(ref, grav, settings, dr0, xi, surface, reps=1):
 
 def main(argv: list[str] | None = None) -> None:
     from hoplib.config import schema_defaults
+    from hoplib.dynamics.tracker import TrackerSettings, draw_dispersions, reference_from_solution
     from hoplib.models.body import load_shape
     from hoplib.models.geometry import surface_index
     from hoplib.models.gravity.polyhedron import PolyhedralGravity
     from hoplib.studies import read_trajectory
-    from hoplib.studies.montecarlo import TrackerSettings, draw_dispersions, reference_from_solution
 
     ap = argparse.ArgumentParser(prog="python -m hoplib.bench.montecarlo")
     ap.add_argument("--trajectory", type=Path)

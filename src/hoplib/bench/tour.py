@@ -1,9 +1,9 @@
 """Benchmark of the tour order search: ``python -m hoplib.bench.tour [--sizes 5 8 10] [--k 3]``.
 
 For each size n, on synthetic catalog-like cost matrices, prints the median wall time (ms), search nodes
-expanded and pruned of :func:`hoplib.tour.k_best_orders` with each bound (Held-Karp completion, cheapest
-entering edge, none = partial cost only) and of the full enumeration
-(:func:`hoplib.tour.brute_force_orders`, all (n-1)! orders costed and sorted), and checks that every
+expanded and pruned of :func:`hoplib.tour.search.k_best_orders` with each bound (Held-Karp completion,
+cheapest entering edge, none = partial cost only) and of the full enumeration
+(:func:`hoplib.tour.search.brute_force_orders`, all (n-1)! orders costed and sorted), and checks that every
 search returns the enumeration's K best costs.  Cost matrices: sites at random points of an ellipsoid
 of Eros's size (17 x 6 x 6 km semi-axes), hop fuel 0.9 kg + 0.15 kg sqrt(chord / km), times a
 log-normal factor (sigma 0.15) per ordered pair, so the matrix is asymmetric like the catalog's
@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from hoplib.tour import brute_force_orders, k_best_orders
+from hoplib.tour.search import brute_force_orders, k_best_orders
 
 __all__ = ["synthetic_costs", "run", "main"]
 

@@ -6,10 +6,14 @@ Units: km, s, kg; flight times in hours where the argument says ``_h``.
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["compute_warmstart", "solve_single"]
+from hoplib.mission.sweep import sweep
+from hoplib.scp import Reference, solve_hop
+from hoplib.warmstart import WarmStartLeg, bo_warmstart, line_warmstart
+
+__all__ = ["compute_warmstart", "solve_single", "compute_sweep"]
 
 log = logging.getLogger("hoplib.campaign")
 
@@ -27,8 +31,6 @@ def compute_warmstart(
 
     ``sections``: the ``warmstart``, ``spacecraft`` and ``body`` config sections by those names (the
     whole config will do)."""
-    from hoplib.warmstart import WarmStartLeg, bo_warmstart, line_warmstart
-
     if init not in ("bo", "line"):
         raise ValueError(f"init must be 'bo' or 'line', got {init!r}")
     leg = WarmStartLeg(
@@ -56,9 +58,22 @@ def solve_single(setup: Any, ws: Any, tf_h: float, scp_cfg: Mapping[str, Any], s
                  body: Mapping[str, Any], seed: int):
     """One SCP solve of ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`) at ``tf_h`` hours from
     the warm start ``ws`` (its reference resampled on ``scp.n_intervals + 1`` nodes)."""
-    from hoplib.scp import Reference, solve_hop
-
     n = int(scp_cfg["n_intervals"])
     r_ref, v_ref = ws.reference(n + 1)
     problem = setup.problem(tf_h, n, dict(spacecraft), float(body["omega_rad_s"]), int(seed))
     return solve_hop(problem, Reference(r_ref, v_ref, None, ws.init), setup.models, dict(scp_cfg))
+
+
+def compute_sweep(setup: Any, ws: Any, tf_grid_h: Sequence[float], scp_cfg: Mapping[str, Any],
+                  spacecraft: Mapping[str, Any], body: Mapping[str, Any], seed: int) -> list:
+    """The t_f sweep of :func:`hoplib.mission.sweep.sweep` over ``tf_grid_h`` (h, ascending) of
+    ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`) from the warm start (its reference resampled
+    on ``scp.n_intervals + 1`` nodes): one HopSolution per flight time."""
+    grid = [float(t) for t in tf_grid_h]
+    if grid != sorted(grid):
+        raise ValueError(f"tf_grid_h must be ascending, got {grid}")
+    n = int(scp_cfg["n_intervals"])
+    r_ref, _ = ws.reference(n + 1)
+    problem = setup.problem(grid[0], n, dict(spacecraft), float(body["omega_rad_s"]), int(seed))
+    res = sweep(problem, Reference(r_ref, None, None, ws.init), setup.models, dict(scp_cfg), grid)
+    return list(res.solutions)

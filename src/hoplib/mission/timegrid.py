@@ -6,7 +6,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 
-__all__ = ["TimeGrid"]
+__all__ = ["TimeGrid", "tf_tag"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -45,3 +45,8 @@ class TimeGrid:
 
     def __getitem__(self, i: int) -> float:
         return self.times_h[i]
+
+
+def tf_tag(tf_h: float) -> str:
+    """File tag of a flight time in hours: two decimals (``1.5 -> "1.50"``)."""
+    return f"{float(tf_h):.2f}"

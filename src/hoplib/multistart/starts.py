@@ -98,7 +98,7 @@ class PathStart:
 
     def reference(self, n_nodes: int) -> tuple[np.ndarray, None]:
         """r (n_nodes,3) km (:func:`hoplib.warmstart.resample_path`, as the tour's
-        :class:`hoplib.tour.TrajectoryReference`); v None (the SCP's finite differences)."""
+        :class:`hoplib.tour.chain.TrajectoryReference`); v None (the SCP's finite differences)."""
         return resample_path(self.r, n_nodes), None
 
 

@@ -146,8 +146,8 @@ def pareto_figure(path, fronts, trajs, mission="M02") -> None:
 
 
 def clearance_figure(path, shape, trajs, seed: int, d_safe_km: float, mission="M13") -> None:
+    from hoplib.dynamics.tracker import reference_at, reference_from_solution
     from hoplib.models.geometry import signed_clearance
-    from hoplib.studies.montecarlo import reference_at, reference_from_solution
 
     ts = [t for t in trajs if t.mission_id == mission and t.seed == seed]
     if not ts:

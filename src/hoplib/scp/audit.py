@@ -68,7 +68,7 @@ def audit_path(shape: Any, r: np.ndarray, v: np.ndarray, dt_s: float, samples: i
 def audit_hop(sol: Any, problem: HopProblem, models: HopModels, f: Formulation) -> Audit:
     """Audit of a solution (``t`` (N+1,) s, ``r``, ``v`` (N+1,3) km, km/s, ``u`` (N+1,3) km/s^2,
     ``m`` (N+1,) kg) of ``problem``."""
-    from hoplib.dynamics import Propagation, propagate
+    from hoplib.dynamics.propagation import Propagation, propagate
 
     shape = models.audit_shape
     nom = audit_path(shape, sol.r, sol.v, problem.dt_s, f.audit_samples)

@@ -20,7 +20,8 @@ within metres to tens of metres of it): dg and its gradient dJ are evaluated exa
 reference, and a point r is mapped to its nearest reference segment, dg(r) ~ dg(p) + dJ(p) (r - p) with p the
 projection and dg, dJ linear along the segment.  ``exact_check_runs`` runs of the first trajectory are
 re-flown on the exact difference to bound this approximation.  Open loop (the node control history replayed
-without feedback, :func:`hoplib.dynamics.propagate`) leaves that tube, so it uses the exact difference.
+without feedback, :func:`hoplib.dynamics.propagation.propagate`) leaves that tube, so it uses the exact
+difference.
 
 Per run: miss and terminal velocity error against the reference's last node, minimum clearance over
 the cruise steps on the clearance shape (exact signed distance below the audit threshold).  Per trajectory:
@@ -40,11 +41,11 @@ from pathlib import Path
 import numpy as np
 from numba import njit, prange
 
+from hoplib.dynamics.tracker import fly_one, register_compiled
 from hoplib.models.body import G_KM3_KG_S2, Shape
 from hoplib.models.geometry import bounded_kernel
 from hoplib.models.gravity.grid.kernels import grid_point
 from hoplib.models.gravity.polyhedron import point_field
-from hoplib.studies.montecarlo import _fly_one, register_compiled
 
 __all__ = [
     "TruthModel",
@@ -305,7 +306,7 @@ def _truth_exact(s, dx, dy, dz, w2, k2, v2, f2, e2, E2, n2, r2, k1, v1, f1, e1, 
 
 # Cached specializations for the design field the pipeline flies (the gravity grid): the design and
 # shape kernels are globals, not arguments, so no dispatcher is in a signature (see
-# montecarlo._mc_kernel); same arithmetic as the generic kernels above.
+# montecarlo.tracker_kernel); same arithmetic as the generic kernels above.
 @njit(cache=True)
 def _truth_tube_grid(s, dx, dy, dz, w2, P, D, DJ, *rest):  # pragma: no cover - compiled
     """:func:`_truth_tube` on the gravity grid design field."""
@@ -341,16 +342,16 @@ def _truth_exact_grid(s, dx, dy, dz, w2, v2, f2, e2, E2, n2, r2, v1, f1, e1, E1,
 def _mc_tube_grid_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
                           r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
     for i in prange(r0.shape[0]):
-        _fly_one(_truth_tube_grid, gargs, bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
-                 tmax, substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
+        fly_one(_truth_tube_grid, gargs, bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
+                tmax, substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
 
 
 @njit(parallel=True, cache=True)
 def _mc_exact_grid_surface(gargs, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv, tmax, substeps,
                            r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac):  # pragma: no cover
     for i in prange(r0.shape[0]):
-        _fly_one(_truth_exact_grid, gargs, bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
-                 tmax, substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
+        fly_one(_truth_exact_grid, gargs, bounded_kernel, sargs, audit, t0, h, R, V, U, Z, omega, kp, kv,
+                tmax, substeps, r0, xi, cruise, cutoff, r_end, v_end, min_clr, sat_frac, i)
 
 
 register_compiled(_truth_tube_grid, bounded_kernel, _mc_tube_grid_surface)
@@ -433,9 +434,9 @@ def build_truth(
 
 def reference_tube(truth: ResolvedTruth, ref, points_per_interval: int) -> tuple:
     """(P (k,3) km, dg (k,3) km/s^2, dJ (k,9) 1/s^2): the exact shape difference at ``points_per_interval``
-    samples per interval of the reference (``hoplib.studies.montecarlo.Reference``), in the model's shifted
+    samples per interval of the reference (``hoplib.dynamics.tracker.Reference``), in the model's shifted
     frame (r - d); empty arrays when the model keeps the design shape."""
-    from hoplib.studies.montecarlo import reference_at
+    from hoplib.dynamics.tracker import reference_at
 
     if truth.shape_gravity is None:
         return _EMPTY_TUBE
@@ -496,7 +497,7 @@ class FlightContext:
 
 
 def _open_loop(tr, gravity, ctx: FlightContext, substeps: int) -> np.ndarray:
-    from hoplib.dynamics import Propagation, propagate
+    from hoplib.dynamics.propagation import Propagation, propagate
 
     R, _, _ = propagate(
         tr.r[0],
@@ -521,7 +522,7 @@ def fly_trajectory(
     """Closed-loop runs (the first ``st.runs`` draws of the nominal Monte Carlo) and the open-loop replay of
     trajectory ``tr`` (``hoplib.studies.Trajectory``) on ``truth``.  Returns one row of :data:`ME_UNITS`
     (m, mm/s); appends one dict per run (:data:`ME_RUN_UNITS`) to ``runs_out``."""
-    from hoplib.studies.montecarlo import (
+    from hoplib.dynamics.tracker import (
         TrackingProblem,
         draw_dispersions,
         reference_from_solution,
@@ -639,12 +640,12 @@ def run_model(model_entry: dict | None, inputs: ModelInputs, config: dict, out_t
     body, spacecraft, montecarlo, scp, model_error."""
     import pandas as pd
 
+    from hoplib.dynamics.tracker import TrackerSettings
     from hoplib.io import write_parquet
     from hoplib.models.body import load_shape
     from hoplib.models.geometry import surface_index
     from hoplib.models.gravity.sh import read_near15a
     from hoplib.studies import load_inputs, read_trajectory
-    from hoplib.studies.montecarlo import TrackerSettings
 
     model = truth_models_from_config([model_entry])[0] if model_entry else TruthModel(NOMINAL)
     body, sc, mc = config["body"], config["spacecraft"], config["montecarlo"]

@@ -21,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.dynamics.tracker import mission_number
 from hoplib.mission.basins import DEFAULT_BASIN_KM, mid_arc
 from hoplib.studies import run_failure
-from hoplib.studies.montecarlo import mission_number
 
 __all__ = ["tangent_offsets", "perturbation_angles", "perturb_solution", "summarize_perturbations",
            "PERTURB_UNITS", "SUMMARY_UNITS"]

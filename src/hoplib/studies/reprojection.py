@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from hoplib.dynamics.tracker import reference_at, reference_from_solution
 from hoplib.models.geometry import cruise_mask
-from hoplib.studies.montecarlo import reference_at, reference_from_solution
 
 __all__ = ["clearance_profile", "reproject", "REPROJ_UNITS"]
 
