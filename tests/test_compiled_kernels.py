@@ -21,7 +21,8 @@ from hoplib.dynamics import tracker as tk
 from hoplib.models.geometry import surface_index
 from hoplib.models.gravity.grid.field import GravityGrid
 from hoplib.models.gravity.polyhedron import PolyhedralGravity
-from hoplib.studies import model_error as me
+from hoplib.studies.model_error import config as me_config
+from hoplib.studies.model_error import truth as me_truth
 
 OMEGA = 3.312e-4
 RHO = 2670.0
@@ -108,14 +109,15 @@ def test_truth_fields_on_grid_equal_generic(monkeypatch, body, exact, grid):
     from hoplib.models.gravity.grid.kernels import grid_point
 
     other = cube(1.05)
-    truth = me.build_truth(me.TruthModel("bigger", None, 1.02, (0.01, 0.0, 0.0)), body, exact, RHO)
-    truth = me.ResolvedTruth(truth.model, truth.density_scale, truth.com_offset_km,
-                             PolyhedralGravity(other, RHO), exact)
+    model = me_config.TruthModel("bigger", None, 1.02, (0.01, 0.0, 0.0))
+    truth = me_truth.build_truth(model, body, exact, RHO)
+    truth = me_truth.ResolvedTruth(truth.model, truth.density_scale, truth.com_offset_km,
+                                   PolyhedralGravity(other, RHO), exact)
     ref, prob, dr0, xi = _hover_flight(grid)
-    tube = me.reference_tube(truth, ref, 2)
+    tube = me_truth.reference_tube(truth, ref, 2)
     P = np.array([[0.3, 0.2, 2.4], [1.9, -0.4, 0.1], [-0.2, 2.2, -0.5]])
-    for exact_diff, generic in ((False, me._truth_tube), (True, me._truth_exact)):
-        tg = me.truth_gravity(truth, grid, OMEGA, None if exact_diff else tube, exact=exact_diff)
+    for exact_diff, generic in ((False, me_truth._truth_tube), (True, me_truth._truth_exact)):
+        tg = me_truth.truth_gravity(truth, grid, OMEGA, None if exact_diff else tube, exact=exact_diff)
         assert tg.kernel is not generic  # the specialization was chosen
         args = list(tg.kernel_args)
         if exact_diff:  # generic: (common, k2, args2, k1, args1, design kernel, design args)
@@ -123,7 +125,7 @@ def test_truth_fields_on_grid_equal_generic(monkeypatch, body, exact, grid):
                         *args[17:])
         else:  # generic: (common, P, D, DJ, design kernel, design args)
             gen_args = (*args[:8], grid_point, *args[8:])
-        gen = me.TruthGravity(generic, gen_args)
+        gen = me_truth.TruthGravity(generic, gen_args)
         np.testing.assert_allclose(tg.field(P)[0], gen.field(P)[0], rtol=1e-14, atol=1e-20)
         surf = surface_index(body)
         key = (tg.kernel, bounded_kernel)

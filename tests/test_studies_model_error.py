@@ -15,7 +15,10 @@ from hoplib.dynamics.tracker import Reference, TrackerSettings
 from hoplib.models.body import Shape
 from hoplib.models.gravity.polyhedron import PolyhedralGravity
 from hoplib.studies import Trajectory
-from hoplib.studies import model_error as me
+from hoplib.studies.model_error import config as me_config
+from hoplib.studies.model_error import flight as me_flight
+from hoplib.studies.model_error import summary as me_summary
+from hoplib.studies.model_error import truth as me_truth
 
 OMEGA = 3.312e-4
 RHO = 2670.0
@@ -39,7 +42,8 @@ def _points(n: int = 20, seed: int = 3) -> np.ndarray:
 
 def test_config_errors():
     assert [
-        m.name for m in me.truth_models_from_config([{"name": "a"}, {"name": "b", "density_scale": 1.1}])
+        m.name
+        for m in me_config.truth_models_from_config([{"name": "a"}, {"name": "b", "density_scale": 1.1}])
     ] == [
         "a",
         "b",
@@ -55,16 +59,16 @@ def test_config_errors():
     ]
     for entries, msg in bad:
         with pytest.raises(ValueError, match=msg):
-            me.truth_models_from_config(entries)
+            me_config.truth_models_from_config(entries)
 
 
 def test_density_scale_and_com_offset_match_independent_bodies(body, design):
     """s and d: the truth field equals the exact gravity of the body at density s rho, translated by d, plus
     the centrifugal change -w^2 (d_x, d_y, 0) of the rotation axis moving with the centre of mass."""
     d = np.array([0.04, -0.03, 0.05])
-    model = me.TruthModel("t", None, 1.03, tuple(d))
-    truth = me.build_truth(model, body, design, RHO)
-    tg = me.truth_gravity(truth, design, OMEGA)
+    model = me_config.TruthModel("t", None, 1.03, tuple(d))
+    truth = me_truth.build_truth(model, body, design, RHO)
+    tg = me_truth.truth_gravity(truth, design, OMEGA)
     moved = PolyhedralGravity(Shape(body.vertices + d, body.faces), RHO * 1.03)
     P = _points()
     g, J = tg.field(P)
@@ -76,14 +80,14 @@ def test_density_scale_and_com_offset_match_independent_bodies(body, design):
 def test_exact_shape_difference_is_the_other_body(body, design):
     """Design field + (exact truth shape - exact design shape) = the truth shape's exact gravity."""
     other = icosphere(3, (5.1, 3.9, 3.05))
-    model = me.TruthModel("t", "other.tab")
-    truth = me.build_truth(model, body, design, RHO, truth_shape=other)
+    model = me_config.TruthModel("t", "other.tab")
+    truth = me_truth.build_truth(model, body, design, RHO, truth_shape=other)
     P = _points()
-    g = me.truth_gravity(truth, design, OMEGA, exact=True).acceleration(P)
+    g = me_truth.truth_gravity(truth, design, OMEGA, exact=True).acceleration(P)
     want = PolyhedralGravity(other, RHO).acceleration(P)
     np.testing.assert_allclose(g, want, rtol=1e-10, atol=1e-12 * np.abs(want).max())
     with pytest.raises(ValueError, match="tube"):
-        me.truth_gravity(truth, design, OMEGA)
+        me_truth.truth_gravity(truth, design, OMEGA)
 
 
 def _line_reference(n: int = 40, tf: float = 2000.0) -> Reference:
@@ -96,11 +100,11 @@ def test_tube_matches_exact_difference_near_the_reference(body, design):
     """On the reference samples the tube is the exact difference; 20 m off the path its error is a small
     fraction of the difference itself (first-order Taylor term)."""
     other = icosphere(3, (5.1, 3.9, 3.05))
-    truth = me.build_truth(me.TruthModel("t", "o"), body, design, RHO, truth_shape=other)
+    truth = me_truth.build_truth(me_config.TruthModel("t", "o"), body, design, RHO, truth_shape=other)
     ref = _line_reference()
-    tube = me.reference_tube(truth, ref, 2)
-    tg = me.truth_gravity(truth, design, OMEGA, tube)
-    ex = me.truth_gravity(truth, design, OMEGA, exact=True)
+    tube = me_truth.reference_tube(truth, ref, 2)
+    tg = me_truth.truth_gravity(truth, design, OMEGA, tube)
+    ex = me_truth.truth_gravity(truth, design, OMEGA, exact=True)
     P = tube[0][5:-5:7]
     dg = ex.acceleration(P) - design.acceleration(P)
     np.testing.assert_allclose(tg.acceleration(P), ex.acceleration(P), rtol=0, atol=1e-10 * np.abs(dg).max())
@@ -147,14 +151,14 @@ def test_closed_loop_density_error_gives_pd_steady_state_offset(body, design):
         exact_gravity_runs=0,
         audit_threshold_km=0.15,
     )
-    st = me.ModelErrorSettings(
+    st = me_config.ModelErrorSettings(
         runs=2, seeds=(0,), open_loop_substeps=2, tube_points_per_interval=2, exact_check_runs=0
     )
-    ctx = me.FlightContext(design, surface_index(body), OMEGA, 0.01, 2.157, tracker, 0.8)
+    ctx = me_flight.FlightContext(design, surface_index(body), OMEGA, 0.01, 2.157, tracker, 0.8)
     rows = {}
     for name, s in (("nominal", 1.0), ("plus5", 1.05)):
-        truth = me.build_truth(me.TruthModel(name, None, s), body, design, RHO)
-        rows[name] = me.fly_trajectory(tr, truth, ctx, st)
+        truth = me_truth.build_truth(me_config.TruthModel(name, None, s), body, design, RHO)
+        rows[name] = me_flight.fly_trajectory(tr, truth, ctx, st)
     da = 0.05 * np.linalg.norm(design.acceleration(tr.r[0])[0])
     assert rows["nominal"]["miss_max_m"] < 1e-6
     assert rows["plus5"]["miss_max_m"] == pytest.approx(da / 1e-3 * 1e3, rel=2e-3)
@@ -184,23 +188,23 @@ def test_workflow_file_helpers():
         "n15acoeff.tab": {},
         "n15acoeff.lbl": {},
     }
-    assert me.label_files("eros022540.tab", files) == ["resources/eros022540.lbl"]
-    assert me.label_files("x.tab", files) == []
-    got = me.truth_model_files({"name": "a", "shape": "x.tab", "com_offset_km": "near15a"}, files)
+    assert me_config.label_files("eros022540.tab", files) == ["resources/eros022540.lbl"]
+    assert me_config.label_files("x.tab", files) == []
+    got = me_config.truth_model_files({"name": "a", "shape": "x.tab", "com_offset_km": "near15a"}, files)
     assert got == {
         "truth_shape": "resources/x.tab",
         "truth_shape_lbl": [],
         "near15a": "resources/n15acoeff.tab",
         "near15a_lbl": "resources/n15acoeff.lbl",
     }
-    assert me.truth_model_files(None, files) == {}
+    assert me_config.truth_model_files(None, files) == {}
     cfg = {
         "data": {"files": files},
         "montecarlo": {"truth_models": [{"name": "a", "shape": "y.tab"}]},
         "model_error": {"clearance_shape": "x.tab", "gravity_table": {"shapes": ["x.tab"]}},
     }
     with pytest.raises(ValueError, match="truth_models a: shape y.tab is not in data.files"):
-        me.check_data_files(cfg)
+        me_config.check_data_files(cfg)
 
 
 def test_summary_pairs_runs_with_the_design_model():
@@ -240,7 +244,7 @@ def test_summary_pairs_runs_with_the_design_model():
                 }
             )
     runs, per = pd.DataFrame(runs), pd.DataFrame(per)
-    s = me.summarize_models(per, runs, {"runs_total": 7, "miss_p997_m": 1.0})
+    s = me_summary.summarize_models(per, runs, {"runs_total": 7, "miss_p997_m": 1.0})
     assert list(s["model"][:2]) == ["nominal", "t"] and s["model"].iloc[-1].startswith("nominal Monte Carlo")
     t = s.iloc[1]
     miss = runs[runs["model"] == "t"]["miss_m"]

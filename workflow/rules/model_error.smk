@@ -2,7 +2,7 @@
 # (config montecarlo.truth_models, one job each, plus the design model 'nominal'), and the constant-density
 # polyhedron's spherical-harmonic coefficients and accelerations beside the measured NEAR15A field.
 
-from hoplib.studies.model_error import check_data_files, label_files, truth_model_files
+from hoplib.studies.model_error.config import check_data_files, label_files, truth_model_files
 
 TRUTH_MODELS = {m["name"]: m for m in config["montecarlo"].get("truth_models") or []}
 if "nominal" in TRUTH_MODELS:

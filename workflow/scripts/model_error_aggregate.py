@@ -3,7 +3,7 @@
 from pathlib import Path
 
 from hoplib.campaign import script_session
-from hoplib.studies.model_error import aggregate_files
+from hoplib.studies.model_error.summary import aggregate_files
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "aggregate model_error"):
