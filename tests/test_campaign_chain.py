@@ -1,4 +1,4 @@
-"""One (mission, seed) chain in one process (hoplib.campaign.run_chain, workflow rule optimize): the same
+"""One (mission, seed) chain in one process (hoplib.run_chain, workflow rule optimize): the same
 files as the three steps run one after the other, and the job timing per step in the front's metadata."""
 
 from __future__ import annotations
@@ -11,10 +11,20 @@ import pytest
 import yaml
 from conftest import STANDIN
 
-from hoplib import campaign
-from hoplib.io import read_parquet
+from hoplib.io import copy_file, read_parquet
 from hoplib.mission.solve import compute_warmstart, solve_single
 from hoplib.mission.timegrid import tf_tag
+from hoplib.steps.optimize import (
+    WARMSTART_UNITS,
+    ChainFiles,
+    MissionJob,
+    SolveShare,
+    run_chain,
+    run_mission,
+    run_selection,
+    run_sweep,
+    run_warmstart,
+)
 
 N = 30
 TF_GRID = [1.5, 2.0]
@@ -36,20 +46,20 @@ def setup():
     a = int(np.argmax(shape.vertices[:, 2]))
     b = int(np.argmin(np.abs(np.linalg.norm(shape.vertices - shape.vertices[a], axis=1) - 8.0)))
     sites = {"A": shape.vertices[a].tolist(), "B": shape.vertices[b].tolist()}
-    job = campaign.MissionJob(shape_path=STANDIN, grid_path=None,
+    job = MissionJob(shape_path=STANDIN, grid_path=None,
                               mission={"id": "M01", "origin": "A", "target": "B", "sites_km": sites}, seed=0,
                               spacecraft=cfg["spacecraft"], body=cfg["body"], clearance_path=STANDIN,
                               audit_path=STANDIN)
     return cfg, job
 
 
-def _files(folder) -> campaign.ChainFiles:
-    return campaign.ChainFiles(folder / "warmstart.parquet",
+def _files(folder) -> ChainFiles:
+    return ChainFiles(folder / "warmstart.parquet",
                                [folder / f"tf{tf_tag(t)}.parquet" for t in TF_GRID],
                                folder / "front.parquet", folder / "selected.parquet")
 
 
-def _all(files: campaign.ChainFiles) -> list:
+def _all(files: ChainFiles) -> list:
     return [files.warmstart, *files.sweep, files.front, files.selected]
 
 
@@ -69,11 +79,11 @@ def test_run_chain_writes_what_the_three_steps_write(setup, tmp_path):
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
     one, three = _files(tmp_path / "one"), _files(tmp_path / "three")
-    jt = campaign.run_chain(job, one, TF_GRID, sections, {"startup_s": 1.5})
+    jt = run_chain(job, one, TF_GRID, sections, {"startup_s": 1.5})
 
-    campaign.run_warmstart(job, TF_GRID[0], cfg["warmstart"], cfg["scp"]["gravity_source"], three.warmstart)
-    campaign.run_sweep(job, three.warmstart, TF_GRID, cfg["scp"], three.sweep)
-    campaign.run_selection(three.sweep, cfg["spacecraft"], "utopia", three.front, three.selected)
+    run_warmstart(job, TF_GRID[0], cfg["warmstart"], cfg["scp"]["gravity_source"], three.warmstart)
+    run_sweep(job, three.warmstart, TF_GRID, cfg["scp"], three.sweep)
+    run_selection(three.sweep, cfg["spacecraft"], "utopia", three.front, three.selected)
     for fa, fb in zip(_all(one), _all(three), strict=True):
         _same(fa, fb)
 
@@ -93,11 +103,11 @@ def test_run_chain_from_a_given_warm_start_reads_it(setup, tmp_path):
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
     first = _files(tmp_path / "first")
-    campaign.run_chain(job, first, TF_GRID, sections)
+    run_chain(job, first, TF_GRID, sections)
     before = first.warmstart.read_bytes()
     again = _files(tmp_path / "again")
-    again = campaign.ChainFiles(first.warmstart, again.sweep, again.front, again.selected)
-    jt = campaign.run_chain(job, again, TF_GRID, {**sections, "warmstart": None}, warm_start=False)
+    again = ChainFiles(first.warmstart, again.sweep, again.front, again.selected)
+    jt = run_chain(job, again, TF_GRID, {**sections, "warmstart": None}, warm_start=False)
     assert first.warmstart.read_bytes() == before
     for fa, fb in zip(_all(first)[1:], _all(again)[1:], strict=True):
         _same(fa, fb)
@@ -111,7 +121,7 @@ def _nudged_warmstart(src, dst, seed: int, dp1_km: float) -> None:
     df, md = read_parquet(src)
     md = {**md, "seed": seed, "p1_km": (np.asarray(md["p1_km"], float) + [dp1_km, 0.0, 0.0]).tolist()}
     dst.parent.mkdir(parents=True, exist_ok=True)
-    write_parquet(df, dst, md, campaign.WARMSTART_UNITS)
+    write_parquet(df, dst, md, WARMSTART_UNITS)
 
 
 def test_run_mission_shares_the_sweep_of_seeds_with_the_same_warm_start(setup, tmp_path):
@@ -122,20 +132,20 @@ def test_run_mission_shares_the_sweep_of_seeds_with_the_same_warm_start(setup, t
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
     s0 = _files(tmp_path / "s0")
-    campaign.run_chain(job, s0, TF_GRID, sections)
+    run_chain(job, s0, TF_GRID, sections)
     files = {0: s0}
     for seed, dp in ((5, 0.0), (7, 1e-3)):
         f = _files(tmp_path / f"s{seed}")
         _nudged_warmstart(s0.warmstart, f.warmstart, seed, dp)
         files[seed] = f
-    jts = campaign.run_mission(job, {s: files[s] for s in (5, 7)}, TF_GRID, sections, warm_start=False)
+    jts = run_mission(job, {s: files[s] for s in (5, 7)}, TF_GRID, sections, warm_start=False)
     # seed 5 alone in a fresh process state: the reference it would have without sharing
     a = _files(tmp_path / "alone")
-    alone = campaign.ChainFiles(files[5].warmstart, a.sweep, a.front, a.selected)
-    campaign.run_chain(dataclasses.replace(job, seed=5), alone, TF_GRID, sections, warm_start=False)
+    alone = ChainFiles(files[5].warmstart, a.sweep, a.front, a.selected)
+    run_chain(dataclasses.replace(job, seed=5), alone, TF_GRID, sections, warm_start=False)
 
     assert jts[5]["n_solves"] == len(TF_GRID) and jts[7]["n_solves"] == len(TF_GRID)  # 5 first: solved
-    jts2 = campaign.run_mission(job, files, TF_GRID, sections, warm_start=False)
+    jts2 = run_mission(job, files, TF_GRID, sections, warm_start=False)
     assert jts2[0]["n_solves"] == len(TF_GRID) and jts2[5]["n_solves"] == 0
     assert jts2[7]["n_solves"] == len(TF_GRID)
     for f5, fa in zip(files[5].sweep, alone.sweep, strict=True):
@@ -165,9 +175,9 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
     files = {s: _files(tmp_path / f"s{s}") for s in (0, 1)}
-    campaign.run_chain(job, files[0], TF_GRID, sections)
+    run_chain(job, files[0], TF_GRID, sections)
     _nudged_warmstart(files[0].warmstart, files[1].warmstart, 1, 0.0)  # seed 1's BO found seed 0's point
-    campaign.run_mission(job, {1: files[1]}, TF_GRID, sections, warm_start=False)
+    run_mission(job, {1: files[1]}, TF_GRID, sections, warm_start=False)
     sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
                     scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
                     audit_path=job.audit_path)
@@ -183,7 +193,7 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     # seed 1 at another t_f (its own selection moved): nothing to share, two solves
     _, fm = read_parquet(files[1].front)
     other = [f for f in files[1].sweep if read_parquet(f)[1]["tf_h"] != fm["selected_tf_h"]][0]
-    campaign.copy_file(other, files[1].selected)
+    copy_file(other, files[1].selected)
     run_files(sjob, seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)]),
               cfg["warmstart"], pcfg, out)
     df, md = read_parquet(out)
@@ -194,13 +204,13 @@ def test_warm_starts_of_a_mission_load_shape_and_gravity_once(setup, tmp_path):
     """Seeds of one mission in one process reuse the shape, gravity and mission of the first seed's warm
     start; the warm start written equals the one computed from freshly loaded inputs."""
     cfg, job = setup
-    share = campaign.SolveShare()
+    share = SolveShare()
     src = cfg["scp"]["gravity_source"]
     for seed in (0, 1):
-        campaign.run_warmstart(dataclasses.replace(job, seed=seed), TF_GRID[0], cfg["warmstart"], src,
+        run_warmstart(dataclasses.replace(job, seed=seed), TF_GRID[0], cfg["warmstart"], src,
                                tmp_path / f"shared{seed}.parquet", share=share)
     assert len(share.warm_inputs) == 1
-    campaign.run_warmstart(dataclasses.replace(job, seed=1), TF_GRID[0], cfg["warmstart"], src,
+    run_warmstart(dataclasses.replace(job, seed=1), TF_GRID[0], cfg["warmstart"], src,
                            tmp_path / "fresh1.parquet")
     d_shared, m_shared = read_parquet(tmp_path / "shared1.parquet")
     d_fresh, m_fresh = read_parquet(tmp_path / "fresh1.parquet")
@@ -221,10 +231,10 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
     fwd, back = _files(tmp_path / "fwd"), _files(tmp_path / "back")
-    campaign.run_chain(job, fwd, TF_GRID, sections)
+    run_chain(job, fwd, TF_GRID, sections)
     m = job.mission
     rjob = dataclasses.replace(job, mission={**m, "id": "M02", "origin": m["target"], "target": m["origin"]})
-    campaign.run_chain(rjob, back, TF_GRID, sections)
+    run_chain(rjob, back, TF_GRID, sections)
     sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
                     scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
                     audit_path=job.audit_path)
@@ -276,7 +286,7 @@ def _line_portfolio(cfg, job, tmp_path):
     from hoplib.studies import StudyJob
 
     files = _files(tmp_path / "s0")
-    campaign.run_chain(job, files, TF_GRID, {k: cfg[k] for k in ("warmstart", "scp", "selection")})
+    run_chain(job, files, TF_GRID, {k: cfg[k] for k in ("warmstart", "scp", "selection")})
     sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
                     scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
                     audit_path=job.audit_path)
@@ -348,7 +358,7 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     cfg, job = setup
     files, sjob, pcfg, run = _line_portfolio(cfg, job, tmp_path)
     paper = _files(tmp_path / "paper")
-    campaign.run_chain(job, paper, TF_GRID, {**{k: cfg[k] for k in ("warmstart", "selection")},
+    run_chain(job, paper, TF_GRID, {**{k: cfg[k] for k in ("warmstart", "selection")},
                                              "scp": {**cfg["scp"], "formulation": "paper"}})
     df = sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "sweep.parquet",
                      SweepSolves(tuple(paper.sweep), 3))

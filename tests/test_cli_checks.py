@@ -1,6 +1,6 @@
 """hoplib.cli refuses bad input before any work: a FROM/TO far from the surface (distance checked against
 trimesh's closest point, an independent implementation), an output path under a file or onto a folder, and a
-t_f grid whose flight times share a file tag (hoplib.campaign.tf_tag).  Each exits 2 with one line naming the
+t_f grid whose flight times share a file tag (hoplib.tf_tag).  Each exits 2 with one line naming the
 problem and the value, and writes nothing.  "Before any work" is checked by making the first step of the
 work (gravity set-up, warm start) fail loudly if reached.  The body is the committed stand-in mesh, so these
 tests need no PDS files."""
@@ -33,8 +33,8 @@ class WorkStarted(AssertionError):
 def env(tmp_path, monkeypatch):
     """A config on the stand-in body (sites P1, P3 on two of its vertices), cwd in an empty folder, and the
     first steps of any solve replaced by WorkStarted."""
-    from hoplib import campaign
     from hoplib.mission import solve
+    from hoplib.steps import optimize
 
     body = load_shape(STANDIN)
     cfg = yaml.safe_load(DEFAULT_CONFIG.read_text())
@@ -54,7 +54,7 @@ def env(tmp_path, monkeypatch):
     def refuse(*a, **k):
         raise WorkStarted("the solve was set up although the input is bad")
 
-    monkeypatch.setattr(campaign, "load_gravity", refuse)
+    monkeypatch.setattr(optimize, "load_gravity", refuse)
     monkeypatch.setattr(solve, "compute_warmstart", refuse)
     return {"cfg": cfg, "config": cp, "work": work, "body": body}
 
@@ -117,7 +117,7 @@ def test_output_under_a_file_or_onto_a_folder(env, capsys):
 
 
 def test_sweep_refuses_colliding_tf_tags(env, tmp_path, capsys):
-    """1.501 h and 1.504 h share the file tag 1.50 (hoplib.campaign.tf_tag): refused like the workflow."""
+    """1.501 h and 1.504 h share the file tag 1.50 (hoplib.tf_tag): refused like the workflow."""
     from hoplib.mission.timegrid import tf_tag
 
     assert tf_tag(1.501) == tf_tag(1.504)

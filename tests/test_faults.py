@@ -52,11 +52,13 @@ def chain(tmp_path_factory):
     """A real 3-point sweep on the stand-in body (N = 30, exact gravity, straight-line warm start) with the
     solver stopped after 2 interior-point iterations at t_f = 2 h, written, selected, catalogued, tabled."""
     import hoplib.mission.sweep as hsweep
-    from hoplib import campaign
     from hoplib.config import DEFAULT_CONFIG
     from hoplib.models.body import load_shape
     from hoplib.models.gravity.polyhedron import PolyhedralGravity
     from hoplib.report.tables import write_tables
+    from hoplib.steps.catalog import build_catalog
+    from hoplib.steps.optimize import run_selection
+    from hoplib.steps.trajectory import write_trajectory
 
     cfg = yaml.safe_load(DEFAULT_CONFIG.read_text())
     cfg["scp"]["n_intervals"] = N
@@ -95,9 +97,9 @@ def chain(tmp_path_factory):
     files = []
     for sol, tf in zip(sols, TF_GRID, strict=True):
         files.append(out / "sweep" / f"tf{tf_tag(tf)}.parquet")
-        campaign.write_trajectory(sol, files[-1], ms, sc, shape, float(scp["glide_radius_km"]), {})
-    sel = campaign.run_selection(files, sc, "utopia", out / "pareto.parquet", out / "selected.parquet")
-    campaign.build_catalog([out / "pareto.parquet"], out / "catalog.parquet", out / "points.parquet")
+        write_trajectory(sol, files[-1], ms, sc, shape, float(scp["glide_radius_km"]), {})
+    sel = run_selection(files, sc, "utopia", out / "pareto.parquet", out / "selected.parquet")
+    build_catalog([out / "pareto.parquet"], out / "catalog.parquet", out / "points.parquet")
     tables = {k: str(out / "tables" / f) for k, f in [("csv", "table3.csv"), ("md", "table3.md"),
               ("tex", "table3.tex"), ("summary", "summary.csv"), ("summary_md", "summary.md")]}
     write_tables(out / "catalog.parquet", out / "points.parquet", {}, sc, scp["d_safe_km"],
@@ -130,8 +132,8 @@ def test_injected_solver_failure_is_recorded_and_counted(chain):
 def test_corrupt_sweep_file_read_downstream_names_it(chain, tmp_path, damage):
     """A sweep file cut in half, or with 2000 bytes of its first data page overwritten (footer intact,
     so pyarrow itself does not say which file): the selection fails naming the file, writes nothing."""
-    from hoplib.campaign import run_selection
     from hoplib.io import IOSchemaError
+    from hoplib.steps.optimize import run_selection
 
     files = [tmp_path / f.name for f in chain["files"]]
     for src, dst in zip(chain["files"], files, strict=True):

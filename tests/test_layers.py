@@ -26,7 +26,6 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("hoplib.scp",),
     ("hoplib.mission",),
     ("hoplib.studies", "hoplib.multistart", "hoplib.tour"),
-    ("hoplib.campaign",),
     ("hoplib.steps",),
     ("hoplib.report",),
     ("hoplib.bench", "hoplib.cli", "hoplib.api", "hoplib"),

@@ -227,8 +227,9 @@ def test_selection_and_catalog(tmp_path):
     """Utopia selection over converged points only, by hand: t_f (1.5, 2, 4) h, m_f (248.2, 248.5, 248.6) kg,
     w_m = 250/30 -> d = (2.887, 0.749, 1.000): 2.0 h; the non-converged 4.5 h point (m_f 249) is ignored
     (it would change the normalization).  The catalog takes the selected row."""
-    from hoplib.campaign import build_catalog, run_selection
     from hoplib.io import read_parquet
+    from hoplib.steps.catalog import build_catalog
+    from hoplib.steps.optimize import run_selection
 
     files = []
     for tf, m, ok in [(1.5, 248.2, True), (2.0, 248.5, True), (4.0, 248.6, True), (4.5, 249.0, False)]:

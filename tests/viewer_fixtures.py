@@ -37,9 +37,9 @@ def arc_trajectory(shape, a: str, b: str, mission: str, seed: int, height_km: fl
 
 
 def write_trajectory_file(path, tr: Trajectory) -> None:
-    """The Parquet layout of ``hoplib.campaign.write_trajectory`` (columns and units TRAJECTORY_UNITS)."""
-    from hoplib.campaign import TRAJECTORY_UNITS
-    from hoplib.io import write_parquet
+    """The Parquet layout of ``hoplib.steps.trajectory.write_trajectory`` (columns and units
+    TRAJECTORY_UNITS)."""
+    from hoplib.io import TRAJECTORY_UNITS, write_parquet
 
     df = pd.DataFrame({"t": tr.t, "x": tr.r[:, 0], "y": tr.r[:, 1], "z": tr.r[:, 2], "vx": tr.v[:, 0],
                        "vy": tr.v[:, 1], "vz": tr.v[:, 2], "m": tr.m, "Tx": tr.T[:, 0], "Ty": tr.T[:, 1],

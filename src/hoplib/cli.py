@@ -283,12 +283,11 @@ class _Setup:
 
     def write(self, sol: Any, path: Path, extra: dict) -> dict:
         """Write one solution as a trajectory Parquet at ``path``; returns its metadata."""
-        from hoplib import campaign
-
+        from hoplib.steps.trajectory import write_trajectory
         extra = {"gravity": self.gdesc, "config_hash": self.chash, **extra}
         glide = float(self.scp["glide_radius_km"])
         clearance = self.models.clearance
-        return campaign.write_trajectory(sol, path, self.mission, self.sc, clearance, glide, extra)
+        return write_trajectory(sol, path, self.mission, self.sc, clearance, glide, extra)
 
 
 def _cmd_hop(args: argparse.Namespace, out) -> int:
@@ -308,9 +307,9 @@ def _cmd_hop(args: argparse.Namespace, out) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace, out) -> int:
-    from hoplib import campaign
     from hoplib.mission.solve import compute_sweep
     from hoplib.mission.timegrid import tf_tag
+    from hoplib.steps.optimize import run_selection
 
     s = _Setup(args, out)
     ws = s.warmstart(args.seed, "bo", s.tf_grid[0])
@@ -325,7 +324,7 @@ def _cmd_sweep(args: argparse.Namespace, out) -> int:
         )
         files.append(f)
     front, selected = args.output / "pareto.parquet", args.output / "selected.parquet"
-    sel = campaign.run_selection(files, s.sc, s.cfg["selection"]["method"], front, selected)
+    sel = run_selection(files, s.sc, s.cfg["selection"]["method"], front, selected)
     print(f"selected t_f {sel['tf_h']:g} h (fuel {sel['fuel_kg']:.4f} kg) -> {selected}", file=out)
     return 0
 

@@ -137,7 +137,7 @@ def snap_to_box(p1_km: Any, b_km: float) -> np.ndarray:
     GPSampler puts the optimum on a face or corner of the box for most missions, but its parameter
     transforms return the bound only up to the last bits (14.999999999999996 for 15.0), which differs
     from seed to seed.  Snapped, the seeds that found the same corner hold the same control point, and
-    their SCP runs are one run (:class:`hoplib.campaign.SolveShare`)."""
+    their SCP runs are one run (:class:`hoplib.steps.optimize.SolveShare`)."""
     p = np.asarray(p1_km, float).copy()
     tol = SNAP_REL * float(b_km)
     for sign in (-1.0, 1.0):
@@ -374,7 +374,7 @@ class WarmStart:
     def start_key(self) -> tuple:
         """What the SCP reference depends on beyond the mission: the init and (for a Bezier) the exact
         control point; the end points are the mission's sites.  Two warm starts with the same key give
-        bit-identical references, so one solve serves both (:class:`hoplib.campaign.SolveShare`)."""
+        bit-identical references, so one solve serves both (:class:`hoplib.steps.optimize.SolveShare`)."""
         if self.init == "line":
             return ("line",)
         return (self.init, *(float(x) for x in self.p1_km))
@@ -498,7 +498,7 @@ def bo_warmstart(leg: WarmStartLeg, gravity: Any, surface: Any, settings: Any, s
 
 
 def read_warmstart(path: Any) -> WarmStart:
-    """The :class:`WarmStart` stored by ``hoplib.campaign.run_warmstart`` (trials not restored)."""
+    """The :class:`WarmStart` stored by ``hoplib.steps.optimize.run_warmstart`` (trials not restored)."""
     from hoplib.io import read_parquet
 
     df, md = read_parquet(path)

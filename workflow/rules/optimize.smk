@@ -6,7 +6,7 @@ rule optimize:
     warm start at the first t_f of the grid (paper Sec. III-A), SCP over the whole grid, each solve
     warm-started from the previous one (Sec. III-B), utopia-point selection (Sec. III-C).  Seeds whose BO
     lands on the same control point (most: GPSampler finds the same box corner) share one sweep
-    (hoplib.campaign.SolveShare); start-up and shape set-up are paid once per mission.  The outputs are
+    (hoplib.steps.optimize.SolveShare); start-up and shape set-up are paid once per mission.  The outputs are
     those of the seeds in TARGET_SEEDS (seeds_only restricts them); the job reruns as a whole: a change to
     any of its config slices redoes the warm starts too."""
     input:

@@ -1,7 +1,7 @@
 """Rule benchmark_report: per-rule time from the benchmark files; the optimize jobs' steps and overhead."""
 
-from hoplib.campaign import script_session
 from hoplib.report.tables import write_benchmark_report
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "benchmark_report"):

@@ -1,6 +1,7 @@
 """Rule catalog: one row per (mission, seed) at its selected t_f, and every sweep solve."""
 
-from hoplib.campaign import build_catalog, script_session
+from hoplib.steps.catalog import build_catalog
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "catalog"):

@@ -5,7 +5,8 @@ import os
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
-from hoplib.campaign import build_gravity_grid, script_session  # noqa: E402
+from hoplib.steps.body import build_gravity_grid  # noqa: E402
+from hoplib.steps.session import script_session  # noqa: E402
 
 with script_session(sm.log[0], "gravity_grid"):
     build_gravity_grid(

@@ -2,9 +2,9 @@
 
 from pathlib import Path
 
-from hoplib.campaign import script_session
 from hoplib.models.body import load_shape
 from hoplib.models.gravity.sh import read_near15a
+from hoplib.steps.session import script_session
 from hoplib.studies.model_error.near import gravity_comparison, write_gravity_tables
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

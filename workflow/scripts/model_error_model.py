@@ -6,7 +6,7 @@ import os
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
-from hoplib.campaign import script_session  # noqa: E402
+from hoplib.steps.session import script_session  # noqa: E402
 from hoplib.studies.model_error.flight import ModelInputs, run_model  # noqa: E402
 
 with script_session(sm.log[0], f"model_error {sm.wildcards.truth_model}"):

@@ -9,7 +9,8 @@ import re
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
-from hoplib.campaign import ChainFiles, MissionJob, run_mission, script_session  # noqa: E402
+from hoplib.steps.optimize import ChainFiles, MissionJob, run_mission  # noqa: E402
+from hoplib.steps.session import script_session  # noqa: E402
 
 
 def _files(x):

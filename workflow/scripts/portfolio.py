@@ -2,8 +2,8 @@
 
 from pathlib import Path
 
-from hoplib.campaign import script_session
 from hoplib.steps.multistart import aggregate_files
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "portfolio"):

@@ -6,8 +6,8 @@ import os
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
-from hoplib.campaign import script_session  # noqa: E402
 from hoplib.steps.multistart import run_files, seed_files  # noqa: E402
+from hoplib.steps.session import script_session  # noqa: E402
 from hoplib.studies import StudyJob  # noqa: E402
 
 

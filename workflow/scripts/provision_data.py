@@ -2,7 +2,8 @@
 
 from pathlib import Path
 
-from hoplib.campaign import provision, script_session
+from hoplib.steps.body import provision
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "provision_data"):

@@ -1,8 +1,8 @@
 """Rule report_figures: every mission's Pareto fronts, the Monte Carlo miss histogram, the clearance
 profiles."""
 
-from hoplib.campaign import script_session
 from hoplib.report.figures import render_report_figures
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "report figures"):

@@ -1,6 +1,6 @@
 """Rule ablation_mission: straight line vs BO warm start at the selected t_f."""
 
-from hoplib.campaign import script_session
+from hoplib.steps.session import script_session
 from hoplib.studies import StudyJob
 from hoplib.studies.ablation import run_files
 

@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from hoplib.campaign import script_session
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 rule = sm.rule

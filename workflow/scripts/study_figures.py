@@ -1,7 +1,7 @@
 """Rule study_figures: the paper's result figures."""
 
-from hoplib.campaign import script_session
 from hoplib.report.figures import render_all
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "study figures"):

@@ -1,6 +1,6 @@
 """Rule perturbation_run: displaced arrival targets of every study seed of one mission, each re-optimized."""
 
-from hoplib.campaign import script_session
+from hoplib.steps.session import script_session
 from hoplib.studies import StudyJob
 from hoplib.studies.perturbation import run_file
 

@@ -1,6 +1,6 @@
 """Rule reprojection_mission: one more SCP pass per selected trajectory, clearance before/after."""
 
-from hoplib.campaign import script_session
+from hoplib.steps.session import script_session
 from hoplib.studies import StudyJob
 from hoplib.studies.reprojection import run_files
 

@@ -1,6 +1,6 @@
 """Rule safety: the audit of every solve, the sites on the clearance shape, the price of safety."""
 
-from hoplib.campaign import script_session
+from hoplib.steps.session import script_session
 from hoplib.studies.safety import run_files
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

@@ -1,7 +1,7 @@
 """Rule tables: Table III (CSV, Markdown, LaTeX) and the Sec. IV-A summary beside the paper."""
 
-from hoplib.campaign import script_session
 from hoplib.report.tables import write_tables
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "tables"):

@@ -1,6 +1,6 @@
 """Rule tour: rank the visiting orders on catalog costs and re-fly the best ones with chained masses."""
 
-from hoplib.campaign import script_session
+from hoplib.steps.session import script_session
 from hoplib.steps.tour import run_tour
 from hoplib.tour.legs import TourSettings
 

@@ -1,7 +1,7 @@
 """Rule tour_report: the tour table beside the paper's fixed tour, and the best tour on the shape."""
 
-from hoplib.campaign import script_session
 from hoplib.report.tour_report import render_tour
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "tour report"):

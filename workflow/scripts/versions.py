@@ -1,7 +1,7 @@
 """Rule versions: software versions of the run and the effective config."""
 
-from hoplib.campaign import script_session
 from hoplib.report.provenance import write_config, write_versions
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "versions"):

@@ -1,7 +1,7 @@
 """Rule viewer: the self-contained 3-D viewer of the selected trajectories."""
 
-from hoplib.campaign import script_session
 from hoplib.report.viewer import write_viewer_files
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "viewer"):

@@ -2,8 +2,8 @@
 
 import logging
 
-from hoplib.campaign import script_session
 from hoplib.report.browser import verify_viewer
+from hoplib.steps.session import script_session
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "viewer screenshot"):

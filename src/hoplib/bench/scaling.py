@@ -310,7 +310,7 @@ def _startup_s() -> float:
     env["PYTHONPATH"] = os.pathsep.join([str(Path(hoplib.__file__).resolve().parents[1]),
                                          env.get("PYTHONPATH", "")])
     t = time.perf_counter()
-    code = "import hoplib.campaign, hoplib.mission.sweep, hoplib.mission.solve, hoplib.warmstart"
+    code = "import hoplib.steps.optimize, hoplib.mission.sweep, hoplib.mission.solve, hoplib.warmstart"
     subprocess.run([sys.executable, "-c", code], check=True, env=env)
     return time.perf_counter() - t
 

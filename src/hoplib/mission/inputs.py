@@ -1,7 +1,7 @@
 """A job's inputs from config slices: the gravity field (grid or exact polyhedron), a
 :class:`hoplib.models.body.Mission` from a workflow mission slice, and the (shape, gravity, exact gravity)
 triple
-of a study job.  Shared by :mod:`hoplib.campaign`, :mod:`hoplib.mission.solve` and :mod:`hoplib.studies`
+of a study job.  Shared by :mod:`hoplib.steps`, :mod:`hoplib.mission.solve` and :mod:`hoplib.studies`
 (which must not import the campaign module).  Units: km, s, kg; density kg/m^3.
 """
 

@@ -1,5 +1,5 @@
 """One mission's single solves from config slices: a warm start (physics-informed BO or the straight line)
-and one SCP solve from it.  Shared by :mod:`hoplib.campaign` (and the CLI through it) and the ablation study.
+and one SCP solve from it.  Shared by :mod:`hoplib.steps` (and the CLI through it) and the ablation study.
 Units: km, s, kg; flight times in hours where the argument says ``_h``.
 """
 

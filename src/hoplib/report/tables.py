@@ -478,7 +478,7 @@ _STEPS = (("start-up", "startup_s", "process start to the script body: interpret
 
 def overhead_table(bench_dir: str | os.PathLike, front_files: Sequence[str | os.PathLike]) -> pd.DataFrame:
     """Per optimize job (the chains of one mission, every seed in one process): benchmark wall time vs the
-    library's own timing in the fronts' metadata (``job_timing``, :func:`hoplib.campaign.run_chain`),
+    library's own timing in the fronts' metadata (``job_timing``, :func:`hoplib.steps.optimize.run_chain`),
     summed over the job's seeds.
 
     Columns (s): ``seeds`` (how many fronts), ``solved`` (seeds whose sweep was solved, not shared);

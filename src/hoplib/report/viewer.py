@@ -6,7 +6,7 @@ named sites, and thrust vectors on demand.  A control bar above the plot selects
 shown and toggles the thrust vectors; hovering a node shows t (h), clearance (m) and mass (kg).
 
 Inputs are body-fixed: lengths km, times s, mass kg, thrust kN (= kg km/s^2), as stored by
-``hoplib.campaign.write_trajectory``.  The page reports what it shows in ``document.body.dataset``
+``hoplib.steps.trajectory.write_trajectory``.  The page reports what it shows in ``document.body.dataset``
 (``hoplibReady``; ``hoplibShown``: the number of trajectories drawn; ``hoplibThrustShown``: of
 thrust-vector sets) for headless checks.
 """

@@ -274,7 +274,7 @@ properties:
         items: {type: number, exclusiveMinimum: 0}
         minItems: 1
         default: null
-      warm_start: {type: string, enum: [per_tf, selected], default: per_tf, description: "each leg's sweep: per_tf = every t_f re-solved from the hop's own wet-mass solution at that t_f; selected = one ascending sweep (hoplib.campaign.compute_sweep) from the hop's selected trajectory"}
+      warm_start: {type: string, enum: [per_tf, selected], default: per_tf, description: "each leg's sweep: per_tf = every t_f re-solved from the hop's own wet-mass solution at that t_f; selected = one ascending sweep (hoplib.mission.solve.compute_sweep) from the hop's selected trajectory"}
       bound: {type: string, enum: [held_karp, min_in, none], default: held_karp, description: "lower bound of the order search (branch and bound on catalog fuel)"}
   portfolio:
     description: "multi-start portfolio (beyond the paper): per (mission, seed), SCP from more warm starts at the seed's selected t_f; corridors across seeds and candidates; the best-of-portfolio catalog results/portfolio.parquet (Table III stays the paper-protocol catalog)"

@@ -3,7 +3,7 @@ sensitivity, closed-loop Monte Carlo, target perturbation and the clearance re-p
 
 The studies read what the campaign wrote through the I/O layer (:func:`hoplib.io.read_trajectory`,
 re-exported here with :class:`hoplib.io.Trajectory`) and their inputs through :mod:`hoplib.mission.inputs`;
-they never import :mod:`hoplib.campaign`.
+they never import :mod:`hoplib.steps`.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""Campaign orchestration: the steps the workflow scripts (and the CLI) call, one function per step; the
-per-(mission, seed) job (rule optimize) runs warm start, sweep and selection in turn (:func:`run_chain`).
+"""File steps of rule optimize: the per-(mission, seed) job runs warm start, sweep and selection in turn
+(:func:`run_chain`; :func:`run_mission` for the seeds of one mission in one process).
 
 Each step reads its inputs, calls the numerical library, and writes its outputs with :mod:`hoplib.io`
 (atomic Parquet, units and run metadata in the schema).  No numerics live here beyond bookkeeping
@@ -20,14 +20,10 @@ File layout (see ``workflow/rules``)::
 
 from __future__ import annotations
 
-import contextlib
 import logging
-import math
 import os
-import socket
-import sys
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -36,189 +32,16 @@ import numpy as np
 import pandas as pd
 
 from hoplib.config import config_hash
-from hoplib.io import TRAJECTORY_UNITS, copy_file, read_parquet, trajectory_frame, write_parquet
+from hoplib.io import copy_file, read_parquet, write_parquet
 from hoplib.mission.inputs import load_gravity, mission_from_sites
 from hoplib.mission.solve import compute_sweep, compute_warmstart
-from hoplib.models.geometry import cruise_mask
+from hoplib.steps.trajectory import write_trajectory
 from hoplib.warmstart import read_warmstart
 
-__all__ = [
-    "script_session",
-    "provision",
-    "build_gravity_grid",
-    "write_trajectory",
-    "MissionJob",
-    "run_warmstart",
-    "run_sweep",
-    "run_selection",
-    "ChainFiles",
-    "SolveShare",
-    "run_chain",
-    "run_mission",
-    "build_catalog",
-]
+__all__ = ["WARMSTART_UNITS", "MissionJob", "warmstart_frame", "run_warmstart", "SolveShare", "run_sweep",
+           "FRONT_UNITS", "front_table", "run_selection", "ChainFiles", "run_chain", "run_mission"]
 
 log = logging.getLogger("hoplib.campaign")
-
-
-# ------------------------------------------------------------------------------------------ scripts
-def _process_age_s() -> float:
-    """Seconds since this process started (interpreter start-up, Snakemake preamble, imports)."""
-    try:
-        import psutil
-
-        return time.time() - psutil.Process().create_time()
-    except Exception:  # psutil missing or no permission
-        return float("nan")
-
-
-@contextlib.contextmanager
-def script_session(log_path: str | os.PathLike | None, name: str) -> Iterator[dict]:
-    """Route logging, stdout and stderr of a workflow script to ``log_path``; yield a timing dict.
-
-    The dict holds ``startup_s`` (process start to this call: interpreter, Snakemake preamble, imports)
-    and, after the block, ``body_s``; exceptions are logged with their traceback and re-raised.
-    """
-    timing = {"startup_s": _process_age_s()}
-    t0 = time.perf_counter()
-    fh = open(log_path, "a", buffering=1) if log_path else None  # noqa: SIM115
-    root = logging.getLogger()
-    handler = logging.StreamHandler(fh if fh else sys.stderr)
-    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(name)s: %(message)s"))
-    root.addHandler(handler)
-    root.setLevel(logging.INFO)
-    for noisy in ("numba", "matplotlib", "optuna"):
-        logging.getLogger(noisy).setLevel(logging.WARNING)
-    redirect = (contextlib.redirect_stdout(fh), contextlib.redirect_stderr(fh)) if fh else ()
-    try:
-        with contextlib.ExitStack() as stack:
-            for r in redirect:
-                stack.enter_context(r)
-            log.info("%s: start (process start-up %.2f s, host %s, SLURM_JOB_ID=%s)", name,
-                     timing["startup_s"], socket.gethostname(), os.environ.get("SLURM_JOB_ID", "none"))
-            try:
-                yield timing
-            except BaseException:
-                log.exception("%s: failed", name)
-                raise
-            timing["body_s"] = time.perf_counter() - t0
-            log.info("%s: done in %.2f s", name, timing["body_s"])
-    finally:
-        root.removeHandler(handler)
-        if fh:
-            fh.close()
-
-
-# ---------------------------------------------------------------------------------------- body, grid
-def provision(name: str, data_cfg: Mapping[str, Any], dest_dir: str | os.PathLike) -> Path:
-    """Provide data file ``name`` in ``dest_dir``: from ``$<data.search_path_env>`` or by PDS download,
-    sha256-verified (:func:`hoplib.data.locate`).  Raises DataError with instructions when neither works."""
-    from hoplib.data import locate
-
-    path = locate(name, data_cfg["files"], search_path_env=data_cfg["search_path_env"], dest_dir=dest_dir)
-    log.info("provided %s (sha256 %s)", path, data_cfg["files"][name]["sha256"])
-    return path
-
-
-def build_gravity_grid(
-    shape_path: str | os.PathLike, density_kg_m3: float, grid_cfg: Mapping[str, Any], out: str | os.PathLike
-) -> dict:
-    """Build the gravity interpolant of the polyhedron (density kg/m^3) on the configured box and save it.
-
-    grid_cfg: the ``gravity_grid`` config slice: ``spacing_km`` (km), ``half_extent_km`` (3,) km of the
-    coarse box, ``outer_factor`` and ``outer_half_extent_km`` (3,) km of the outer level (null: none).
-    Returns timing/metadata for the log.
-    """
-    from hoplib.models.body import load_shape
-    from hoplib.models.gravity.grid.field import GravityGrid
-    from hoplib.models.gravity.grid.layout import OuterLevel
-    from hoplib.models.gravity.grid.store import save_grid
-    from hoplib.models.gravity.polyhedron import PolyhedralGravity
-
-    known = {"spacing_km", "half_extent_km", "outer_factor", "outer_half_extent_km"}
-    if set(grid_cfg) - known:
-        raise ValueError(f"gravity_grid: unknown key(s) {sorted(set(grid_cfg) - known)}")
-    shape = load_shape(shape_path)
-    grav = PolyhedralGravity(shape, density_kg_m3)
-    t0 = time.perf_counter()
-    grid = GravityGrid.build(grav, float(grid_cfg["spacing_km"]), list(grid_cfg["half_extent_km"]),
-                             outer=OuterLevel.from_config(grid_cfg))
-    build_s = time.perf_counter() - t0
-    log.info("gravity grid built in %.1f s (%s)", build_s, grid.meta.get("build_s"))
-    save_grid(grid, out)
-    return {"build_s": build_s}
-
-
-# ------------------------------------------------------------------------------------- trajectories
-def solution_metadata(
-    sol: Any, mission: Any, spacecraft: Mapping[str, Any], clearance: np.ndarray, cruise: np.ndarray
-) -> dict:
-    """Run metadata of one solve: fuel, iterations, status, Delta-V (m/s), clearances (km), iteration log."""
-    m_wet = float(spacecraft["m_wet_kg"])
-    v_ex_ms = float(spacecraft["isp_s"]) * float(spacecraft["g0_m_s2"])
-    m_f = float(np.asarray(sol.m)[-1])
-    cl_cruise = clearance[cruise] if np.any(cruise) else clearance
-    dv_scp = v_ex_ms * math.log(m_wet / m_f)
-    dv_bal = 1000.0 * mission.dv_bal_kms
-    return {
-        "mission": mission.id,
-        "pair": mission.pair,
-        "origin": mission.origin.name,
-        "target": mission.target.name,
-        "origin_km": mission.origin.position,
-        "target_km": mission.target.position,
-        "d_km": mission.chord_km,
-        "tf_s": float(sol.tf_s),
-        "tf_h": float(sol.tf_s) / 3600.0,
-        "seed": sol.seed,
-        "init": sol.init,
-        "fuel_kg": float(sol.fuel_kg),
-        "m_final_kg": m_f,
-        "iterations": int(sol.iterations),
-        "converged": bool(sol.converged),
-        "status": str(sol.status),
-        "dv_scp_ms": dv_scp,
-        "dv_bal_ms": dv_bal,
-        "delta_pct": (dv_scp / dv_bal - 1.0) * 100.0,
-        "min_clearance_km": float(np.min(cl_cruise)),
-        "min_clearance_all_km": float(np.min(clearance)),
-        "replay_miss_km": getattr(sol, "replay_miss_km", float("nan")),
-        "replay_vmiss_kms": getattr(sol, "replay_vmiss_kms", float("nan")),
-        "formulation": str(getattr(sol, "formulation", "")),
-        **{k: v for k, v in (getattr(sol, "audit", None) or {}).items()},
-        "log": [dict(rec) for rec in (sol.log or [])],
-        "units": {
-            "tf_s": "s",
-            "tf_h": "h",
-            "fuel_kg": "kg",
-            "dv_scp_ms": "m/s",
-            "dv_bal_ms": "m/s",
-            "delta_pct": "%",
-            "min_clearance_km": "km (cruise nodes)",
-            "d_km": "km",
-        },
-    }
-
-
-def write_trajectory(
-    sol: Any,
-    path: str | os.PathLike,
-    mission: Any,
-    spacecraft: Mapping[str, Any],
-    shape: Any,
-    glide_radius_km: float,
-    extra: Mapping[str, Any] | None = None,
-) -> dict:
-    """Write a HopSolution as a per-node Parquet table; exact signed clearance (km) per node; the
-    iteration log and run metadata in the schema metadata.  Returns the metadata."""
-    from hoplib.models.geometry import signed_clearance
-
-    clearance = signed_clearance(shape, np.asarray(sol.r, float))
-    cruise = cruise_mask(sol.r, mission.origin.position, mission.target.position, glide_radius_km)
-    meta = solution_metadata(sol, mission, spacecraft, clearance, cruise)
-    meta.update(dict(extra or {}))
-    write_parquet(trajectory_frame(sol, clearance, cruise), path, meta, TRAJECTORY_UNITS)
-    return meta
 
 
 # ---------------------------------------------------------------------------------------- warm start
@@ -629,62 +452,3 @@ def run_mission(
     n_solved = len(share.sweeps)
     log.info("%s: %d seeds, %d distinct warm starts swept", job.mission["id"], len(files), n_solved)
     return out
-
-
-# ------------------------------------------------------------------------------------------- catalog
-CATALOG_UNITS = {
-    "mission": "",
-    "pair": "",
-    "seed": "",
-    "d_km": "km",
-    "tf_h": "h",
-    "fuel_kg": "kg",
-    "dv_scp_ms": "m/s",
-    "dv_bal_ms": "m/s",
-    "delta_pct": "%",
-    "iterations": "1",
-    "converged": "",
-    "status": "",
-    "min_clearance_km": "km",
-}
-CATALOG_COLUMNS = [
-    "mission",
-    "pair",
-    "seed",
-    "d_km",
-    "tf_h",
-    "fuel_kg",
-    "dv_scp_ms",
-    "dv_bal_ms",
-    "delta_pct",
-    "iterations",
-    "converged",
-    "status",
-    "min_clearance_km",
-]
-
-
-def build_catalog(
-    front_files: Sequence[str | os.PathLike],
-    catalog_out: str | os.PathLike,
-    points_out: str | os.PathLike,
-    meta: Mapping[str, Any] | None = None,
-) -> pd.DataFrame:
-    """One row per (mission, seed) at its selected t_f (``catalog_out``) and every sweep solve
-    (``points_out``), from the selection fronts."""
-    fronts = [read_parquet(f)[0] for f in front_files]
-    points = pd.concat(fronts, ignore_index=True)
-    cat = points[points["selected"]][CATALOG_COLUMNS].reset_index(drop=True)
-    dup = cat.duplicated(["mission", "seed"])
-    if dup.any():
-        raise ValueError(
-            f"duplicate (mission, seed) rows in the catalog: {cat[dup][['mission', 'seed']].values}"
-        )
-    md = dict(meta or {})
-    md.update(
-        {"rows": len(cat), "missions": sorted(cat["mission"].unique()), "seeds": sorted(cat["seed"].unique())}
-    )
-    write_parquet(cat, catalog_out, md, CATALOG_UNITS)
-    write_parquet(points, points_out, md, FRONT_UNITS)
-    log.info("catalog: %d rows, %d sweep points", len(cat), len(points))
-    return cat
