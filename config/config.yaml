@@ -200,7 +200,7 @@ portfolio:                          # multi-start portfolio (beyond the paper): 
   corridor_km: 1.5                  # corridors: mid-arc points within this distance (single linkage)
   seeds: null                       # seeds that run the candidates (null: every seed)
 
-corridor_sweep:                     # beyond the paper (hoplib.studies.corridor_sweep): each portfolio corridor over the t_f grid
+corridor_sweep:                     # beyond the paper (hoplib.multistart): each portfolio corridor over the t_f grid
   enabled: true
   selection: utopia                 # best-of-portfolio: utopia (the paper's utopia point of the multi-start front) | selected_tf (cheapest at the seeds' selected t_f)
   paper_starts: true                # also solve at every grid t_f from the paper formulation's hop (ablation seed) at that t_f
