@@ -39,12 +39,51 @@ def test_missing_config_file(tmp_path):
 
 
 # ------------------------------------------------------------------------------ defaults: one home
-def _settings_classes():
-    from hoplib.config import BodyParams, SCPSettings, WarmStartSettings
-    from hoplib.dynamics.tracker import TrackerSettings
+#: the sections whose schema defaults are the paper's values (the campaign config states them again)
+PAPER_SECTIONS = ("spacecraft", "body", "scp", "warmstart", "montecarlo", "selection", "ablation",
+                  "perturbation")
 
-    return {"spacecraft": Spacecraft, "body": BodyParams, "scp": SCPSettings, "warmstart": WarmStartSettings,
-            "montecarlo": TrackerSettings}
+
+def _settings_classes():
+    from hoplib.config import (
+        AblationSettings,
+        BodyParams,
+        DataSettings,
+        GravityGridSettings,
+        PerturbationSettings,
+        SCPSettings,
+        SelectionSettings,
+        WarmStartSettings,
+    )
+    from hoplib.dynamics.tracker import TrackerSettings
+    from hoplib.multistart.settings import CorridorSweepSettings, PortfolioSettings
+    from hoplib.studies.model_error.config import ModelErrorSettings
+    from hoplib.tour.settings import TourOptions
+
+    return {
+        "spacecraft": Spacecraft, "body": BodyParams, "scp": SCPSettings, "warmstart": WarmStartSettings,
+        "montecarlo": TrackerSettings, "data": DataSettings, "gravity_grid": GravityGridSettings,
+        "selection": SelectionSettings, "ablation": AblationSettings, "perturbation": PerturbationSettings,
+        "model_error": ModelErrorSettings, "tour": TourOptions, "portfolio": PortfolioSettings,
+        "corridor_sweep": CorridorSweepSettings,
+    }
+
+
+def test_every_config_section_but_reference_data_has_one_settings_class():
+    """The structured sections of the schema (all but ``paper:``, the published numbers) each have one
+    settings class; the top-level keys that are not sections (sites, missions, seeds, the t_f grid, partial
+    reruns) are the campaign's (:class:`hoplib.config.CampaignSettings`)."""
+    import dataclasses
+
+    from hoplib.config import CAMPAIGN_KEYS, CampaignSettings, load_schema
+
+    props = load_schema()["properties"]
+    sections = {k for k, v in props.items() if "properties" in v and k != "paper"}
+    assert sections == set(_settings_classes())
+    assert set(props) - sections - {"paper"} == set(CAMPAIGN_KEYS)
+    camp = CampaignSettings.from_config(load_config())
+    assert camp.seeds and camp.tf_grid_h == tuple(sorted(camp.tf_grid_h)) and camp.missions_only is None
+    assert [f for f in dataclasses.fields(CampaignSettings) if f.default is not dataclasses.MISSING] == []
 
 
 def _leaves(node, path=()):
@@ -77,6 +116,10 @@ def test_schema_is_the_only_home_of_defaults():
             from hoplib.dynamics.tracker import NOT_TRACKER_KEYS
 
             keys -= set(NOT_TRACKER_KEYS)
+        if section == "model_error":  # model_error.gravity_table configures the gravity comparison
+            from hoplib.studies.model_error.config import NOT_FLIGHT_KEYS
+
+            keys -= set(NOT_FLIGHT_KEYS)
         assert {f.name for f in fields} == keys, section
     bare = ["/".join(p) for p, sub, req in _leaves(schema) if p[0] != "paper"
             and "default" not in sub and p[-1] not in req]
@@ -98,7 +141,8 @@ def test_settings_are_built_from_the_validated_config_only(tmp_path):
     cfg = load_config(p)
     for section, cls in _settings_classes().items():
         obj = cls.from_config(cfg[section])
-        assert dataclasses_asdict(obj) == dataclasses_asdict(cls.from_config(full[section])), section
+        if section in PAPER_SECTIONS:  # the other sections' campaign values differ from the defaults
+            assert dataclasses_asdict(obj) == dataclasses_asdict(cls.from_config(full[section])), section
     with pytest.raises(ConfigError, match="missing key.*m_dry_kg"):
         Spacecraft.from_config({"m_wet_kg": 250.0, "thrust_max_kN": 0.01, "isp_s": 220.0, "g0_m_s2": 9.8})
 

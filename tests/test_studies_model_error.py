@@ -152,7 +152,8 @@ def test_closed_loop_density_error_gives_pd_steady_state_offset(body, design):
         audit_threshold_km=0.15,
     )
     st = me_config.ModelErrorSettings(
-        runs=2, seeds=(0,), open_loop_substeps=2, tube_points_per_interval=2, exact_check_runs=0
+        runs=2, seeds=(0,), open_loop_substeps=2, tube_points_per_interval=2, exact_check_runs=0,
+        clearance_shape="unused.tab",
     )
     ctx = me_flight.FlightContext(design, surface_index(body), OMEGA, 0.01, 2.157, tracker, 0.8)
     rows = {}

@@ -423,6 +423,7 @@ def _cmd_tour(args: argparse.Namespace, out) -> int:
     from hoplib.steps.tour import run_tour
     from hoplib.tour.chain import order_name
     from hoplib.tour.search import TourError
+    from hoplib.tour.settings import TourOptions
     from hoplib.tour.tables import paper_tour_reference, settings_from_config
 
     if args.output.exists() and not args.output.is_dir():
@@ -450,7 +451,7 @@ def _cmd_tour(args: argparse.Namespace, out) -> int:
     for key, val in (("k", args.k), ("time_budget_h", args.budget), ("seed", args.seed), ("init", args.init)):
         if val is not None:
             tcfg[key] = val
-    settings = settings_from_config(cfg, tcfg)
+    settings = settings_from_config(cfg, TourOptions.from_config(tcfg))
     o = args.output
     outputs = {"tour": o / "tour.parquet", "legs": o / "legs.parquet", "hops": o / "hops.parquet"}
     try:

@@ -252,3 +252,89 @@ class WarmStartSettings(_FromConfig):
     accel_unit: str
     objective_transform: str
     clear_tol_km: float
+
+
+@dataclasses.dataclass(frozen=True)
+class DataSettings(_FromConfig):
+    """Input data files (config ``data``): the environment variable naming the search path, the shape,
+    clearance and audit plate models (file names) and every file's URL and sha256 (``files``)."""
+
+    SECTION = "data"
+
+    search_path_env: str
+    shape: str
+    clearance_shape: str
+    audit_shape: str
+    files: Mapping[str, Any]
+
+
+@dataclasses.dataclass(frozen=True)
+class GravityGridSettings(_FromConfig):
+    """Gravity grid (config ``gravity_grid``): fine spacing km, box half extents km, outer level factor and
+    half extents km (None: no outer level)."""
+
+    SECTION = "gravity_grid"
+
+    spacing_km: float
+    half_extent_km: Any
+    outer_factor: int
+    outer_half_extent_km: Any
+
+
+@dataclasses.dataclass(frozen=True)
+class SelectionSettings(_FromConfig):
+    """Flight-time selection of a sweep (config ``selection``): the method (paper eq. utopia)."""
+
+    SECTION = "selection"
+
+    method: str
+
+
+@dataclasses.dataclass(frozen=True)
+class AblationSettings(_FromConfig):
+    """Warm-start ablation (config ``ablation``): the seed it runs."""
+
+    SECTION = "ablation"
+
+    seed: int
+
+
+@dataclasses.dataclass(frozen=True)
+class PerturbationSettings(_FromConfig):
+    """Target perturbation study (config ``perturbation``): targets per trajectory, offset km, trust radius
+    km."""
+
+    SECTION = "perturbation"
+
+    n_targets: int
+    offset_km: float
+    trust_km: float
+
+
+#: the top-level keys of the campaign itself (sites, missions, seeds, the t_f grid, partial reruns)
+CAMPAIGN_KEYS = ("sites_km", "missions", "seeds", "tf_grid_h", "missions_only", "seeds_only")
+
+
+@dataclasses.dataclass(frozen=True)
+class CampaignSettings:
+    """The campaign's top-level keys: sites_km (name -> [x, y, z] km), missions (id -> [origin, target]),
+    seeds, tf_grid_h (h, ascending), missions_only / seeds_only (partial reruns; None: all)."""
+
+    sites_km: Mapping[str, Any]
+    missions: Mapping[str, Any]
+    seeds: tuple[int, ...]
+    tf_grid_h: tuple[float, ...]
+    missions_only: tuple[str, ...] | None
+    seeds_only: tuple[Any, ...] | None
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any]) -> CampaignSettings:
+        """From a validated config (its top-level keys :data:`CAMPAIGN_KEYS`)."""
+        sub = {k: cfg[k] for k in CAMPAIGN_KEYS}
+        st = settings_from_config(cls, sub, "campaign")
+        for name, conv in (("seeds", int), ("tf_grid_h", float)):
+            object.__setattr__(st, name, tuple(conv(v) for v in getattr(st, name)))
+        for name in ("missions_only", "seeds_only"):
+            v = getattr(st, name)
+            object.__setattr__(st, name, None if v is None else tuple(v))
+        return st

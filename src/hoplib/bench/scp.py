@@ -29,7 +29,7 @@ TF_H = {"M01": 4.0, "M03": 1.5, "M08": 1.5, "M13": 2.5}
 MESHES = ("eros001708.tab", "eros007790.tab", "eros022540.tab")
 
 
-def _find(name: str) -> Path:
+def find_data_file(name: str) -> Path:
     for d in os.environ.get("HOPLIB_DATA_DIR", "").split(":"):
         if d and (Path(d) / name).is_file():
             return Path(d) / name
@@ -69,7 +69,7 @@ def _iteration_parts(ctx: dict, name: str, clearance) -> dict[str, float]:
     return {k: _median_time(fn) for k, fn in parts.items()}
 
 
-def _context(args) -> dict:
+def bench_context(args) -> dict:
     from hoplib.models.gravity.polyhedron import PolyhedralGravity
     from hoplib.scp import HopProblem
 
@@ -77,7 +77,7 @@ def _context(args) -> dict:
     sc = Spacecraft.from_config(cfg["spacecraft"])
     st = SCPSettings.from_config(cfg["scp"])
     bp = BodyParams.from_config(cfg["body"])
-    shape = load_shape(_find(cfg["data"]["shape"]))
+    shape = load_shape(find_data_file(cfg["data"]["shape"]))
     cat = mission_catalog(shape, cfg["sites_km"], cfg["missions"], bp.mu_km3_s2, bp.mean_radius_km)
     exact = PolyhedralGravity(shape, bp.density_kg_m3)
     grav = exact
@@ -101,7 +101,7 @@ def _setup_section(ctx: dict, meshes: dict) -> None:
     print(f"{'one-time set-up per process':48s} {'s':>9s}")
     for name in MESHES:
         t = time.perf_counter()
-        meshes[name] = load_shape(_find(name))
+        meshes[name] = load_shape(find_data_file(name))
         surface_index(meshes[name])
         print(f"  {'load + surface index ' + name:46s} {time.perf_counter() - t:9.3f}")
 
@@ -186,7 +186,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--missions", default="M01,M03")
     ap.add_argument("--quality", action="store_true", help="also solve from bo_warmstart seed 0")
     args = ap.parse_args(argv)
-    ctx = _context(args)
+    ctx = bench_context(args)
     print(f"SCP benchmark: N = {ctx['st'].n_intervals}, gravity = {ctx['gname']}, Clarabel direct assembly")
     meshes: dict = {}
     _setup_section(ctx, meshes)

@@ -32,7 +32,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hoplib.bench.scp import MESHES, TF_H, _context, _find
+from hoplib.bench.scp import MESHES, TF_H
+from hoplib.bench.scp import bench_context as _context
+from hoplib.bench.scp import find_data_file as _find
 from hoplib.scp.linearize import SubproblemData
 
 # name -> (solver, settings over the solver's defaults in hoplib.scp.subproblem)

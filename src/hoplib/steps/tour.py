@@ -12,6 +12,7 @@ from hoplib.mission.setup import load_models
 from hoplib.tour.chain import TourPlan, plan_tour
 from hoplib.tour.legs import HopLegs, TourSettings, catalog_entries, snap_sites
 from hoplib.tour.search import TourError
+from hoplib.tour.settings import TourOptions
 from hoplib.tour.tables import (
     HOP_UNITS,
     LEG_NODE_UNITS,
@@ -36,13 +37,14 @@ def run_tour(paths: Mapping[str, Any], settings: TourSettings, sites_km: Mapping
 
     paths: ``shape`` (gravity mesh), ``clearance``, ``audit`` (plate models), ``grid`` (gravity grid or
     None), as :func:`hoplib.mission.setup.load_models`; sites_km: name -> [x, y, z] km of every site the tour
-    may use (snapped to the gravity mesh); tour_cfg: ``start``, ``sites``, ``k``, ``time_budget_h`` (h),
-    ``reference_orders``, ``bound``, ``warm_start``; catalog: {"table": catalog Parquet path, "selected":
+    may use (snapped to the gravity mesh); tour_cfg: the validated ``tour`` section
+    (:class:`hoplib.tour.settings.TourOptions`); catalog: {"table": catalog Parquet path, "selected":
     mission id -> selected trajectory path, "points" (optional): mission id -> its sweep trajectory
     files} or None (every hop computed on the fly).
     """
-    names = tour_sites(sites_km, tour_cfg)
-    start = str(tour_cfg.get("start", names[0]))
+    options = TourOptions.from_config(tour_cfg)
+    names = tour_sites(sites_km, options)
+    start = str(options.start)
     if start not in names:
         raise TourError(f"tour start {start!r} is not one of the tour's sites {names}")
     shape, models, gdesc = load_models(paths, settings.scp, settings.body, fallback=gravity_fallback)
@@ -59,7 +61,7 @@ def run_tour(paths: Mapping[str, Any], settings: TourSettings, sites_km: Mapping
     log.info("cost matrix: %d hops from the catalog, %d computed in %.1f s", n_cat, len(legs.entries) - n_cat,
              hops_s)
     t1 = time.perf_counter()
-    plan = plan_tour(names, start, cost, legs, float(settings.spacecraft["m_wet_kg"]), tour_cfg)
+    plan = plan_tour(names, start, cost, legs, float(settings.spacecraft["m_wet_kg"]), options)
     md = plan_metadata(plan, settings, {
         "gravity": gdesc, "formulation": settings.scp.get("formulation", ""), "hops_from_catalog": n_cat,
         "hops_computed": len(legs.entries) - n_cat, "hops_s": hops_s, "chain_s": time.perf_counter() - t1,

@@ -7,7 +7,7 @@ from __future__ import annotations
 import itertools
 import logging
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -15,6 +15,7 @@ import numpy as np
 
 from hoplib.mission.selection import select_utopia
 from hoplib.tour.search import SearchResult, TourError, budget_choice, k_best_orders, order_cost
+from hoplib.tour.settings import TourOptions
 from hoplib.warmstart import resample_path
 
 __all__ = ["TrajectoryReference", "LegResult", "ChainResult", "LegSolver", "order_name", "utopia_index",
@@ -240,17 +241,15 @@ def plan_orders(sites: Sequence[str], start: str, cost: Any, k: int,
 
 
 def plan_tour(sites: Sequence[str], start: str, cost: Any, solver: LegSolver, m_wet_kg: float,
-              options: Mapping[str, Any] | None = None,
-              progress: Callable[[str], None] | None = None) -> TourPlan:
+              options: TourOptions, progress: Callable[[str], None] | None = None) -> TourPlan:
     """Rank every order of ``sites`` from ``start`` on ``cost`` (kg) and re-optimize the best ones.
 
-    options: ``k`` (orders re-optimized, default 3), ``time_budget_h`` (h or None),
+    options: the tour's settings: ``k`` (orders re-optimized), ``time_budget_h`` (h or None),
     ``reference_orders`` (site-name lists also re-optimized), ``bound`` (see :func:`k_best_orders`).
     """
-    opt = dict(options or {})
-    budget = opt.get("time_budget_h")
-    res, picked = plan_orders(sites, start, cost, int(opt.get("k", 3)), opt.get("reference_orders", ()),
-                              str(opt.get("bound", "held_karp")))
+    budget = options.time_budget_h
+    res, picked = plan_orders(sites, start, cost, int(options.k), options.reference_orders or (),
+                              str(options.bound))
     log.info("order search (%s bound): %d of %d orders kept, %d nodes expanded, %d pruned, %.3f s",
              res.bound, len(res.orders), res.n_orders, res.expanded, res.pruned, res.wall_s)
     chains = []

@@ -56,7 +56,7 @@ class TourSettings:
     hops computed on the fly), ``init`` ("bo" | "line": warm start of a hop computed on the fly),
     ``missions`` (config id -> [origin, target], to name catalog hops), ``warm_start``: ``"per_tf"``
     (each t_f of a leg's sweep re-solved from the hop's own wet-mass solution at that t_f, masses scaled
-    to the leg's start mass; default) or ``"selected"`` (:func:`hoplib.mission.solve.compute_sweep` from the
+    to the leg's start mass) or ``"selected"`` (:func:`hoplib.mission.solve.compute_sweep` from the
     positions of the hop's selected solution: one reference for the whole ascending sweep)."""
 
     spacecraft: Mapping[str, Any]
@@ -64,10 +64,10 @@ class TourSettings:
     scp: Mapping[str, Any]
     warmstart: Mapping[str, Any]
     tf_grid_h: tuple[float, ...]
-    seed: int = 0
-    init: str = "bo"
-    missions: Mapping[str, Sequence[str]] = field(default_factory=dict)
-    warm_start: str = "per_tf"
+    seed: int
+    init: str
+    missions: Mapping[str, Sequence[str]]
+    warm_start: str
 
     def mission_id(self, origin: str, target: str) -> str:
         return next((k for k, (a, b) in self.missions.items() if (a, b) == (origin, target)), "")

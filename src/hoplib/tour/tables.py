@@ -13,6 +13,7 @@ import pandas as pd
 from hoplib.tour.chain import TourPlan, order_name
 from hoplib.tour.legs import HopEntry, TourSettings
 from hoplib.tour.search import TourError
+from hoplib.tour.settings import TourOptions
 
 __all__ = ["TOUR_UNITS", "LEG_NODE_UNITS", "HOP_UNITS", "tour_frame", "legs_frame", "hops_frame",
            "plan_metadata", "settings_from_config", "tour_sites", "paper_tour_reference"]
@@ -117,19 +118,18 @@ def plan_metadata(plan: TourPlan, settings: TourSettings, extra: Mapping[str, An
     return md
 
 
-def settings_from_config(cfg: Mapping[str, Any], tour_cfg: Mapping[str, Any]) -> TourSettings:
-    """:class:`TourSettings` from a validated config and its ``tour`` slice (``tf_grid_h`` null: the
+def settings_from_config(cfg: Mapping[str, Any], options: TourOptions) -> TourSettings:
+    """:class:`TourSettings` from a validated config and its tour settings (``tf_grid_h`` None: the
     campaign's grid)."""
-    grid = tour_cfg.get("tf_grid_h") or cfg["tf_grid_h"]
+    grid = options.tf_grid_h or cfg["tf_grid_h"]
     return TourSettings(dict(cfg["spacecraft"]), dict(cfg["body"]), dict(cfg["scp"]), dict(cfg["warmstart"]),
-                        tuple(float(t) for t in grid), int(tour_cfg.get("seed", 0)),
-                        str(tour_cfg.get("init", "bo")), dict(cfg.get("missions", {})),
-                        str(tour_cfg.get("warm_start", "per_tf")))
+                        tuple(float(t) for t in grid), int(options.seed), str(options.init),
+                        dict(cfg["missions"]), str(options.warm_start))
 
 
-def tour_sites(sites_km: Mapping[str, Any], tour_cfg: Mapping[str, Any]) -> list[str]:
-    """The tour's site names: ``tour.sites`` (null: every configured site), checked against ``sites_km``."""
-    names = list(tour_cfg.get("sites") or sites_km)
+def tour_sites(sites_km: Mapping[str, Any], options: TourOptions) -> list[str]:
+    """The tour's site names: ``tour.sites`` (None: every configured site), checked against ``sites_km``."""
+    names = list(options.sites or sites_km)
     unknown = [s for s in names if s not in sites_km]
     if unknown:
         raise TourError(f"tour sites {unknown} are not configured sites ({', '.join(sites_km)})")

@@ -3,14 +3,21 @@ settings (config ``model_error``) and the data files each truth model needs."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-__all__ = ["NOMINAL", "TruthModel", "truth_models_from_config", "ModelErrorSettings", "NEAR15A_FILES",
+from hoplib.config import settings_from_config
+
+__all__ = ["NOMINAL", "TruthModel", "truth_models_from_config", "ModelErrorSettings", "NOT_FLIGHT_KEYS",
+           "NEAR15A_FILES",
            "label_files", "truth_model_files", "check_data_files"]
 
 NOMINAL = "nominal"
+#: keys of the ``model_error`` section that configure the gravity comparison, not the flights
+NOT_FLIGHT_KEYS = ("gravity_table",)
 
 
 @dataclass(frozen=True)
@@ -75,30 +82,32 @@ class ModelErrorSettings:
     """Config ``model_error``: runs per trajectory (the first ``runs`` of the nominal Monte Carlo's draws),
     seeds flown, open_loop_substeps (RK4 steps per node interval of the open-loop replay),
     tube_points_per_interval (reference samples per SCP interval for the closed-loop shape difference),
-    exact_check_runs (runs of the first trajectory re-flown on the exact shape difference)."""
+    exact_check_runs (runs of the first trajectory re-flown on the exact shape difference),
+    clearance_shape (plate model of the audited clearance)."""
 
     runs: int
     seeds: tuple[int, ...]
     open_loop_substeps: int
     tube_points_per_interval: int
     exact_check_runs: int
+    clearance_shape: str
+
+    def __post_init__(self) -> None:
+        for k in ("runs", "open_loop_substeps", "tube_points_per_interval", "exact_check_runs"):
+            object.__setattr__(self, k, int(getattr(self, k)))
+        object.__setattr__(self, "seeds", tuple(int(x) for x in self.seeds))
+        for k in ("runs", "open_loop_substeps", "tube_points_per_interval"):
+            if getattr(self, k) < 1:
+                raise ValueError(f"model_error.{k} must be >= 1, got {getattr(self, k)}")
+        if self.exact_check_runs < 0:
+            raise ValueError(f"model_error.exact_check_runs must be >= 0, got {self.exact_check_runs}")
 
     @classmethod
-    def from_config(cls, section: dict) -> ModelErrorSettings:
-        keys = {"runs", "seeds", "open_loop_substeps", "tube_points_per_interval", "exact_check_runs"}
-        s = cls(
-            int(section["runs"]),
-            tuple(int(x) for x in section["seeds"]),
-            int(section["open_loop_substeps"]),
-            int(section["tube_points_per_interval"]),
-            int(section["exact_check_runs"]),
-        )
-        for k in keys - {"seeds", "exact_check_runs"}:
-            if getattr(s, k) < 1:
-                raise ValueError(f"model_error.{k} must be >= 1, got {getattr(s, k)}")
-        if s.exact_check_runs < 0:
-            raise ValueError(f"model_error.exact_check_runs must be >= 0, got {s.exact_check_runs}")
-        return s
+    def from_config(cls, section: Mapping[str, Any]) -> ModelErrorSettings:
+        """From the validated ``model_error`` section (every key present); ``gravity_table`` configures the
+        gravity comparison (:mod:`hoplib.studies.model_error.near`), not the flights."""
+        own = {k: v for k, v in section.items() if k not in NOT_FLIGHT_KEYS}
+        return settings_from_config(cls, own, "model_error")
 
 
 NEAR15A_FILES = ("n15acoeff.tab", "n15acoeff.lbl")
