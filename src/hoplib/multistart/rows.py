@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.mission.basins import mid_arc
+
 __all__ = ["CANDIDATES", "TIE_KG", "RUN_UNITS", "CORRIDOR_UNITS", "PORTFOLIO_UNITS", "SWEEP_UNITS",
            "ENVELOPE_UNITS", "SOLVED", "PAPER_START_CORRIDOR", "AuditFloors", "candidate_row", "primary_row"]
 
@@ -68,8 +70,6 @@ def candidate_row(sol: Any, mission_id: str, seed: int, candidate: str, p1: Sequ
                   floors: AuditFloors, wall_s: float) -> dict:
     """One row of :data:`RUN_UNITS` from a solve (``HopSolution`` or a trajectory's metadata mapping with
     the same keys); ``found`` by ``floors``."""
-    from hoplib.studies.seeds import mid_arc
-
     get = (lambda k, d=math.nan: sol.get(k, d)) if isinstance(sol, Mapping) else (
         lambda k, d=math.nan: getattr(sol, k, d))
     audit = (sol.get("audit") or sol) if isinstance(sol, Mapping) else (sol.audit or {})
