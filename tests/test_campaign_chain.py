@@ -351,7 +351,8 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     formulation's hop at that t_f (its flown path as the reference), equal to that solve done by hand, with
     the same audit as every row; a sweep of another formulation or a time off the grid is refused by name."""
     from hoplib.io import read_trajectory
-    from hoplib.multistart.rows import PAPER_START_CORRIDOR, SWEEP_UNITS, AuditFloors, candidate_row
+    from hoplib.mission.floors import AuditFloors
+    from hoplib.multistart.rows import PAPER_START_CORRIDOR, SWEEP_UNITS, candidate_row
     from hoplib.multistart.starts import PathStart
     from hoplib.steps.multistart import SweepSolves, sweep_files
 
@@ -402,9 +403,10 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     solved at the neighbouring grid times from its own solution, time-rescaled (a row equal to that chained
     solve done by hand), except where a chain already made that solve; no (hop, t_f) pair is solved twice,
     and a round with nothing new to solve ends the repair."""
+    from hoplib.mission.floors import AuditFloors
     from hoplib.mission.sweep import rescale_reference
     from hoplib.multistart.front import repair_front
-    from hoplib.multistart.rows import TIE_KG, AuditFloors, candidate_row
+    from hoplib.multistart.rows import TIE_KG, candidate_row
     from hoplib.scp import Reference, solve_hop
     from hoplib.studies import StudyJob
 

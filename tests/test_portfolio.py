@@ -10,9 +10,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hoplib.mission.floors import AuditFloors
 from hoplib.multistart.corridors import corridors
 from hoplib.multistart.front import best_of_portfolio
-from hoplib.multistart.rows import RUN_UNITS, AuditFloors, candidate_row
+from hoplib.multistart.rows import RUN_UNITS, candidate_row
 from hoplib.multistart.settings import PortfolioSettings
 from hoplib.multistart.starts import distinct_minima
 

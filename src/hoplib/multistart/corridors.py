@@ -23,10 +23,11 @@ import numpy as np
 import pandas as pd
 
 from hoplib.mission.basins import cluster_basins
+from hoplib.mission.floors import AuditFloors
 from hoplib.mission.solve import solve_single
 from hoplib.mission.sweep import chain_solves
 from hoplib.mission.timegrid import TimeGrid
-from hoplib.multistart.rows import CORRIDOR_UNITS, PAPER_START_CORRIDOR, AuditFloors, candidate_row
+from hoplib.multistart.rows import CORRIDOR_UNITS, PAPER_START_CORRIDOR, candidate_row
 from hoplib.multistart.starts import PathStart
 
 __all__ = ["corridors", "sweep_corridor", "paper_start_rows"]

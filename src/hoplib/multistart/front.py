@@ -18,10 +18,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hoplib.mission.floors import AuditFloors
 from hoplib.mission.selection import utopia_distances
 from hoplib.mission.sweep import chain_solves
 from hoplib.mission.timegrid import TimeGrid
-from hoplib.multistart.rows import ENVELOPE_UNITS, PORTFOLIO_UNITS, TIE_KG, AuditFloors, candidate_row
+from hoplib.multistart.rows import ENVELOPE_UNITS, PORTFOLIO_UNITS, TIE_KG, candidate_row
 
 __all__ = ["best_of_portfolio", "repair_front", "envelope", "at_selected_times", "utopia_best"]
 

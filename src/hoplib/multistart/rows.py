@@ -7,7 +7,6 @@ km, h, kg.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -15,9 +14,10 @@ from typing import Any
 import numpy as np
 
 from hoplib.mission.basins import mid_arc
+from hoplib.mission.floors import AuditFloors
 
 __all__ = ["CANDIDATES", "TIE_KG", "RUN_UNITS", "CORRIDOR_UNITS", "PORTFOLIO_UNITS", "SWEEP_UNITS",
-           "ENVELOPE_UNITS", "SOLVED", "PAPER_START_CORRIDOR", "AuditFloors", "candidate_row", "primary_row"]
+           "ENVELOPE_UNITS", "SOLVED", "PAPER_START_CORRIDOR", "candidate_row", "primary_row"]
 
 CANDIDATES = ("line", "bo_at_selected", "gp_minima", "reverse", "sobol")
 #: kg: a candidate must beat the seed's own selected hop by more than this to replace it (solver noise)
@@ -46,24 +46,6 @@ ENVELOPE_UNITS = {
 }
 SOLVED = ("corridor_sweep", "paper_start", "front_repair")  # row candidates solved by the corridor-sweep job
 PAPER_START_CORRIDOR = -1  # a paper start's corridor: none of the portfolio's (those are clustered at t*)
-
-
-@dataclasses.dataclass(frozen=True)
-class AuditFloors:
-    """What a hop must hold to count: cruise_km, the audit's dense flown cruise clearance floor (d_safe -
-    audit margin, km), and replay_tol_km, the open-loop replay's miss tolerance on exact gravity, km."""
-
-    cruise_km: float
-    replay_tol_km: float
-
-    @classmethod
-    def from_scp(cls, scp: Mapping[str, Any]) -> AuditFloors:
-        """The floors of a validated config ``scp`` section."""
-        return cls(float(scp["d_safe_km"]) - float(scp["audit_margin_km"]), float(scp["replay_tol_km"]))
-
-    def found(self, converged: bool, cruise_km: float, replay_miss_km: float) -> bool:
-        """Converged, clear of the cruise floor and within the replay tolerance."""
-        return bool(converged and cruise_km >= self.cruise_km and replay_miss_km <= self.replay_tol_km)
 
 
 def candidate_row(sol: Any, mission_id: str, seed: int, candidate: str, p1: Sequence[float] | None,

@@ -30,9 +30,10 @@ from typing import Any
 import numpy as np
 from scipy.stats import qmc
 
+from hoplib.mission.floors import AuditFloors
 from hoplib.mission.solve import compute_warmstart, solve_single
 from hoplib.mission.timegrid import TimeGrid
-from hoplib.multistart.rows import AuditFloors, candidate_row
+from hoplib.multistart.rows import candidate_row
 from hoplib.multistart.settings import PortfolioSettings
 from hoplib.warmstart import WarmStartLeg, resample_path, snap_to_box
 

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 from hoplib.io import read_parquet, read_trajectory, write_parquet
+from hoplib.mission.floors import AuditFloors
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.corridors import corridors, paper_start_rows, sweep_corridor
 from hoplib.multistart.front import at_selected_times, best_of_portfolio, envelope, repair_front, utopia_best
@@ -25,7 +26,6 @@ from hoplib.multistart.rows import (
     RUN_UNITS,
     SOLVED,
     SWEEP_UNITS,
-    AuditFloors,
     candidate_row,
     primary_row,
 )

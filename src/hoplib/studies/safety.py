@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hoplib.mission.floors import AuditFloors
+
 __all__ = ["solve_rows", "audit_summary", "site_moves_table", "price_table", "run_files", "AUDIT_UNITS"]
 
 AUDIT_UNITS = {
@@ -222,7 +224,7 @@ def run_files(
         {"formulation": form, "summary": summ.to_dict("records")},
         AUDIT_UNITS,
     )
-    floor_m = (float(scp_cfg["d_safe_km"]) - float(scp_cfg["audit_margin_km"])) * 1e3
+    floor_m = AuditFloors.from_scp(scp_cfg).cruise_km * 1e3
     title = (
         f"Audit of every solve on the audit shape (formulation {form}; dense flown clearance, m; "
         f"floor d_safe - margin = {floor_m:.0f} m)"
