@@ -165,3 +165,18 @@ def test_schema_is_packaged_with_the_library():
     assert Path(hoplib.__file__).parent in SCHEMA_PATH.resolve().parents
     wf = Path(__file__).resolve().parents[1] / "workflow" / "schemas" / "config.schema.yaml"
     assert wf.resolve() == SCHEMA_PATH.resolve()
+
+
+def test_the_papers_numbers_are_reference_data_apart_from_the_config(tmp_path):
+    """config/paper.yaml holds the published numbers (validated by its own schema); the config has no
+    ``paper:`` section any more, and a bad reference file is refused naming the key."""
+    from hoplib.config import PAPER_REFERENCE, load_paper_reference, load_schema
+
+    ref = load_paper_reference()
+    assert set(ref["table3"]) == {f"M{i:02d}" for i in range(1, 21)}
+    assert ref["table3"]["M01"]["fuel_kg"] == 1.434 and PAPER_REFERENCE.name == "paper.yaml"
+    assert "paper" not in load_schema()["properties"] and "paper" not in load_config()
+    bad = tmp_path / "paper.yaml"
+    bad.write_text("table3: {M01: {pair: P1->P2}}\n")
+    with pytest.raises(ConfigError, match="table3/M01"):
+        load_paper_reference(bad)

@@ -418,7 +418,7 @@ def _tour_catalog(path: Path | None, cfg: dict, seed: int) -> dict | None:
 
 
 def _cmd_tour(args: argparse.Namespace, out) -> int:
-    from hoplib.config import load_config
+    from hoplib.config import load_config, load_paper_reference
     from hoplib.report.tour_report import render_tour
     from hoplib.steps.tour import run_tour
     from hoplib.tour.chain import order_name
@@ -462,7 +462,7 @@ def _cmd_tour(args: argparse.Namespace, out) -> int:
         plan = run_tour(paths, settings, sites_km, tcfg, catalog, outputs, gravity_fallback=True)
     except TourError as exc:
         raise CLIError(str(exc)) from exc
-    paper = paper_tour_reference(cfg["missions"], cfg.get("paper", {}).get("catalog", {}))
+    paper = paper_tour_reference(cfg["missions"], load_paper_reference().get("catalog", {}))
     render_tour(outputs["tour"], outputs["legs"], _shape_path(cfg),
                 {"md": o / "tour.md", "csv": o / "tour.csv", "png": o / "tour_best.png"}, paper)
     rank, csum, best = plan.best()

@@ -39,6 +39,8 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 SCHEMA_PATH = Path(str(importlib.resources.files("hoplib") / "schemas" / "config.schema.yaml"))
 #: the paper campaign's config of a source checkout (the CLI's default ``--config``)
 DEFAULT_CONFIG = REPO_ROOT / "config" / "config.yaml"
+#: the paper's published numbers (reference data for the side-by-side tables, not settings)
+PAPER_REFERENCE = REPO_ROOT / "config" / "paper.yaml"
 
 
 class ConfigError(ValueError):
@@ -338,3 +340,20 @@ class CampaignSettings:
             v = getattr(st, name)
             object.__setattr__(st, name, None if v is None else tuple(v))
         return st
+
+
+def load_paper_reference(path: str | Path | None = None) -> dict:
+    """The paper's published numbers (``config/paper.yaml`` unless ``path`` is given), validated against
+    the packaged ``schemas/paper.schema.yaml``: section (table3, catalog, warmstart, ablation, seeds,
+    reprojection, montecarlo, perturbation) -> its numbers.  ConfigError naming the key."""
+    import jsonschema
+
+    p = PAPER_REFERENCE if path is None else Path(path)
+    ref = yaml.safe_load(p.read_text()) or {}
+    text = importlib.resources.files("hoplib").joinpath("schemas/paper.schema.yaml").read_text()
+    validator = jsonschema.Draft202012Validator(yaml.safe_load(text))
+    errors = sorted(validator.iter_errors(ref), key=lambda e: list(e.absolute_path))
+    if errors:
+        where = "/".join(str(x) for x in errors[0].absolute_path) or "<top level>"
+        raise ConfigError(f"{p}: {where}: {errors[0].message}")
+    return ref

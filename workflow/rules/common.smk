@@ -6,7 +6,7 @@ from pathlib import Path
 import yaml
 
 from hoplib.mission.timegrid import tf_tag
-from hoplib.config import validate_config
+from hoplib.config import load_paper_reference, validate_config
 from hoplib.multistart.settings import CorridorSweepSettings
 from hoplib.multistart.starts import reverse_mission
 
@@ -37,8 +37,10 @@ AUDIT_SHAPE = f"resources/{config['data']['audit_shape']}"
 GRID = "resources/gravity_grid.parquet"
 DATA_FILES = list(config["data"]["files"])
 
-# The published numbers are data, not run settings: a config without `paper:` (the smoke config) borrows them.
-PAPER = config.get("paper") or (yaml.safe_load(Path("config/config.yaml").read_text()) or {}).get("paper", {})
+# The published numbers are reference data, not run settings: config/paper.yaml, an input of every rule that
+# prints a comparison with the paper.
+PAPER_FILE = "config/paper.yaml"
+PAPER = load_paper_reference(PAPER_FILE)
 
 # Multi-start portfolio (workflow/rules/portfolio.smk): its outputs feed the seed study when enabled.
 PORTFOLIO = bool(config["portfolio"]["enabled"])

@@ -10,6 +10,7 @@ rule tables:
     input:
         catalog="results/catalog.parquet",
         points="results/sweep_points.parquet",
+        paper_reference=PAPER_FILE,
     output:
         csv=report("results/tables/table3.csv", caption="../report/table3.rst", category=CAT_CATALOG,
                    subcategory="Tables"),

@@ -71,6 +71,7 @@ rule montecarlo:
     input:
         summaries=expand("results/montecarlo/{mission}.parquet", mission=STUDY_MISSIONS),
         runs=expand("results/montecarlo/{mission}_runs.parquet", mission=STUDY_MISSIONS),
+        paper_reference=PAPER_FILE,
     output:
         "results/montecarlo.parquet",
         report("results/tables/montecarlo.csv", caption="../report/montecarlo.rst",
@@ -129,7 +130,8 @@ rule ablation_mission:
 
 rule ablation:
     input:
-        expand("results/ablation/{mission}.parquet", mission=STUDY_MISSIONS),
+        files=expand("results/ablation/{mission}.parquet", mission=STUDY_MISSIONS),
+        paper_reference=PAPER_FILE,
     output:
         "results/ablation.parquet",
         report("results/tables/ablation.csv", caption="../report/ablation.rst",
@@ -161,6 +163,7 @@ rule seeds:
     input:
         selected=ALL_SELECTED,
         portfolio=PORTFOLIO_FILES,
+        paper_reference=PAPER_FILE,
     output:
         "results/seeds.parquet",
         "results/seeds_totals.parquet",
@@ -223,7 +226,8 @@ rule perturbation_run:
 
 rule perturbation:
     input:
-        expand("results/perturbation/{mission}.parquet", mission=STUDY_MISSIONS),
+        files=expand("results/perturbation/{mission}.parquet", mission=STUDY_MISSIONS),
+        paper_reference=PAPER_FILE,
     output:
         "results/perturbation.parquet",
         "results/perturbation_runs.parquet",
@@ -283,7 +287,8 @@ rule reprojection_mission:
 
 rule reprojection:
     input:
-        expand("results/reprojection/{mission}.parquet", mission=STUDY_MISSIONS),
+        files=expand("results/reprojection/{mission}.parquet", mission=STUDY_MISSIONS),
+        paper_reference=PAPER_FILE,
     output:
         "results/reprojection.parquet",
         report("results/tables/reprojection.csv", caption="../report/reprojection.rst",

@@ -77,6 +77,7 @@ rule tour_report:
         tour="results/tour.parquet",
         legs="results/tour/legs.parquet",
         shape=SHAPE,
+        paper_reference=PAPER_FILE,
     output:
         md="results/tables/tour.md",
         csv=report("results/tables/tour.csv", caption="../report/tour.rst", category="Beyond the paper", subcategory="Tour planner"),

@@ -30,6 +30,7 @@ rule report_figures:
         selected=VIEW_SELECTED,
         fronts=expand("results/pareto/{mission}/seed{seed}.parquet", mission=MISSIONS, seed=SEEDS),
         runs=expand("results/montecarlo/{mission}_runs.parquet", mission=MISSIONS),
+        paper_reference=PAPER_FILE,
     output:
         pareto_grid=report("results/figures/pareto_grid.png", caption="../report/pareto_grid.rst",
                            category="1 Catalog (Sec. IV-A)", subcategory="Figures"),

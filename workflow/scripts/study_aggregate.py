@@ -16,15 +16,17 @@ with script_session(sm.log[0], f"aggregate {rule}"):
     elif rule == "ablation":
         from hoplib.studies.ablation import aggregate_files
 
-        aggregate_files(files=list(sm.input), out=sm.output[0], tables_dir=tables, paper=sm.params.paper)
+        aggregate_files(files=list(sm.input.files), out=sm.output[0], tables_dir=tables,
+                        paper=sm.params.paper)
     elif rule == "perturbation":
         from hoplib.studies.perturbation import aggregate_files
 
-        aggregate_files(files=list(sm.input), out=sm.output[0], out_runs=sm.output[1], tables_dir=tables,
-                        paper=sm.params.paper)
+        aggregate_files(files=list(sm.input.files), out=sm.output[0], out_runs=sm.output[1],
+                        tables_dir=tables, paper=sm.params.paper)
     elif rule == "reprojection":
         from hoplib.studies.reprojection import aggregate_files
 
-        aggregate_files(files=list(sm.input), out=sm.output[0], tables_dir=tables, paper=sm.params.paper)
+        aggregate_files(files=list(sm.input.files), out=sm.output[0], tables_dir=tables,
+                        paper=sm.params.paper)
     else:
         raise ValueError(f"study_aggregate.py does not know rule {rule!r}")
