@@ -131,6 +131,13 @@ scp:                                # paper Sec. III-B
   replay_substeps: 2                # RK4 steps per interval of the audit replay
   site_normal_radius_km: 0.25       # site normals on the clearance shape: facets within this radius
   conic_solver: clarabel            # clarabel | qoco: solver of the SCP subproblems (hoplib bench solvers compares them)
+  trust_rule: contraction           # contraction | scvx: merit-function ratio test (safe formulation; README "the trust rule")
+  scvx_rho: [0.0, 0.25, 0.7]        # scvx: reject below rho0, shrink below rho1, grow above rho2
+  scvx_shrink: 0.5
+  scvx_grow: 2.0
+  scvx_trust_min_km: 0.001
+  scvx_merit_weights: [0.01, 0.1]   # scvx merit: fuel (ln m) + w_d x dynamics defect + w_c x clearance violation
+  keep_active_points: false         # an adaptive clearance point once near binding stays in the set (safe)
 
 selection:
   method: utopia                    # d_k = sqrt(t^2 + w_m (1 - m)^2), w_m = m_wet / (m_wet - m_dry)

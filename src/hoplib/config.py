@@ -234,6 +234,13 @@ class SCPSettings(_FromConfig):
     replay_substeps: int
     site_normal_radius_km: float
     conic_solver: str
+    trust_rule: str
+    scvx_rho: tuple
+    scvx_shrink: float
+    scvx_grow: float
+    scvx_trust_min_km: float
+    scvx_merit_weights: tuple
+    keep_active_points: bool
 
 
 @dataclasses.dataclass(frozen=True)

@@ -99,8 +99,8 @@ def foh_interior(J_hat: np.ndarray, off_hat: np.ndarray, omega_hat: float, h: fl
     returns (Phi, Gm, Gp, c) of the node transition (tau = 1; shapes as foh_discretize) and
     (Pi, Gmi, Gpi, ci) with shapes (N,m,6,6), (N,m,6,3), (N,m,6,3), (N,m,6): the state at tau_j h.
     One exponential per interval over h/(m+1), then its powers (the generator is constant over
-    the interval).  ``extra_taus`` (N,) in (0, 1): one more interior point per interval at its own
-    fraction, appended after the m uniform ones (one more exponential per interval).
+    the interval).  ``extra_taus`` (N,) or (N, E) in (0, 1): one (E) more interior point(s) per interval
+    at its own fraction(s), appended after the m uniform ones (one more exponential per point).
     """
     m = int(n_interior)
     if m < 0:
@@ -109,7 +109,11 @@ def foh_interior(J_hat: np.ndarray, off_hat: np.ndarray, omega_hat: float, h: fl
         raise ValueError(f"forcing must be (a1_hat, a2_hat, higher), got {len(forcing)} entries")
     a1_hat, a2_hat, higher = forcing
     M = _augmented(J_hat, off_hat, omega_hat, a1_hat, a2_hat, higher)
-    extra = [] if extra_taus is None else [expm_batch(M * (np.asarray(extra_taus, float) * h)[:, None, None])]
+    extra = []
+    if extra_taus is not None:
+        et = np.asarray(extra_taus, float)
+        et = et[:, None] if et.ndim == 1 else et
+        extra = [expm_batch(M * (et[:, e] * h)[:, None, None]) for e in range(et.shape[1])]
     if m == 0:
         E = expm_batch(M * h)
         if not extra:

@@ -32,7 +32,8 @@ class SubproblemData:
     coefficients ta = e^{-zbar}, tb = e^{-zbar}(1 + zbar) (N+1,); glide0, glidef (N+1,) bool;
     interior position maps Pi (N,m,3,6), Gmi, Gpi (N,m,3,3), ci (N,m,3); clearance gradients
     clear_n (P,3), offsets clear_q (P,) = grad . q + d_safe, active mask clear_on (P,) bool;
-    trust centre rbar (N+1,3) and radius delta."""
+    trust centre rbar (N+1,3) and radius delta; the reference points the clearance model was built at
+    clear_p (P,3) km and the interval fractions of the interior points inner_tau (N,m)."""
 
     n: int
     m: int
@@ -64,6 +65,8 @@ class SubproblemData:
     clear_on: np.ndarray
     rbar: np.ndarray
     delta: float
+    clear_p: np.ndarray | None = None
+    inner_tau: np.ndarray | None = None
 
     @property
     def cruise(self) -> np.ndarray:
@@ -142,22 +145,38 @@ def clearance_model(shape: Any, points: np.ndarray, mode: str, d_safe_km: float)
     raise ValueError(f"clearance linearization must be 'distance' or 'facet', got {mode!r}")
 
 
+def _extra_taus(shape: Any, ref: dict, problem: HopProblem, f: Any,
+                kept: np.ndarray | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(N, E) fractions of the extra interior points (the adaptive point, then the kept one when
+    ``f.keep_active_points``) and the (N, E) mask of those in use (a kept slot without a point
+    repeats the adaptive fraction, unused); (None, None) without the adaptive point."""
+    if not f.adaptive_point:
+        return None, None
+    t_worst = worst_taus(shape, ref["rbar"], ref["vbar"], problem.dt_s)
+    if not f.keep_active_points:
+        return t_worst[:, None], np.ones((len(t_worst), 1), bool)
+    k = np.full(len(t_worst), np.nan) if kept is None else np.asarray(kept, float)
+    use = np.isfinite(k) & (np.abs(k - t_worst) > 1e-9)
+    return np.stack([t_worst, np.where(use, k, t_worst)], axis=1), np.stack([np.ones_like(use), use], axis=1)
+
+
 def build_data(problem: HopProblem, formulation: Any, ref: dict, shape: Any,
-               delta_km: float) -> SubproblemData:
+               delta_km: float, kept_taus: np.ndarray | None = None) -> SubproblemData:
     """Subproblem data about the reference ``ref`` (rbar (N+1,3) km, vbar (N+1,3) km/s, zbar (N+1,)
     ln(m/m_wet), and the gravity samples of :func:`gravity_forcing`) with the clearance constraints
-    from ``shape`` (km); ``formulation``: the resolved :class:`hoplib.scp.settings.Formulation`."""
+    from ``shape`` (km); ``formulation``: the resolved :class:`hoplib.scp.settings.Formulation`;
+    kept_taus (N,): per interval the fraction of a kept clearance point (NaN: none), used when
+    ``formulation.keep_active_points``."""
     f = formulation
     N, m = problem.n_intervals, f.interior_points
     rbar, zbar = ref["rbar"], ref["zbar"]
     J_hat, f0, fm, f1, a1, a2, hi = gravity_forcing(problem, rbar, ref)
-    taus = interior_taus(m)
-    t_worst = None
-    if f.adaptive_point:
-        t_worst = worst_taus(shape, rbar, ref["vbar"], problem.dt_s)
-        taus = np.concatenate([np.broadcast_to(taus, (N, m)), t_worst[:, None]], axis=1)
+    taus = np.broadcast_to(interior_taus(m), (N, m))
+    extra, extra_on = _extra_taus(shape, ref, problem, f, kept_taus)
+    if extra is not None:
+        taus = np.concatenate([taus, extra], axis=1)
     (Phi, Gm, Gp, c), (Pi, Gmi, Gpi, ci) = foh_interior(J_hat, f0, problem.omega_hat, problem.h, m,
-                                                        (a1, a2, hi), t_worst)
+                                                        (a1, a2, hi), extra)
     m = Pi.shape[1]
     glide0, glidef = glide_masks(rbar, problem, f.glide_radius_km)
     glide0[0] = True
@@ -167,8 +186,11 @@ def build_data(problem: HopProblem, formulation: Any, ref: dict, shape: Any,
     if m:
         inner = hermite_points(rbar, ref["vbar"], problem.dt_s, taus).reshape(-1, 3)
         g0i, gfi = glide_masks(inner, problem, f.glide_radius_km)
+        in_use = np.ones((N, m), bool)
+        if extra_on is not None:
+            in_use[:, m - extra_on.shape[1]:] = extra_on
         pts = np.vstack([rbar, inner])
-        on = np.concatenate([on, ~(g0i | gfi)])
+        on = np.concatenate([on, ~(g0i | gfi) & in_use.reshape(-1)])
     grad, q = clearance_model(shape, pts, f.clearance_linearization, f.d_safe_km)
     ea = np.exp(-zbar)
     return SubproblemData(
@@ -177,4 +199,5 @@ def build_data(problem: HopProblem, formulation: Any, ref: dict, shape: Any,
         Phi=Phi, Gm=Gm, Gp=Gp, c=c, J_hat=J_hat, f0=f0, fm=fm, f1=f1, ta=ea, tb=ea * (1.0 + zbar),
         glide0=glide0, glidef=glidef, Pi=Pi[:, :, 0:3, :], Gmi=Gmi[:, :, 0:3, :], Gpi=Gpi[:, :, 0:3, :],
         ci=ci[:, :, 0:3], clear_n=grad, clear_q=q, clear_on=on, rbar=rbar, delta=float(delta_km),
+        clear_p=pts, inner_tau=np.asarray(taus, float),
     )

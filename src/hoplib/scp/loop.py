@@ -33,7 +33,8 @@ from hoplib.scp.subproblem import STATUS_OK, solve_conic
 _log = logging.getLogger("hoplib.scp")
 
 __all__ = ["SCPState", "HopSolver", "solve_hop", "dynamics_defect", "node_move", "trust_update",
-           "passes_tests", "contraction_cap"]
+           "passes_tests", "contraction_cap", "ratio_update", "nonlinear_merit", "dynamics_residuals",
+           "clearance_violation", "active_taus", "linear_merit", "MERIT_EPS"]
 
 
 @dataclasses.dataclass
@@ -41,7 +42,11 @@ class SCPState:
     """Loop state: the reference (rbar, vbar km/s, zbar and its gravity samples), trust radius
     delta km, the last defect, the contraction cap on the trust radius km and the last largest node
     move km (:func:`contraction_cap`), the iterate count and the best (last successful) iterate in scaled
-    units (dict r, v, u, sigma, z) with its audit (None until audited)."""
+    units (dict r, v, u, sigma, z) with its audit (None until audited).  Trust rule "scvx": the
+    subproblem data about the reference (data) and the reference's merit (merit, scaled units; NaN
+    while the reference is not an iterate); kept_taus (N,): per interval the fraction of a kept
+    clearance point (NaN: none; ``keep_active_points``); infeasible_km: the largest trust radius km at
+    which a subproblem about the current reference was infeasible (0: none)."""
 
     ref: dict
     delta: float
@@ -51,6 +56,10 @@ class SCPState:
     iteration: int = 0
     best: dict | None = None
     audit: Audit | None = None
+    data: SubproblemData | None = None
+    merit: float = math.nan
+    kept_taus: np.ndarray | None = None
+    infeasible_km: float = 0.0
 
 
 # ------------------------------------------------------------------------------------ rules
@@ -93,6 +102,99 @@ def contraction_cap(cap: float, move: float, prev_move: float, iteration: int, f
     if math.isinf(cap) and move < f.contraction_ratio * prev_move:
         return cap
     return f.contraction_factor * min(cap, move)
+
+
+def ratio_update(delta: float, actual: float, predicted: float, f: Formulation,
+                 step_km: float = math.inf) -> tuple[bool, float, float]:
+    """SCvx ratio test of one step of largest node move ``step_km`` km taken in a trust radius
+    ``delta`` km: (accepted?, next trust radius km, rho = actual / predicted merit decrease).
+    Rejected when rho < rho0; accepted and shrunk when rho < rho1, kept when rho < rho2, else grown
+    (x ``scvx_grow``); a shrink is ``scvx_shrink`` x min(delta, step_km) (a step inside the region
+    would be found again in any region larger than itself); clipped to [scvx_trust_min_km,
+    trust_max_km].  A predicted decrease within the merit's round-off (:data:`MERIT_EPS`) carries no
+    information: the step is accepted, radius kept, unless the merit rose by more than that.  A
+    negative one means the reference violates a hard constraint of the subproblem (a node that
+    entered a glide region outside its cone): the step is a restoration step, accepted, radius kept."""
+    r0, r1, r2 = f.scvx_rho
+    shrink, grow, t_min = f.scvx_trust
+    small = shrink * min(delta, step_km)
+    if predicted < -MERIT_EPS:
+        return True, delta, math.nan
+    if predicted <= MERIT_EPS:
+        return actual >= -MERIT_EPS, delta if actual >= -MERIT_EPS else max(t_min, small), math.nan
+    rho = actual / predicted
+    if rho < r0:
+        return False, max(t_min, small), rho
+    if rho < r1:
+        new = small
+    elif rho < r2:
+        new = delta
+    else:
+        new = delta * grow
+    return True, min(max(new, t_min), f.trust[2]), rho
+
+
+#: merit decreases (scaled units: the fuel term is ln(m_wet / m_N)) below this are round-off of the
+#: conic solves (interior-point tolerances 1e-8)
+MERIT_EPS = 1e-7
+
+
+def dynamics_residuals(d: SubproblemData, r: np.ndarray, v_hat: np.ndarray, u_hat: np.ndarray) -> np.ndarray:
+    """(N,6) scaled residuals x_{k+1} - (Phi_k x_k + Gm_k u_k + Gp_k u_{k+1} + c_k) of a trajectory
+    (r km, v and u scaled) in the FOH transcription linearized about that same trajectory (``d`` built
+    at it): the true dynamics defect of the trajectory, gravity sampled along its own path."""
+    X = np.hstack([r, v_hat])
+    pred = (np.einsum("kij,kj->ki", d.Phi, X[:-1]) + np.einsum("kij,kj->ki", d.Gm, u_hat[:-1])
+            + np.einsum("kij,kj->ki", d.Gp, u_hat[1:]) + d.c)
+    return X[1:] - pred
+
+
+def clearance_violation(d: SubproblemData) -> float:
+    """Exact clearance violation, km: sum over the active clearance points of max(0, d_safe - phi(p)),
+    phi the signed distance to the clearance shape at the points ``d`` was built at (``d.clear_p``;
+    the model is exact there: phi(p) = grad . p - (clear_q - d_safe))."""
+    on = d.clear_on
+    lhs = np.einsum("ij,ij->i", d.clear_n[on], d.clear_p[on])
+    return float(np.maximum(0.0, d.clear_q[on] - lhs).sum())
+
+
+def nonlinear_merit(d: SubproblemData, z_final: float, v_hat: np.ndarray, u_hat: np.ndarray,
+                    f: Formulation) -> tuple[float, float, float]:
+    """(merit, dynamics defect 1-norm, clearance violation km) of the trajectory ``d`` was built at:
+    merit = -z_N + w_d sum_k ||defect_k||_1 + w_c clearance violation, (w_d, w_c) =
+    ``f.scvx_weights`` (scaled units: the exact penalty of the transcription's equality and clearance
+    constraints, whose linearization is :func:`linear_merit`)."""
+    dyn = float(np.abs(dynamics_residuals(d, d.rbar, v_hat, u_hat)).sum())
+    clr = clearance_violation(d)
+    w_d, w_c = f.scvx_weights
+    return -float(z_final) + w_d * dyn + w_c * clr, dyn, clr
+
+
+def linear_merit(x: dict, f: Formulation) -> float:
+    """The linearized merit of a subproblem solution ``x`` (scaled): -z_N + w_d sum |nu| + w_c sum s
+    (the virtual control and the clearance slack are the linear model's defect and violation)."""
+    w_d, w_c = f.scvx_weights
+    return -float(x["z"][-1]) + w_d * float(np.abs(x["nu"]).sum()) + w_c * float(np.sum(x["s"]))
+
+
+def active_taus(d: SubproblemData, x: dict, kept: np.ndarray | None, band_km: float) -> np.ndarray:
+    """(N,) kept clearance fractions after a subproblem solution ``x`` (scaled) of ``d`` (built with
+    ``keep_active_points``: the adaptive point in column ``d.m - 2``, the kept slot in ``d.m - 1``): an
+    interval's adaptive point whose linearized constraint is active and within ``band_km`` of binding
+    replaces the interval's kept fraction; the others keep theirs (NaN: none)."""
+    N = d.n
+    out = np.full(N, np.nan) if kept is None else np.asarray(kept, float).copy()
+    col = d.m - 2
+    k = np.arange(N)
+    p = N + 1 + k * d.m + col
+    pos = (np.einsum("kij,kj->ki", d.Pi[k, col][:, :, 0:3], x["r"][:-1])
+           + np.einsum("kij,kj->ki", d.Pi[k, col][:, :, 3:6], x["v"][:-1])
+           + np.einsum("kij,kj->ki", d.Gmi[k, col], x["u"][:-1])
+           + np.einsum("kij,kj->ki", d.Gpi[k, col], x["u"][1:]) + d.ci[k, col])
+    margin = np.einsum("ki,ki->k", d.clear_n[p], pos) + x["s"][p] - d.clear_q[p]
+    hit = d.clear_on[p] & (margin <= band_km)
+    out[hit] = d.inner_tau[hit, col]
+    return out
 
 
 def dynamics_defect(d: SubproblemData, r_new: np.ndarray, mid_new: np.ndarray, g_nodes_hat: np.ndarray,
@@ -167,12 +269,15 @@ class HopSolver:
     def step(self, state: SCPState, polish: bool = False,
              grow_first: bool = False) -> tuple[dict, bool | None]:
         """One SCP iteration from ``state`` (updated in place): returns (record, passes the
-        convergence tests?) with None for a failed solve."""
+        convergence tests?) with None for a failed solve (and False for a step the "scvx" ratio test
+        rejected)."""
+        if self.f.trust_rule == "scvx":
+            return self.step_scvx(state, polish)
         t_it = time.perf_counter()
         p, f = self.problem, self.f
         state.iteration += 1
         radius = min(state.delta, state.move_cap)
-        d = build_data(p, f, state.ref, self.models.clearance, radius)
+        d = build_data(p, f, state.ref, self.models.clearance, radius, state.kept_taus)
         if self.observer is not None:
             self.observer(d)
         status, solve_s, x = solve_conic(f.conic_solver, self.families, d, f.weights, self.solver_opts)
@@ -200,6 +305,8 @@ class HopSolver:
         state.audit = None
         new["zbar"] = Zv.copy()
         state.ref = new
+        if f.keep_active_points:
+            state.kept_taus = active_taus(d, x, state.kept_taus, f.tol[0])
         if state.iteration > 1 or grow_first:
             state.delta = trust_update(state.delta, defect, state.prev_defect, f)
         else:
@@ -211,6 +318,88 @@ class HopSolver:
             state.prev_move = rec["dr_max_km"]
         rec["total_s"] = time.perf_counter() - t_it
         return rec, passes_tests(rec, f)
+
+    def step_scvx(self, state: SCPState, polish: bool = False) -> tuple[dict, bool | None]:
+        """One iteration of the "scvx" trust rule: solve the subproblem about the reference, build the
+        data about the candidate (the next subproblem's, if accepted) and judge the step by the ratio of
+        the actual decrease of :func:`nonlinear_merit` to the decrease the subproblem predicted (its own
+        objective, the linearized merit).  A rejected step leaves the reference, best iterate and data
+        where they were and shrinks the radius (:func:`ratio_update`).  The first step from a reference
+        that is not an iterate, and a polish pass, are accepted without the test."""
+        t_it = time.perf_counter()
+        p, f = self.problem, self.f
+        state.iteration += 1
+        radius = state.delta
+        if state.data is None:
+            state.data = build_data(p, f, state.ref, self.models.clearance, radius, state.kept_taus)
+        d = dataclasses.replace(state.data, delta=radius)
+        if self.observer is not None:
+            self.observer(d)
+        status, solve_s, x = solve_conic(f.conic_solver, self.families, d, f.scvx_weights, self.solver_opts)
+        rec: dict[str, Any] = {"iteration": state.iteration, "trust_km": radius, "solver_status": status,
+                               "solve_s": solve_s, "n_glide": int((~d.cruise).sum()),
+                               "n_clearance": int(d.clear_on.sum()), "polish": polish, "accepted": False}
+        if status not in STATUS_OK or x is None:
+            rec.update({k: math.nan for k in _NAN_FIELDS}, total_s=time.perf_counter() - t_it)
+            if status.startswith("infeasible"):
+                state.infeasible_km = max(state.infeasible_km, radius)
+            state.delta = self._failed_radius(status, radius)
+            return rec, None
+        new, d_new, kept = self._candidate(d, x, state.kept_taus, radius)
+        merit, dyn, clr = nonlinear_merit(d_new, x["z"][-1], x["v"], x["u"], f)
+        first = not math.isfinite(state.merit)
+        actual, predicted = state.merit - merit, state.merit - linear_merit(x, f)
+        # a step in the smallest region known to be feasible cannot be refined by shrinking it: the
+        # reference violates a hard constraint (a glide cone) that only this step restores
+        floor = radius <= f.scvx_trust[1] * state.infeasible_km
+        if first or polish:
+            accept, delta, rho = True, min(max(radius, f.scvx_trust[2]), f.trust[2]), math.nan
+        else:
+            accept, delta, rho = ratio_update(radius, actual, predicted, f, float(
+                np.linalg.norm(x["r"] - d.rbar, axis=1).max()))
+            if not accept and floor:
+                accept, delta = True, radius
+        self._record(rec, d, x, new)
+        rec.update(merit=merit, merit_ref=state.merit, predicted=predicted, actual=actual, rho=rho,
+                   defect_l1=dyn, clearance_violation_km=clr, accepted=accept, restoration=bool(
+                       accept and not first and not polish and not rho >= f.scvx_rho[0]))
+        state.delta = delta
+        if accept:
+            state.best = {k: x[k].copy() for k in ("r", "v", "u", "sigma", "z")}
+            state.audit = None
+            state.ref, state.data, state.merit, state.kept_taus = new, d_new, merit, kept
+            state.infeasible_km = 0.0
+        rec["total_s"] = time.perf_counter() - t_it
+        return rec, (passes_tests(rec, f) if accept else False)
+
+    def _failed_radius(self, status: str, radius: float) -> float:
+        """"scvx" trust radius after a failed solve, km: grown when the subproblem was infeasible
+        (only the hard constraints can make it so, e.g. a glide cone the trust ball about a node
+        that entered the glide region does not reach), else shrunk."""
+        shrink, grow, t_min = self.f.scvx_trust
+        if status.startswith("infeasible"):
+            return min(self.f.trust[2], radius * grow)
+        return max(t_min, radius * shrink)
+
+    def _candidate(self, d: SubproblemData, x: dict, kept: np.ndarray | None,
+                   radius: float) -> tuple[dict, SubproblemData, np.ndarray | None]:
+        """(reference dict, subproblem data, kept fractions) about a subproblem solution ``x``."""
+        p, f = self.problem, self.f
+        new = self.sample(x["r"].copy(), x["v"] * (1.0 / p.t0_s))
+        new["zbar"] = x["z"].copy()
+        kept_new = active_taus(d, x, kept, f.tol[0]) if f.keep_active_points else None
+        return new, build_data(p, f, new, self.models.clearance, radius, kept_new), kept_new
+
+    def _record(self, rec: dict, d: SubproblemData, x: dict, new: dict) -> None:
+        """The iteration record's figures of a solved subproblem (``rec`` updated in place)."""
+        p = self.problem
+        R, NU, SL, Zv = x["r"], x["nu"], x["s"], x["z"]
+        rec.update(node_move(R, d.rbar))
+        defect = dynamics_defect(d, R, new["mid"], new["g_nodes"] / p.a0_kms2, new["g_mid"] / p.a0_kms2)
+        rec.update(fuel=float(-Zv[-1]), virtual=float(np.abs(NU).sum()), slack=float(SL.sum()),
+                   objective=float(x["objective"]), max_nu=float(np.linalg.norm(NU, axis=1).max()),
+                   max_s=float(np.max(SL)), defect=defect,
+                   fuel_kg=float(p.m_wet_kg * (1.0 - math.exp(Zv[-1]))))
 
     # -- results -------------------------------------------------------------------------------
     def solution(self, state: SCPState, status: str, log: list, init: str) -> HopSolution:
@@ -269,7 +458,7 @@ def _iterate(solver: HopSolver, state: SCPState, log: list, grow_first: bool) ->
             rec.update(aud.record())
             ok = aud.ok
             audit_failed = "" if aud.ok else aud.reason
-        elif ok is not None:
+        elif ok is not None and rec.get("accepted", True):
             audit_failed = ""
         log.append(rec)
         _log_iteration(solver.problem, rec)
@@ -294,6 +483,7 @@ def _polish(solver: HopSolver, state: SCPState, log: list) -> None:
     f = solver.f
     for _ in range(f.polish_passes):
         keep = (state.best, state.audit, dict(state.ref), state.delta, state.prev_defect)
+        keep_scvx = (state.data, state.merit, state.kept_taus)
         rec, ok = solver.step(state, polish=True)
         if ok is not None and f.gate:
             aud = solver.audit(state) if ok else None
@@ -303,6 +493,7 @@ def _polish(solver: HopSolver, state: SCPState, log: list) -> None:
             rec["kept"] = ok
             if not ok:
                 state.best, state.audit, state.ref, state.delta, state.prev_defect = keep
+                state.data, state.merit, state.kept_taus = keep_scvx
         else:
             rec["kept"] = ok is not None
             if ok is None:

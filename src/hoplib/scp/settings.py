@@ -7,7 +7,10 @@ the clearance gradient at the nodes and at ``interior_points`` FOH points inside
 the position test on the largest node move, a trust radius that contracts when the node move stops
 shrinking (``contraction_start``), and "converged" only when the dense audit on the audit
 shape and the open-loop replay on exact gravity pass (:mod:`hoplib.scp.audit`); a polish pass is
-kept only if it passes the same tests.  ``conic_solver`` names the solver of the subproblems
+kept only if it passes the same tests.  ``trust_rule: scvx`` replaces the safe formulation's
+defect-and-contraction trust rule by the SCvx ratio test on an exact-penalty merit
+(:func:`hoplib.scp.loop.ratio_update`); ``keep_active_points`` keeps an adaptive clearance point in
+the set once it has been near binding.  ``conic_solver`` names the solver of the subproblems
 (:data:`hoplib.scp.subproblem.CONIC_SOLVERS`).
 """
 
@@ -20,9 +23,10 @@ from typing import Any
 from hoplib.scp.problem import config_value
 from hoplib.scp.subproblem import CONIC_SOLVERS
 
-__all__ = ["Formulation", "FORMULATIONS"]
+__all__ = ["Formulation", "FORMULATIONS", "TRUST_RULES"]
 
 FORMULATIONS = ("safe", "paper")
+TRUST_RULES = ("contraction", "scvx")
 
 
 def _get(obj: Any, name: str) -> Any:
@@ -34,6 +38,21 @@ def _conic_solver(name: Any) -> str:
     if name not in CONIC_SOLVERS:
         raise ValueError(f"scp.conic_solver must be one of {tuple(CONIC_SOLVERS)}, got {name!r}")
     return str(name)
+
+
+def _trust_rule(name: Any) -> str:
+    """``scp.trust_rule`` checked against :data:`TRUST_RULES`."""
+    if name not in TRUST_RULES:
+        raise ValueError(f"scp.trust_rule must be one of {TRUST_RULES}, got {name!r}")
+    return str(name)
+
+
+def _rho(values: Any) -> tuple[float, float, float]:
+    """``scp.scvx_rho`` as (rho0, rho1, rho2), checked rho0 <= rho1 <= rho2 < 1."""
+    r0, r1, r2 = (float(v) for v in values)
+    if not r0 <= r1 <= r2 < 1.0:
+        raise ValueError(f"scp.scvx_rho must satisfy rho0 <= rho1 <= rho2 < 1, got {values!r}")
+    return r0, r1, r2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,6 +84,11 @@ class Formulation:
     audit_samples: int
     replay_substeps: int
     conic_solver: str  # "clarabel" | "qoco"
+    trust_rule: str = "contraction"  # "contraction" | "scvx" (always "contraction" for the paper formulation)
+    scvx_rho: tuple[float, float, float] = (0.0, 0.25, 0.7)
+    scvx_trust: tuple[float, float, float] = (0.5, 2.0, 0.001)  # shrink, grow, min radius km
+    scvx_weights: tuple[float, float] = (0.01, 0.1)  # merit weights: dynamics defect, clearance km
+    keep_active_points: bool = False
 
     @classmethod
     def from_settings(cls, st: Any) -> Formulation:
@@ -95,4 +119,9 @@ class Formulation:
             audit_margin_km=float(g("audit_margin_km")), replay_tol_km=float(g("replay_tol_km")),
             replay_vtol_kms=float(g("replay_vtol_kms")), audit_samples=int(g("audit_samples")),
             replay_substeps=int(g("replay_substeps")), conic_solver=_conic_solver(g("conic_solver")),
+            trust_rule="contraction" if paper else _trust_rule(g("trust_rule")),
+            scvx_rho=_rho(g("scvx_rho")),
+            scvx_trust=(float(g("scvx_shrink")), float(g("scvx_grow")), float(g("scvx_trust_min_km"))),
+            scvx_weights=tuple(float(w) for w in g("scvx_merit_weights")),
+            keep_active_points=False if paper else bool(g("keep_active_points")),
         )
