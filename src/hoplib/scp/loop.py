@@ -34,7 +34,7 @@ _log = logging.getLogger("hoplib.scp")
 
 __all__ = ["SCPState", "HopSolver", "solve_hop", "dynamics_defect", "node_move", "trust_update",
            "passes_tests", "contraction_cap", "ratio_update", "nonlinear_merit", "dynamics_residuals",
-           "clearance_violation", "active_taus", "linear_merit", "MERIT_EPS"]
+           "clearance_violation", "clearance_violation_at", "active_taus", "linear_merit", "MERIT_EPS"]
 
 
 @dataclasses.dataclass
@@ -158,14 +158,35 @@ def clearance_violation(d: SubproblemData) -> float:
     return float(np.maximum(0.0, d.clear_q[on] - lhs).sum())
 
 
+def clearance_violation_at(shape: Any, d: SubproblemData, r: np.ndarray, v_kms: np.ndarray, dt_s: float,
+                           d_safe_km: float) -> float:
+    """Exact clearance violation, km, of a trajectory (nodes r (N+1,3) km, v (N+1,3) km/s, step dt_s s)
+    at the clearance points of the subproblem ``d`` (its nodes, and its interior fractions
+    ``d.inner_tau`` of the trajectory's own cubic Hermite), active as in ``d``: sum of
+    max(0, d_safe - phi) with phi the signed distance to ``shape``."""
+    from hoplib.geometry import signed_clearance
+
+    pts = r
+    if d.m:
+        pts = np.vstack([r, hermite_points(r, v_kms, dt_s, d.inner_tau).reshape(-1, 3)])
+    phi = signed_clearance(shape, pts[d.clear_on])
+    return float(np.maximum(0.0, d_safe_km - phi).sum())
+
+
 def nonlinear_merit(d: SubproblemData, z_final: float, v_hat: np.ndarray, u_hat: np.ndarray,
-                    f: Formulation) -> tuple[float, float, float]:
+                    f: Formulation, clearance_km: float | None = None) -> tuple[float, float, float]:
     """(merit, dynamics defect 1-norm, clearance violation km) of the trajectory ``d`` was built at:
     merit = -z_N + w_d sum_k ||defect_k||_1 + w_c clearance violation, (w_d, w_c) =
     ``f.scvx_weights`` (scaled units: the exact penalty of the transcription's equality and clearance
-    constraints, whose linearization is :func:`linear_merit`)."""
+    constraints, whose linearization is :func:`linear_merit`); ``clearance_km``: the violation
+    measured elsewhere (:func:`clearance_violation_at`; None: at ``d``'s own points).  The glide
+    cones are hard constraints of the subproblem on the nodes of the reference's glide regions; a
+    node that enters a region outside its cone makes the predicted decrease negative
+    (:func:`ratio_update`: a restoration step).  Their violation is left out of the merit: the
+    region a node belongs to changes discontinuously (a step of a metre can put a node 100 m outside
+    its cone), which no trust region can resolve."""
     dyn = float(np.abs(dynamics_residuals(d, d.rbar, v_hat, u_hat)).sum())
-    clr = clearance_violation(d)
+    clr = clearance_violation(d) if clearance_km is None else float(clearance_km)
     w_d, w_c = f.scvx_weights
     return -float(z_final) + w_d * dyn + w_c * clr, dyn, clr
 
@@ -346,7 +367,11 @@ class HopSolver:
             state.delta = self._failed_radius(status, radius)
             return rec, None
         new, d_new, kept = self._candidate(d, x, state.kept_taus, radius)
-        merit, dyn, clr = nonlinear_merit(d_new, x["z"][-1], x["v"], x["u"], f)
+        # judged on the subproblem's own clearance points (those its prediction is about); the accepted
+        # candidate's merit as the next reference is on the points re-found about it
+        clr_d = clearance_violation_at(self.models.clearance, d, x["r"], new["vbar"], p.dt_s, f.d_safe_km)
+        merit, dyn, clr = nonlinear_merit(d_new, x["z"][-1], x["v"], x["u"], f, clr_d)
+        merit_next = nonlinear_merit(d_new, x["z"][-1], x["v"], x["u"], f)[0]
         first = not math.isfinite(state.merit)
         actual, predicted = state.merit - merit, state.merit - linear_merit(x, f)
         # a step in the smallest region known to be feasible cannot be refined by shrinking it: the
@@ -360,14 +385,15 @@ class HopSolver:
             if not accept and floor:
                 accept, delta = True, radius
         self._record(rec, d, x, new)
-        rec.update(merit=merit, merit_ref=state.merit, predicted=predicted, actual=actual, rho=rho,
+        rec.update(merit=merit, merit_next=merit_next, merit_ref=state.merit, predicted=predicted,
+                   actual=actual, rho=rho,
                    defect_l1=dyn, clearance_violation_km=clr, accepted=accept, restoration=bool(
                        accept and not first and not polish and not rho >= f.scvx_rho[0]))
         state.delta = delta
         if accept:
             state.best = {k: x[k].copy() for k in ("r", "v", "u", "sigma", "z")}
             state.audit = None
-            state.ref, state.data, state.merit, state.kept_taus = new, d_new, merit, kept
+            state.ref, state.data, state.merit, state.kept_taus = new, d_new, merit_next, kept
             state.infeasible_km = 0.0
         rec["total_s"] = time.perf_counter() - t_it
         return rec, (passes_tests(rec, f) if accept else False)
