@@ -8,6 +8,11 @@ not decrease, by ``trust_grow`` otherwise, and clipped to [trust_min, trust_max]
 transcription, in the virtual-control norm.  Position test: the largest node move
 max_k ||r_k - rbar_k|| (km; formulation "safe"), or the paper's ||R - Rbar||_F / N ("paper", which
 lets the RMS node move reach sqrt(N) times the tolerance).
+
+Trust rule "scvx" (``scp.trust_rule``, safe formulation only): the SCvx ratio test
+(:meth:`HopSolver.step_scvx`, :func:`ratio_update`) on the exact-penalty merit
+:func:`nonlinear_merit` against the subproblem's linearized merit :func:`linear_merit`; a rejected
+step leaves the reference where it was and shrinks the radius.
 """
 
 from __future__ import annotations
