@@ -241,6 +241,8 @@ class SCPSettings(_FromConfig):
     scvx_trust_min_km: float
     scvx_merit_weights: tuple
     keep_active_points: bool
+    scvx_stop_rel: float
+    glide_membership: str
 
 
 @dataclasses.dataclass(frozen=True)

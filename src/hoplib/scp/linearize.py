@@ -161,12 +161,16 @@ def _extra_taus(shape: Any, ref: dict, problem: HopProblem, f: Any,
 
 
 def build_data(problem: HopProblem, formulation: Any, ref: dict, shape: Any,
-               delta_km: float, kept_taus: np.ndarray | None = None) -> SubproblemData:
+               delta_km: float, kept_taus: np.ndarray | None = None,
+               glide_held: tuple[np.ndarray, np.ndarray] | None = None) -> SubproblemData:
     """Subproblem data about the reference ``ref`` (rbar (N+1,3) km, vbar (N+1,3) km/s, zbar (N+1,)
     ln(m/m_wet), and the gravity samples of :func:`gravity_forcing`) with the clearance constraints
     from ``shape`` (km); ``formulation``: the resolved :class:`hoplib.scp.settings.Formulation`;
     kept_taus (N,): per interval the fraction of a kept clearance point (NaN: none), used when
-    ``formulation.keep_active_points``."""
+    ``formulation.keep_active_points``; glide_held: (origin, target) (N+1,) bool node masks that carry
+    the glide cones in place of the nodes of the reference within the glide radius
+    (``formulation.glide_membership``; None: by position); a node within the radius that is not held
+    keeps its clearance constraint, a held node outside it has both."""
     f = formulation
     N, m = problem.n_intervals, f.interior_points
     rbar, zbar = ref["rbar"], ref["zbar"]
@@ -181,8 +185,14 @@ def build_data(problem: HopProblem, formulation: Any, ref: dict, shape: Any,
     glide0, glidef = glide_masks(rbar, problem, f.glide_radius_km)
     glide0[0] = True
     glidef[-1] = True
-    pts = rbar
     on = ~(glide0 | glidef)
+    if glide_held is not None:
+        on = ~((glide0 | glidef) & (glide_held[0] | glide_held[1]))
+        glide0, glidef = glide_held[0].copy(), glide_held[1].copy()
+        glide0[0] = True
+        glidef[-1] = True
+        on[[0, -1]] = False
+    pts = rbar
     if m:
         inner = hermite_points(rbar, ref["vbar"], problem.dt_s, taus).reshape(-1, 3)
         g0i, gfi = glide_masks(inner, problem, f.glide_radius_km)

@@ -29,7 +29,7 @@ import numpy as np
 from hoplib.scp.audit import Audit, audit_hop
 from hoplib.scp.discretize import hermite_midpoints, hermite_points
 from hoplib.scp.families import Family, families
-from hoplib.scp.linearize import SubproblemData, build_data
+from hoplib.scp.linearize import SubproblemData, build_data, glide_masks
 from hoplib.scp.problem import HopModels, HopProblem, Reference
 from hoplib.scp.settings import Formulation
 from hoplib.scp.solution import HopSolution
@@ -39,7 +39,8 @@ _log = logging.getLogger("hoplib.scp")
 
 __all__ = ["SCPState", "HopSolver", "solve_hop", "dynamics_defect", "node_move", "trust_update",
            "passes_tests", "contraction_cap", "ratio_update", "nonlinear_merit", "dynamics_residuals",
-           "clearance_violation", "clearance_violation_at", "active_taus", "linear_merit", "MERIT_EPS"]
+           "clearance_violation", "clearance_violation_at", "active_taus", "linear_merit", "MERIT_EPS",
+           "merit_stationary", "glide_violation"]
 
 
 @dataclasses.dataclass
@@ -65,6 +66,7 @@ class SCPState:
     merit: float = math.nan
     kept_taus: np.ndarray | None = None
     infeasible_km: float = 0.0
+    glide_held: tuple | None = None
 
 
 # ------------------------------------------------------------------------------------ rules
@@ -85,6 +87,38 @@ def passes_tests(rec: dict, f: Formulation) -> bool:
     move = rec["dr_max_km"] if f.position_test == "max_node" else rec["dr_mean_km"]
     return bool(move < tol_r and rec["max_nu"] < tol_nu and rec["max_s"] < tol_s
                 and rec["solver_status"] == "optimal")
+
+
+def merit_stationary(rec: dict, f: Formulation) -> bool:
+    """SCvx stationarity test of an accepted "scvx" step (``f.scvx_stop_rel`` > 0): the predicted merit
+    decrease is non-negative (the reference met the subproblem's hard constraints: not a restoration
+    step) and at most ``scvx_stop_rel`` x |merit of the reference|, with the virtual control and the
+    slack below their tolerances, an "optimal" solve, and the iterate inside the glide cones of its own
+    glide set within ``tol_slack_km`` (record "glide_violation_km", :func:`glide_violation`).  For
+    fuel-optimal (bang-bang) hops the nodes can slide tens of metres along a near-flat merit; this ends
+    the solve where the merit has stopped moving instead of where the nodes have.  The audit gate still
+    judges the iterate."""
+    rel = f.scvx_stop_rel
+    if rel <= 0.0 or not rec.get("accepted") or rec.get("restoration") or rec.get("polish"):
+        return False
+    pred, ref = rec.get("predicted", math.nan), rec.get("merit_ref", math.nan)
+    if not (math.isfinite(pred) and math.isfinite(ref)) or pred < -MERIT_EPS:
+        return False
+    _, tol_nu, tol_s = f.tol
+    return bool(pred <= rel * abs(ref) and rec["max_nu"] < tol_nu and rec["max_s"] < tol_s
+                and rec["solver_status"] == "optimal"
+                and rec.get("glide_violation_km", math.inf) <= tol_s)
+
+
+def glide_violation(d: SubproblemData, cos_alpha: float) -> float:
+    """Largest glide-cone violation, km, of the trajectory ``d`` was built at on the nodes of ``d``'s glide
+    sets: max over them of cos(alpha) ||r_k - r_s|| - n_s . (r_k - r_s) (0 when all are inside)."""
+    worst = 0.0
+    for mask, rs, ns in ((d.glide0, d.r0, d.n0), (d.glidef, d.rf, d.nf)):
+        D = d.rbar[mask] - rs
+        if len(D):
+            worst = max(worst, float(np.max(cos_alpha * np.linalg.norm(D, axis=1) - D @ ns)))
+    return worst
 
 
 def trust_update(delta: float, defect: float, prev_defect: float, f: Formulation) -> float:
@@ -357,7 +391,10 @@ class HopSolver:
         state.iteration += 1
         radius = state.delta
         if state.data is None:
-            state.data = build_data(p, f, state.ref, self.models.clearance, radius, state.kept_taus)
+            if f.glide_membership != "position":
+                state.glide_held = glide_masks(state.ref["rbar"], p, f.glide_radius_km)
+            state.data = build_data(p, f, state.ref, self.models.clearance, radius, state.kept_taus,
+                                    state.glide_held)
         d = dataclasses.replace(state.data, delta=radius)
         if self.observer is not None:
             self.observer(d)
@@ -401,7 +438,9 @@ class HopSolver:
             state.ref, state.data, state.merit, state.kept_taus = new, d_new, merit_next, kept
             state.infeasible_km = 0.0
         rec["total_s"] = time.perf_counter() - t_it
-        return rec, (passes_tests(rec, f) if accept else False)
+        rec["glide_violation_km"] = glide_violation(d_new, f.cos_alpha)
+        rec["stationary"] = merit_stationary(rec, f)
+        return rec, (bool(passes_tests(rec, f) or rec["stationary"]) if accept else False)
 
     def _failed_radius(self, status: str, radius: float) -> float:
         """"scvx" trust radius after a failed solve, km: grown when the subproblem was infeasible
@@ -419,7 +458,13 @@ class HopSolver:
         new = self.sample(x["r"].copy(), x["v"] * (1.0 / p.t0_s))
         new["zbar"] = x["z"].copy()
         kept_new = active_taus(d, x, kept, f.tol[0]) if f.keep_active_points else None
-        return new, build_data(p, f, new, self.models.clearance, radius, kept_new), kept_new
+        held = None
+        if f.glide_membership == "frozen":
+            held = (d.glide0, d.glidef)
+        elif f.glide_membership == "entered":
+            g0, gf = glide_masks(new["rbar"], p, f.glide_radius_km)
+            held = (d.glide0 | g0, d.glidef | gf)
+        return new, build_data(p, f, new, self.models.clearance, radius, kept_new, held), kept_new
 
     def _record(self, rec: dict, d: SubproblemData, x: dict, new: dict) -> None:
         """The iteration record's figures of a solved subproblem (``rec`` updated in place)."""

@@ -23,10 +23,11 @@ from typing import Any
 from hoplib.scp.problem import config_value
 from hoplib.scp.subproblem import CONIC_SOLVERS
 
-__all__ = ["Formulation", "FORMULATIONS", "TRUST_RULES"]
+__all__ = ["Formulation", "FORMULATIONS", "TRUST_RULES", "GLIDE_MEMBERSHIP"]
 
 FORMULATIONS = ("safe", "paper")
 TRUST_RULES = ("contraction", "scvx")
+GLIDE_MEMBERSHIP = ("position", "entered", "frozen")
 
 
 def _get(obj: Any, name: str) -> Any:
@@ -53,6 +54,13 @@ def _rho(values: Any) -> tuple[float, float, float]:
     if not r0 <= r1 <= r2 < 1.0:
         raise ValueError(f"scp.scvx_rho must satisfy rho0 <= rho1 <= rho2 < 1, got {values!r}")
     return r0, r1, r2
+
+
+def _membership(name: Any) -> str:
+    """``scp.glide_membership`` checked against :data:`GLIDE_MEMBERSHIP`."""
+    if name not in GLIDE_MEMBERSHIP:
+        raise ValueError(f"scp.glide_membership must be one of {GLIDE_MEMBERSHIP}, got {name!r}")
+    return str(name)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,6 +97,8 @@ class Formulation:
     scvx_trust: tuple[float, float, float] = (0.5, 2.0, 0.001)  # shrink, grow, min radius km
     scvx_weights: tuple[float, float] = (0.01, 0.1)  # merit weights: dynamics defect, clearance km
     keep_active_points: bool = False
+    glide_membership: str = "position"  # "position" | "entered" | "frozen" (scvx): nodes with glide cones
+    scvx_stop_rel: float = 0.0  # stationarity test: predicted merit decrease / |merit| (0: off)
 
     @classmethod
     def from_settings(cls, st: Any) -> Formulation:
@@ -124,4 +134,6 @@ class Formulation:
             scvx_trust=(float(g("scvx_shrink")), float(g("scvx_grow")), float(g("scvx_trust_min_km"))),
             scvx_weights=tuple(float(w) for w in g("scvx_merit_weights")),
             keep_active_points=False if paper else bool(g("keep_active_points")),
+            scvx_stop_rel=float(g("scvx_stop_rel")),
+            glide_membership=_membership(g("glide_membership")),
         )
