@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hoplib.body import load_shape, snap_site
 from hoplib.config import SCPSettings, Spacecraft
-from hoplib.geometry import signed_clearance
-from hoplib.gravity import PolyhedralGravity
+from hoplib.models.body import load_shape, snap_site
+from hoplib.models.geometry import signed_clearance
+from hoplib.models.gravity.polyhedron import PolyhedralGravity
 from hoplib.scp import HopModels, HopProblem, Reference, build_data, solve_hop
 from hoplib.scp.discretize import hermite_points
 from hoplib.scp.loop import (

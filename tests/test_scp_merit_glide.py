@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from test_scp_merit import PAIRS, _generator, _hop, p_fuel_bound
 
-from hoplib.body import load_shape
 from hoplib.config import SCPSettings
-from hoplib.gravity import PolyhedralGravity
+from hoplib.models.body import load_shape
+from hoplib.models.gravity.polyhedron import PolyhedralGravity
 from hoplib.scp import HopModels, build_data, solve_hop
 from hoplib.scp.linearize import glide_masks
 from hoplib.scp.loop import HopSolver, glide_violation, merit_stationary

@@ -10,8 +10,8 @@ semi-axes (1.2, 1.0, 0.9) and (0.95, 0.8, 0.75) km; the origin lies inside both)
 maximum, so the neck between the lobes has no crease.  Body: about 3.9 km long, the neck about 1.2 km
 wide; the tests give it a density of 2000 kg/m^3 and a spin period of 4 h about +z.  A radial graph
 r(u) > 0 over the sphere is a closed, non-self-intersecting, outward-oriented genus-0 surface.  Written in
-the PDS plate-model format that hoplib.body.load_shape reads (``v x y z`` km, then ``f i j k``, 0-based),
-with this provenance in '#' lines.
+the PDS plate-model format that load_shape (hoplib.models.body) reads (``v x y z`` km, then
+``f i j k``, 0-based), with this provenance in '#' lines.
 
     python tests/data/make_bilobed.py PATH     # writes the file; the output is deterministic
 """

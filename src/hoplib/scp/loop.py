@@ -203,7 +203,7 @@ def clearance_violation_at(shape: Any, d: SubproblemData, r: np.ndarray, v_kms: 
     at the clearance points of the subproblem ``d`` (its nodes, and its interior fractions
     ``d.inner_tau`` of the trajectory's own cubic Hermite), active as in ``d``: sum of
     max(0, d_safe - phi) with phi the signed distance to ``shape``."""
-    from hoplib.geometry import signed_clearance
+    from hoplib.models.geometry import signed_clearance
 
     pts = r
     if d.m:
