@@ -8,6 +8,7 @@ import re
 
 import numpy as np
 import pytest
+from conftest import find_data
 from viewer_fixtures import SITES, arc_trajectory, catalog, write_trajectory_file
 
 from hoplib.report.viewer import show_hop, viewer_figure, write_viewer
@@ -96,15 +97,19 @@ def test_cli_show(shape, tmp_path, capsys):
 
     f = tmp_path / "hop.parquet"
     write_trajectory_file(f, arc_trajectory(shape, "P1", "P4", "M03", 0))
-    assert main(["show", str(f)]) == 0  # default output: FILE with .html
+    # the shape file the fixture read, named on the command line: the CLI itself does not look beside the
+    # repository, so without --shape it would need HOPLIB_DATA_DIR (or the archive)
+    plates = ["--shape", str(find_data("eros001708.tab"))]
+    assert main(["show", str(f), *plates]) == 0  # default output: FILE with .html
     assert (tmp_path / "hop.html").is_file()
-    assert main(["show", str(f), "-o", str(tmp_path / "v.png")]) == 0
+    assert main(["show", str(f), "-o", str(tmp_path / "v.png"), *plates]) == 0
     assert (tmp_path / "v.png").read_bytes()[:4] == b"\x89PNG"
     for argv, msg in (([str(f), "-o", str(tmp_path / "v.svg")], "must end in .html or .png"),
                       ([str(tmp_path / "none.parquet")], "does not exist"),
-                      ([str(tmp_path / "v.png"), "-o", str(tmp_path / "w.html")], "not a trajectory")):
+                      ([str(tmp_path / "v.png"), "-o", str(tmp_path / "w.html")], "not a trajectory"),
+                      ([str(f), "--shape", str(tmp_path / "none.tab")], "--shape")):
         with pytest.raises(SystemExit) as exc:
-            main(["show", *argv])
+            main(["show", *argv, *([] if "--shape" in argv else plates)])
         assert exc.value.code == 2
         assert msg in capsys.readouterr().err
     assert not (tmp_path / "v.svg").exists() and not (tmp_path / "w.html").exists()

@@ -349,6 +349,9 @@ def _add_show_parser(sub: Any) -> None:
     sh.add_argument("-o", "--output", type=Path, default=None, metavar="VIEW.html|VIEW.png",
                     help="output file (default: FILE with .html)")
     sh.add_argument("--config", type=Path, default=None, help="config YAML (default: config/config.yaml)")
+    sh.add_argument("--shape", type=Path, default=None, metavar="PLATES.tab",
+                    help="plate model to draw the hop on (km, PDS v/f format; default: the config's "
+                         "data.shape, found through the config's search path or downloaded)")
 
 
 def _cmd_show(args: argparse.Namespace, out) -> int:
@@ -365,8 +368,11 @@ def _cmd_show(args: argparse.Namespace, out) -> int:
     if not src.is_file():
         raise CLIError(f"FILE {str(src)!r} does not exist")
     cfg = load_config(args.config)
+    if args.shape is not None and not Path(args.shape).is_file():
+        raise CLIError(f"--shape {str(args.shape)!r} does not exist")
+    shape_file = Path(args.shape) if args.shape is not None else _shape_path(cfg)
     try:
-        res = show_hop(src, dest, load_shape(_shape_path(cfg)), cfg["sites_km"])
+        res = show_hop(src, dest, load_shape(shape_file), cfg["sites_km"])
     except ValueError as exc:  # not a trajectory table / not a hoplib Parquet file
         raise CLIError(f"FILE {str(src)!r} is not a trajectory written by hoplib hop: {exc}") from exc
     print(f"{src} -> {res}", file=out)
