@@ -33,3 +33,13 @@ for f in results/tables/*.csv results/figures/*; do
 done
 [ "$missing" = 0 ] || exit 1
 echo "check_report: results/report.zip ($(du -h results/report.zip | cut -f1)) holds every table and figure, offline"
+
+# the report on a machine without a headless browser (HOPLIB_NO_BROWSER=1 hides the installed one): the
+# screenshot rule is not defined there, and the report still builds, without the screenshot
+if ! HOPLIB_NO_BROWSER=1 "$BIN/snakemake" --profile workflow/profiles/default $SMK --report "$tmp/nobrowser.zip" \
+    > "$tmp/nb_out" 2>&1; then
+  tail -20 "$tmp/nb_out"; echo "check_report: the report fails on a machine without a headless browser"; exit 1; fi
+unzip -q "$tmp/nobrowser.zip" -d "$tmp/nb"
+if find "$tmp/nb" -name viewer.png | grep -q .; then
+  echo "check_report: the report without a browser holds a screenshot"; exit 1; fi
+echo "check_report: the report builds without a headless browser too (no screenshot)"

@@ -81,30 +81,34 @@ rule viewer:
         "../scripts/viewer.py"
 
 
-rule viewer_screenshot:
-    """The viewer opened headless in Chromium (no network): screenshot; fails on a JavaScript error, a blank
-    centre or a trajectory count other than the missions of the first seed."""
-    input:
-        "results/figures/viewer.html",
-    output:
-        report("results/figures/viewer.png", caption="../report/viewer_screenshot.rst",
-               category="1 Catalog (Sec. IV-A)", subcategory="3-D viewer"),
-    params:
-        initial_seed=VIEW_SEED,
-        expected_shown=len(MISSIONS),
-        min_drawn_fraction=0.05,
-    log:
-        "logs/viewer_screenshot.log",
-    benchmark:
-        "benchmarks/viewer_screenshot.tsv"
-    threads: 1
-    resources:
-        mem_mb=2500,  # chromium: 1.4 GB peak measured on the smoke viewer
-        runtime=10,
-    conda:
-        "../envs/hoplib.yaml"
-    script:
-        "../scripts/viewer_screenshot.py"
+# Only where a headless browser is found: a rule whose report() output cannot be made would make
+# `snakemake --report` fail ("marked for report but does not exist") on a machine without one.
+if HAVE_BROWSER:
+
+    rule viewer_screenshot:
+        """The viewer opened headless in Chromium (no network): screenshot; fails on a JavaScript error, a blank
+        centre or a trajectory count other than the missions of the first seed."""
+        input:
+            "results/figures/viewer.html",
+        output:
+            report("results/figures/viewer.png", caption="../report/viewer_screenshot.rst",
+                   category="1 Catalog (Sec. IV-A)", subcategory="3-D viewer"),
+        params:
+            initial_seed=VIEW_SEED,
+            expected_shown=len(MISSIONS),
+            min_drawn_fraction=0.05,
+        log:
+            "logs/viewer_screenshot.log",
+        benchmark:
+            "benchmarks/viewer_screenshot.tsv"
+        threads: 1
+        resources:
+            mem_mb=2500,  # chromium: 1.4 GB peak measured on the smoke viewer
+            runtime=10,
+        conda:
+            "../envs/hoplib.yaml"
+        script:
+            "../scripts/viewer_screenshot.py"
 
 
 rule versions:

@@ -42,7 +42,10 @@ class PageCheck:
 
 
 def find_browser() -> tuple[str, str]:
-    """(browser, driver) executables on PATH; BrowserUnavailable naming what is missing."""
+    """(browser, driver) executables on PATH; BrowserUnavailable naming what is missing.  HOPLIB_NO_BROWSER=1
+    hides an installed browser (a run then behaves as on a machine without one)."""
+    if os.environ.get("HOPLIB_NO_BROWSER", "") not in ("", "0"):
+        raise BrowserUnavailable("HOPLIB_NO_BROWSER is set: the headless browser is hidden")
     b = next((shutil.which(n) for n in _BROWSERS if shutil.which(n)), None)
     d = next((shutil.which(n) for n in _DRIVERS if shutil.which(n)), None)
     if not b or not d:
