@@ -114,7 +114,8 @@ def test_bad_conic_solver_is_a_clear_error(setup):
     """An unknown solver name fails in the config schema, in Formulation and in the dispatch."""
     with pytest.raises(ConfigError, match="scp/conic_solver"):
         load_config(overrides={"scp": {"conic_solver": "gurobi"}})
-    with pytest.raises(ValueError, match=r"conic_solver must be one of \('clarabel', 'qoco'\), got 'gurobi'"):
+    with pytest.raises(ValueError,
+                       match=r"conic_solver must be one of \('clarabel', 'qoco', 'hopipm'\), got 'gurobi'"):
         Formulation.from_settings(dataclasses.replace(setup["st"], conic_solver="gurobi"))
     f, d = _data(setup, "paper")
     with pytest.raises(ValueError, match="conic solver must be one of"):

@@ -149,7 +149,7 @@ properties:
       audit_samples: {type: integer, minimum: 1, default: 8, description: "dense audit points per node interval (cubic Hermite of the nominal and of every replay step)"}
       replay_substeps: {type: integer, minimum: 1, default: 2, description: "RK4 steps per node interval of the open-loop audit replay (exact gravity)"}
       site_normal_radius_km: {type: number, exclusiveMinimum: 0, default: 0.25, description: "sites on the clearance shape: normal = area-weighted facet normals within this radius of the projected site, km"}
-      conic_solver: {type: string, enum: [clarabel, qoco], default: clarabel, description: "solver of every SCP subproblem (the same conic problem): clarabel, or qoco (QOCO 0.1, tolerances set to Clarabel's 1e-8; no infeasibility certificate, and on the N = 300 subproblems it ends in numerical_error where Clarabel solves them, see hoplib bench solvers)"}
+      conic_solver: {type: string, enum: [clarabel, qoco, hopipm], default: clarabel, description: "solver of every SCP subproblem (the same conic problem): clarabel; qoco (QOCO 0.1, tolerances set to Clarabel's 1e-8; no infeasibility certificate, and on the N = 300 subproblems it ends in numerical_error where Clarabel solves them); or hopipm (hoplib.scp.ipm, an interior-point method ordered by the hop's stages, Clarabel's tolerances; a subproblem it does not end optimal is solved again by Clarabel and counted as solver_fallback). See hoplib bench solvers"}
   selection:
     type: object
     default: {}

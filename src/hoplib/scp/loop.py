@@ -178,7 +178,8 @@ class HopSolver:
         status, solve_s, x = solve_conic(f.conic_solver, self.families, d, f.weights, self.solver_opts)
         rec: dict[str, Any] = {"iteration": state.iteration, "trust_km": radius, "solver_status": status,
                                "solve_s": solve_s, "n_glide": int((~d.cruise).sum()),
-                               "n_clearance": int(d.clear_on.sum()), "polish": polish}
+                               "n_clearance": int(d.clear_on.sum()), "polish": polish,
+                               "solver_fallback": bool(x is not None and x.get("solver_fallback", False))}
         if status not in STATUS_OK or x is None:
             rec.update({k: math.nan for k in _NAN_FIELDS}, total_s=time.perf_counter() - t_it)
             if math.isfinite(state.move_cap):

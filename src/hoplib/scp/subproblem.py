@@ -1,9 +1,11 @@
-"""Assembly of the constraint families into one conic problem, solved by Clarabel or QOCO
-(``scp.conic_solver``); the cvxpy oracle of the same problem (tests)."""
+"""Assembly of the constraint families into one conic problem, solved by Clarabel, QOCO or the hop
+interior-point method of :mod:`hoplib.scp.ipm` (``scp.conic_solver``); the cvxpy oracle of the same
+problem (tests)."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import clarabel
 import numpy as np
@@ -12,8 +14,8 @@ import scipy.sparse as sp
 from hoplib.scp.families import Block, Family, Layout
 from hoplib.scp.linearize import SubproblemData
 
-__all__ = ["Assembled", "assemble", "solve_clarabel", "solve_qoco", "solve_conic", "CONIC_SOLVERS",
-           "QOCO_DEFAULTS", "solve_cvxpy", "cone_violation", "STATUS_OK"]
+__all__ = ["Assembled", "assemble", "solve_clarabel", "solve_qoco", "solve_hopipm", "solve_conic",
+           "CONIC_SOLVERS", "cone_rows", "QOCO_DEFAULTS", "solve_cvxpy", "cone_violation", "STATUS_OK"]
 
 _CONE_ORDER = {"zero": 0, "nonneg": 1, "soc": 2}
 STATUS_OK = ("optimal", "optimal_inaccurate")
@@ -157,7 +159,57 @@ def solve_qoco(fams: list[Family], d: SubproblemData, w: tuple[float, float],
     return status, seconds, out
 
 
-CONIC_SOLVERS = {"clarabel": solve_clarabel, "qoco": solve_qoco}
+def cone_rows(asm: Assembled) -> tuple[int, int, int]:
+    """(zero rows, nonnegative rows, SOC(4) cones) of an assembled problem."""
+    rows = {kind: sum(n for _, n, k in asm.spans.values() if k == kind) for kind in _CONE_ORDER}
+    return rows["zero"], rows["nonneg"], rows["soc"] // 4
+
+
+def solve_hopipm(fams: list[Family], d: SubproblemData, w: tuple[float, float],
+                 solver_opts: dict | None = None) -> tuple[str, float, dict | None]:
+    """Assemble and solve with the hop interior-point method (:func:`hoplib.scp.ipm.solve_socp`), as
+    :func:`solve_clarabel` (same return, same status words).
+
+    solver_opts: fields of :class:`hoplib.scp.ipm.IPMSettings` (an unknown name raises
+    AttributeError), and ``fallback`` (default True): when the method does not end "optimal",
+    Clarabel (defaults) solves the same subproblem again and its answer is returned, marked
+    ``solver_fallback`` True in the solution dict (False otherwise).  The dict also holds
+    ``ipm_status`` and ``ipm_iterations`` (the method's own), ``dual`` (z of A'z + q = 0, unscaled).
+    Solver seconds: the method's set-up plus solve time (plus Clarabel's on a fallback)."""
+    from hoplib.scp.ipm import IPMSettings, solve_socp
+
+    opts = dict(solver_opts or {})
+    fallback = bool(opts.pop("fallback", True))
+    known = {f.name for f in dataclasses.fields(IPMSettings)}
+    unknown = sorted(set(opts) - known)
+    if unknown:
+        raise AttributeError(f"hopipm has no settings {unknown}")
+    lay = layout_of(d)
+    asm = assemble(fams, lay, d)
+    q = lay.objective(*w)
+    m0, n_l, n_soc = cone_rows(asm)
+    try:
+        res = solve_socp(asm.A, asm.b, q, m0, n_l, n_soc, lay, d.m, IPMSettings(**opts))
+    except Exception as exc:  # noqa: BLE001 - a failed solve is recorded, never raised
+        res = None
+        status, seconds = f"solver_error: {exc}"[:200], float("nan")
+    else:
+        status, seconds = res.status, res.seconds
+    if status != "optimal" and fallback:
+        c_status, c_s, out = solve_clarabel(fams, d, w)
+        if out is not None:
+            out.update(solver_fallback=True, ipm_status=status,
+                       ipm_iterations=res.iterations if res is not None else 0)
+        return c_status, (seconds if math.isfinite(seconds) else 0.0) + c_s, out
+    if res is None or not np.all(np.isfinite(res.x)):
+        return status, seconds, None
+    out = {k: v.copy() for k, v in lay.split(res.x).items()}
+    out.update(objective=float(q @ res.x), x=res.x, dual=res.z, solver_fallback=False, ipm_status=status,
+               ipm_iterations=res.iterations)
+    return status, seconds, out
+
+
+CONIC_SOLVERS = {"clarabel": solve_clarabel, "qoco": solve_qoco, "hopipm": solve_hopipm}
 
 
 def solve_conic(name: str, fams: list[Family], d: SubproblemData, w: tuple[float, float],

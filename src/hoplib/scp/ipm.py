@@ -1,0 +1,354 @@
+"""A primal–dual interior-point method for the hop subproblem's conic family: linear objective,
+rows of the zero, nonnegative and SOC(4) cones (``scp.conic_solver: hopipm``).
+
+Problem (Clarabel's form, P = 0):  min q'x  s.t.  A x + s = b,  s in K = {0}^m0 x R+^l x SOC(4)^k.
+
+Method: the homogeneous self-dual embedding (variables x, s, z, tau, kappa; Andersen, Roos and
+Terlaky, *On implementing a primal-dual interior-point method for conic quadratic optimization*,
+Math. Prog. 95, 2003), so that one run ends either at an optimum (tau > 0) or at an infeasibility
+certificate (tau -> 0): y = z with A'y = 0, b'y < 0.  Mehrotra predictor–corrector steps with
+Nesterov–Todd scaling (:mod:`hoplib.scp.ipm_cones`); each step factors the quasi-definite Newton
+system once (:mod:`hoplib.scp.ipm_kkt`, :mod:`hoplib.scp.ipm_ldl`: stage order of the hop, static
+and dynamic regularization, iterative refinement against the unregularized system) and solves it
+twice (the embedding's two right-hand sides) per predictor and corrector.
+
+Conditioning: the problem is equilibrated inside the solver (modified Ruiz scaling of the rows and
+columns of A, one factor per cone), and every stopping test is made on the unscaled quantities, so
+that the tolerances mean what Clarabel's mean (:class:`IPMSettings`): relative or absolute gap
+|q'x + b'z| below 1e-8, primal residual ||A x + s - b||_inf below 1e-8 max(1, ||b|| + ||x|| + ||s||),
+dual residual ||A'z + q||_inf below 1e-8 max(1, ||q|| + ||x|| + ||z||); "optimal_inaccurate" at 5e-5
+when the iterations end (limit, or no progress) before the full tolerances.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from hoplib.scp.families import Layout
+from hoplib.scp.ipm_cones import (
+    jordan_product,
+    jordan_solve,
+    nonneg_step,
+    nt_scaling,
+    soc_apply,
+    soc_min_eig,
+    soc_step,
+)
+from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
+from hoplib.scp.ipm_ldl import ldl_numeric, ldl_solve
+
+__all__ = ["IPMSettings", "IPMResult", "solve_socp", "equilibrate"]
+
+_IU, _JU = np.triu_indices(4)
+
+
+@dataclasses.dataclass
+class IPMSettings:
+    """Stopping tolerances (Clarabel's names and defaults) and the method's constants.
+
+    max_iter: interior-point iterations; tol_*: see the module doc; reduced_tol: the
+    "optimal_inaccurate" level of gap and feasibility; static_reg: delta of the regularized Newton
+    system (relative to 1 after equilibration); dyn_eps, dyn_delta: a pivot of the wrong sign or below
+    dyn_eps in magnitude becomes sign * dyn_delta; refine_steps: iterative-refinement passes at
+    most (refinement stops at a residual of 1e-14 |rhs|_inf, or when a pass gains less than a factor 2);
+    equilibrate_iters: Ruiz passes (0: none); step_fraction: fraction of the largest step to the
+    cone boundary."""
+
+    max_iter: int = 200
+    tol_gap_abs: float = 1e-8
+    tol_gap_rel: float = 1e-8
+    tol_feas: float = 1e-8
+    tol_infeas_abs: float = 1e-8
+    tol_infeas_rel: float = 1e-8
+    reduced_tol: float = 5e-5
+    static_reg: float = 1e-8
+    dyn_eps: float = 1e-13
+    dyn_delta: float = 2e-7
+    refine_steps: int = 10
+    equilibrate_iters: int = 10
+    step_fraction: float = 0.99
+
+
+@dataclasses.dataclass
+class IPMResult:
+    """status (Clarabel's status words); x, s, z: primal point, slack and dual (unscaled; at an
+    infeasibility certificate x, s are NaN and z is y with A'y ~ 0, b'y = -1); iterations; seconds
+    (set-up + solve); factor_s: time in factorization; n_reg: regularized pivots over the run."""
+
+    status: str
+    x: np.ndarray
+    s: np.ndarray
+    z: np.ndarray
+    iterations: int
+    seconds: float
+    factor_s: float
+    n_reg: int
+
+
+def equilibrate(A: sp.csc_matrix, m0: int, n_nonneg: int, n_soc: int,
+                iters: int) -> tuple[np.ndarray, np.ndarray]:
+    """Ruiz scaling of A: (D (n,) column factors, E (m,) row factors, equal over each cone's 4 rows)
+    with E A D of unit-order row and column infinity norms; factors bounded to [1e-4, 1e4]."""
+    n, m = A.shape[1], A.shape[0]
+    D, E = np.ones(n), np.ones(m)
+    if iters <= 0:
+        return D, E
+    M = abs(A).tocsc()
+    cone_of = np.concatenate([np.arange(m0 + n_nonneg), m0 + n_nonneg + np.repeat(np.arange(n_soc), 4)])
+    for _ in range(iters):
+        S = sp.diags(E) @ M @ sp.diags(D)
+        cn = np.asarray(S.max(axis=0).todense()).ravel()
+        rn = np.asarray(S.max(axis=1).todense()).ravel()
+        rc = np.zeros(m0 + n_nonneg + n_soc)
+        np.maximum.at(rc, cone_of, rn)
+        rn = rc[cone_of]
+        cn = np.where(cn > 0, cn, 1.0)
+        rn = np.where(rn > 0, rn, 1.0)
+        D = np.clip(D / np.sqrt(cn), 1e-4, 1e4)
+        E = np.clip(E / np.sqrt(rn), 1e-4, 1e4)
+    return D, E
+
+
+class _Newton:
+    """Factor and solve the Newton system for the current scaling (scaled problem)."""
+
+    def __init__(self, As: sp.csc_matrix, ks: KKTStructure, m0: int, l: int, k: int, st: IPMSettings):
+        self.A, self.AT = As, As.T.tocsc()
+        self.ks, self.m0, self.l, self.k, self.st = ks, m0, l, k, st
+        self.N = ks.n + ks.m
+        self.vals = np.empty(ks.n + As.nnz + m0 + l + 10 * k)
+        self.vals[:ks.n] = st.static_reg
+        self.vals[ks.n:ks.n + As.nnz] = As.data
+        self.vals[ks.n + As.nnz:ks.n + As.nnz + m0] = -st.static_reg
+        self.factor_s = 0.0
+        self.n_reg = 0
+
+    def factor(self, w2_l: np.ndarray, W2: np.ndarray) -> None:
+        """Factor K for the scaling W'W: w2_l (l,) nonnegative diagonal, W2 (k,4,4) cone blocks."""
+        t = time.perf_counter()
+        self.w2_l, self.W2 = w2_l, W2
+        o = self.ks.n + self.A.nnz + self.m0
+        self.vals[o:o + self.l] = -w2_l
+        self.vals[o + self.l:] = -W2[:, _IU, _JU].ravel()
+        ks = self.ks
+        self.Li, self.Lx, self.D, nr = ldl_numeric(self.N, ks.Kp, ks.Ki, self.vals[ks.src], ks.parent, ks.Lp,
+                                                   ks.signs, self.st.dyn_eps, self.st.dyn_delta)
+        self.n_reg += nr
+        self.factor_s += time.perf_counter() - t
+
+    def _apply(self, dx: np.ndarray, dz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The unregularized K times (dx, dz)."""
+        m0, l = self.m0, self.l
+        rz = self.A @ dx
+        rz[m0:m0 + l] -= self.w2_l * dz[m0:m0 + l]
+        rz[m0 + l:] -= soc_apply(self.W2, dz[m0 + l:].reshape(-1, 4)).ravel()
+        return self.AT @ dz, rz
+
+    def solve(self, rx: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(dx, dz) with K (dx, dz) = (rx, rz), refined against the unregularized K."""
+        ks, n = self.ks, self.ks.n
+        rhs = np.concatenate([rx, rz])
+        norm = 1.0 + np.abs(rhs).max()
+        sol = np.zeros(self.N)
+        res = rhs
+        best = math.inf
+        for _ in range(self.st.refine_steps + 1):
+            step = np.empty(self.N)
+            step[ks.perm] = ldl_solve(self.N, ks.Lp, self.Li, self.Lx, self.D, res[ks.perm])
+            trial = sol + step
+            ax, az = self._apply(trial[:n], trial[n:])
+            r = rhs - np.concatenate([ax, az])
+            e = np.abs(r).max()
+            if e >= best:
+                break
+            improved = e < best / 2.0
+            sol, res, best = trial, r, e
+            if e <= 1e-14 * norm or not improved:
+                break
+        return sol[:n], sol[n:]
+
+
+def _cone_step(s: np.ndarray, ds: np.ndarray, z: np.ndarray, dz: np.ndarray, m0: int, l: int) -> float:
+    """Largest step keeping the inequality parts of s and z in their cones."""
+    a = min(nonneg_step(s[m0:m0 + l], ds[m0:m0 + l]), nonneg_step(z[m0:m0 + l], dz[m0:m0 + l]))
+    a = min(a, soc_step(s[m0 + l:].reshape(-1, 4), ds[m0 + l:].reshape(-1, 4)),
+            soc_step(z[m0 + l:].reshape(-1, 4), dz[m0 + l:].reshape(-1, 4)))
+    return a
+
+
+def _shift_into_cone(v: np.ndarray, m0: int, l: int) -> np.ndarray:
+    """v with its inequality part shifted by (1 - a) e into the interior, a its smallest
+    eigenvalue (unchanged if already inside by 1e-8); the zero-cone part unchanged."""
+    v = v.copy()
+    lo = min(np.min(v[m0:m0 + l], initial=np.inf), soc_min_eig(v[m0 + l:].reshape(-1, 4)))
+    if lo < 1e-8:
+        a = 1.0 - lo
+        v[m0:m0 + l] += a
+        v[m0 + l::4] += a
+    return v
+
+
+def _jordan_scaled(w_l, W, lam_l, lam_q, d_l, d_q, m0):
+    """W (lam \\ d): the term of the Newton right-hand side from the complementarity target d."""
+    out_l = w_l * (d_l / lam_l)
+    out_q = soc_apply(W, jordan_solve(lam_q, d_q))
+    return np.concatenate([np.zeros(m0), out_l, out_q.ravel()])
+
+
+@dataclasses.dataclass
+class _Scaling:
+    """The NT scaling of one iteration and the embedding's first solve (x1, z1) = K^{-1}(-q, b),
+    den0 = kappa/tau - (q'x1 + b'z1) > 0."""
+
+    w_l: np.ndarray
+    W: np.ndarray
+    lam_l: np.ndarray
+    lam_q: np.ndarray
+    x1: np.ndarray
+    z1: np.ndarray
+    den0: float
+
+
+def _direction(nt: _Newton, sc: _Scaling, res: tuple, qs: np.ndarray, bs: np.ndarray, tau: float,
+               eta: float, d_l: np.ndarray, d_q: np.ndarray, d_k: float) -> tuple:
+    """Newton step of the embedding for residuals res = (rx, rz, rt) reduced by eta and the
+    complementarity targets d (of s o z) and d_k (of tau kappa): (dx, dz, ds, dtau, dkappa,
+    W dz on the nonnegative rows, W dz on the cones)."""
+    m0, l = nt.m0, nt.l
+    rx, rz, rt = res
+    jw = _jordan_scaled(sc.w_l, sc.W, sc.lam_l, sc.lam_q, d_l, d_q, m0)
+    x2, z2 = nt.solve(-eta * rx, -eta * rz + jw)
+    dtau = (-d_k / tau + eta * rt + qs @ x2 + bs @ z2) / sc.den0
+    dx, dz = x2 + dtau * sc.x1, z2 + dtau * sc.z1
+    # ds = -W (lam \ d + W dz) on the inequality rows, 0 on the zero rows
+    ds = np.zeros(len(dz))
+    wdz_l = sc.w_l * dz[m0:m0 + l]
+    ds[m0:m0 + l] = -sc.w_l * (d_l / sc.lam_l + wdz_l)
+    wdz_q = soc_apply(sc.W, dz[m0 + l:].reshape(-1, 4))
+    ds[m0 + l:] = -soc_apply(sc.W, jordan_solve(sc.lam_q, d_q) + wdz_q).ravel()
+    dk = -eta * rt - qs @ dx - bs @ dz
+    return dx, dz, ds, dtau, dk, wdz_l, wdz_q
+
+
+def _step_to_boundary(s, z, tau, kappa, ds, dz, dtau, dk, m0: int, l: int) -> float:
+    """Largest step keeping s, z in their cones and tau, kappa positive."""
+    a = _cone_step(s, ds, z, dz, m0, l)
+    if dtau < 0:
+        a = min(a, -tau / dtau)
+    if dk < 0:
+        a = min(a, -kappa / dk)
+    return a
+
+
+def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg: int, n_soc: int,
+               lay: Layout, m_interior: int, settings: IPMSettings | None = None) -> IPMResult:
+    """Solve min q'x s.t. A x + s = b, s in {0}^m0 x R+^n_nonneg x SOC(4)^n_soc (rows in that order;
+    lay, m_interior: the hop layout and interior clearance points per interval, for the elimination
+    order).  See the module doc for the method and the status words."""
+    t0 = time.perf_counter()
+    st = settings or IPMSettings()
+    l, k = n_nonneg, n_soc
+    n, m = A.shape[1], A.shape[0]
+    A = sp.csc_matrix(A)
+    A.sort_indices()
+    D, E = equilibrate(A, m0, l, k, st.equilibrate_iters)
+    As = sp.csc_matrix(sp.diags(E) @ A @ sp.diags(D))
+    As.sort_indices()
+    bs, qs = E * b, D * q
+    ks = kkt_structure(As, m0, l, k, lay, m_interior)
+    nt = _Newton(As, ks, m0, l, k, st)
+    deg = l + k + 1
+    nb, nq = np.abs(b).max(initial=0.0), np.abs(q).max(initial=0.0)
+
+    # initial point: least-squares primal and dual with W = I
+    nt.factor(np.ones(l), np.broadcast_to(np.eye(4), (k, 4, 4)).copy())
+    x, y = nt.solve(np.zeros(n), bs)
+    s = _shift_into_cone(-y, m0, l)
+    _, z = nt.solve(-qs, np.zeros(m))
+    z = _shift_into_cone(z, m0, l)
+    s[:m0] = 0.0
+    tau = kappa = 1.0
+    status, it = "max_iterations", 0
+    best_inacc = None
+
+    def unscaled(x, s, z, tau):
+        return D * x / tau, s / E / tau, E * z / tau
+
+    for it in range(st.max_iter + 1):
+        rx = As.T @ z + qs * tau
+        rz = As @ x + s - bs * tau
+        rt = qs @ x + bs @ z + kappa
+        # stopping tests on the unscaled point
+        xu, su, zu = unscaled(x, s, z, tau)
+        pcost, dcost = q @ xu, -(b @ zu)
+        gap = abs(pcost - dcost)
+        gap_rel = gap / max(1.0, min(abs(pcost), abs(dcost)))
+        res_p = np.abs(rz / E).max(initial=0.0) / tau
+        res_d = np.abs(rx / D).max(initial=0.0) / tau
+        scale_p = max(1.0, nb + np.abs(xu).max(initial=0.0) + np.abs(su).max(initial=0.0))
+        scale_d = max(1.0, nq + np.abs(xu).max(initial=0.0) + np.abs(zu).max(initial=0.0))
+        feas = max(res_p / scale_p, res_d / scale_d)
+        if feas <= st.tol_feas and (gap <= st.tol_gap_abs or gap_rel <= st.tol_gap_rel):
+            status = "optimal"
+            break
+        if feas <= st.reduced_tol and (gap <= st.reduced_tol or gap_rel <= st.reduced_tol):
+            best_inacc = (xu, su, zu)
+        # infeasibility certificate: y = z (unscaled direction) with b'y < 0 and A'y ~ 0
+        yv = E * z
+        by = b @ yv
+        if by < -st.tol_infeas_abs * max(1.0, np.abs(yv).max()):
+            aty = np.abs((As.T @ z) / D).max(initial=0.0)
+            if aty <= -st.tol_infeas_rel * by:
+                status = "infeasible"
+                break
+        if it == st.max_iter:
+            break
+        # Nesterov–Todd scaling
+        sl, zl = s[m0:m0 + l], z[m0:m0 + l]
+        sq, zq = s[m0 + l:].reshape(-1, 4), z[m0 + l:].reshape(-1, 4)
+        w_l, W, Wi, lam_l, lam_q = nt_scaling(sl, zl, sq, zq)
+        mu = (sl @ zl + float(np.sum(sq * zq)) + tau * kappa) / deg
+        W2 = np.einsum("kij,kjl->kil", W, W)
+        nt.factor(w_l * w_l, W2)
+        x1, z1 = nt.solve(-qs, bs)
+        den0 = max(kappa / tau - (qs @ x1 + bs @ z1), 1e-300)
+
+        # predictor (affine scaling)
+        lam_q2 = jordan_product(lam_q, lam_q)
+        sc = _Scaling(w_l, W, lam_l, lam_q, x1, z1, den0)
+        res = (rx, rz, rt)
+        dxa, dza, dsa, dta, dka, wdz_l, wdz_q = _direction(nt, sc, res, qs, bs, tau, 1.0, lam_l * lam_l,
+                                                           lam_q2, tau * kappa)
+        a_aff = min(1.0, _step_to_boundary(s, z, tau, kappa, dsa, dza, dta, dka, m0, l))
+        sigma = (1.0 - a_aff) ** 3
+        # corrector: Mehrotra's second-order term (W^{-1} ds_a) o (W dz_a)
+        wids_l = dsa[m0:m0 + l] / w_l
+        wids_q = soc_apply(Wi, dsa[m0 + l:].reshape(-1, 4))
+        d_l = lam_l * lam_l + wids_l * wdz_l - sigma * mu
+        d_q = lam_q2 + jordan_product(wids_q, wdz_q)
+        d_q[:, 0] -= sigma * mu
+        d_k = tau * kappa + dta * dka - sigma * mu
+        dx, dz, ds, dtau, dk, _, _ = _direction(nt, sc, res, qs, bs, tau, 1.0 - sigma, d_l, d_q, d_k)
+        alpha = min(1.0, st.step_fraction * _step_to_boundary(s, z, tau, kappa, ds, dz, dtau, dk, m0, l))
+        if not math.isfinite(alpha) or alpha < 1e-10:
+            status = "insufficient_progress"
+            break
+        x, s, z = x + alpha * dx, s + alpha * ds, z + alpha * dz
+        s[:m0] = 0.0
+        tau, kappa = tau + alpha * dtau, kappa + alpha * dk
+    seconds = time.perf_counter() - t0
+    if status == "infeasible":
+        yv = E * z
+        yv = yv / -(b @ yv)
+        nan = np.full(n, np.nan)
+        return IPMResult(status, nan, np.full(m, np.nan), yv, it, seconds, nt.factor_s, nt.n_reg)
+    xu, su, zu = unscaled(x, s, z, tau)
+    if status != "optimal" and best_inacc is not None:
+        status = "optimal_inaccurate"
+        xu, su, zu = best_inacc
+    return IPMResult(status, xu, su, zu, it, seconds, nt.factor_s, nt.n_reg)

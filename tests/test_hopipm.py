@@ -1,0 +1,218 @@
+"""The hop interior-point method (hoplib.scp.ipm, ``scp.conic_solver: hopipm``) against Clarabel on
+the SCP's own subproblems (stand-in body without the PDS files), on an infeasible and on degenerate
+subproblems, and on a small second-order cone program with a known solution."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from hoplib.body import mission_catalog
+from hoplib.config import BodyParams, SCPSettings, Spacecraft
+from hoplib.scp import Formulation, HopModels, HopProblem, Reference, families, solve_hop
+from hoplib.scp.families import Layout
+from hoplib.scp.ipm import IPMSettings, solve_socp
+from hoplib.scp.subproblem import (
+    assemble,
+    assembled_violations,
+    cone_rows,
+    layout_of,
+    solve_clarabel,
+    solve_conic,
+    solve_hopipm,
+)
+
+N = 24
+
+
+@pytest.fixture(scope="module")
+def captured(core_shape, config):
+    """The subproblems of one Clarabel SCP solve of M08 at 1.5 h (N = 24) per formulation:
+    list of (formulation, families, weights, data)."""
+    from hoplib.gravity import PolyhedralGravity
+
+    bp = BodyParams.from_config(config["body"])
+    cat = mission_catalog(core_shape, config["sites_km"], config["missions"], bp.mu_km3_s2, bp.mean_radius_km)
+    m = cat["M08"]
+    models = HopModels(PolyhedralGravity(core_shape, bp.density_kg_m3), core_shape)
+    out = []
+    for name in ("safe", "paper"):
+        st = dataclasses.replace(SCPSettings.from_config(config["scp"]), formulation=name,
+                                 conic_solver="clarabel", n_intervals=N)
+        f = Formulation.from_settings(st)
+        prob = HopProblem.build((m.origin.position, m.origin.normal, m.target.position, m.target.normal),
+                                1.5 * 3600.0, N, Spacecraft.from_config(config["spacecraft"]), bp.omega_rad_s,
+                                m.id, 0)
+        seen: list = []
+        solve_hop(prob, Reference(np.linspace(m.origin.position, m.target.position, N + 1)), models, f,
+                  audit=False, observer=seen.append)
+        fams = families(f.cos_alpha, f.pointing_cos)
+        out += [(name, fams, f.weights, d) for d in seen]
+    assert len(out) >= 4
+    return out
+
+
+def test_matches_clarabel_on_scp_subproblems(captured):
+    """Reference: Clarabel (defaults) on the same assembled subproblem.  Wherever Clarabel ends
+    "optimal", the method ends "optimal" on its own (no fallback), with the objective within 1e-6
+    relative, the final log-mass within 1e-6 and every node position within 5 m, and its
+    point satisfies every family's rows to Clarabel's level (total violation below 1e-6)."""
+    n_opt = 0
+    for _name, fams, w, d in captured:
+        c_status, _, c = solve_clarabel(fams, d, w)
+        status, _, x = solve_hopipm(fams, d, w, {"fallback": False})
+        if c_status != "optimal":
+            continue
+        n_opt += 1
+        assert status == "optimal" and x is not None and not x["solver_fallback"]
+        assert x["ipm_iterations"] > 0
+        assert abs(x["objective"] - c["objective"]) <= 1e-6 * max(1.0, abs(c["objective"]))
+        assert abs(x["z"][-1] - c["z"][-1]) <= 1e-6
+        # km: 5 m (Clarabel's own default answer is up to 1.2 m from its 1e-12 answer on these)
+        assert np.abs(x["r"] - c["r"]).max() <= 5e-3
+        viol = assembled_violations(fams, d, x["x"])
+        assert max(viol.values()) <= 1e-6, viol
+    assert n_opt >= 4
+
+
+def test_dual_is_a_certificate_of_optimality(captured):
+    """At the method's optimum the dual z satisfies A'z + q = 0 and the gap q'x + b'z vanishes
+    (both relative to the data's size), and z lies in the dual cones."""
+    name, fams, w, d = captured[-1]
+    lay = layout_of(d)
+    asm = assemble(fams, lay, d)
+    q = lay.objective(*w)
+    status, _, x = solve_hopipm(fams, d, w, {"fallback": False})
+    assert status == "optimal"
+    z = x["dual"]
+    m0, n_l, _ = cone_rows(asm)
+    assert np.abs(asm.A.T @ z + q).max() <= 1e-7 * np.abs(q).max()
+    assert abs(q @ x["x"] + asm.b @ z) <= 1e-7 * max(1.0, abs(x["objective"]))
+    assert z[m0:m0 + n_l].min() >= -1e-9
+    zq = z[m0 + n_l:].reshape(-1, 4)
+    assert (zq[:, 0] - np.linalg.norm(zq[:, 1:], axis=1)).min() >= -1e-9
+
+
+def test_infeasible_subproblem_gives_a_certificate(captured):
+    """A zero trust radius with a trust centre off the straight line: r_k is pinned to rbar_k, and
+    the boundary rows r_0 = r0 cannot hold when rbar_0 is moved away from r0.  The method ends
+    "infeasible" with y, b'y = -1 and A'y ~ 0 (a Farkas certificate: no x with A x + s = b, s in K);
+    Clarabel agrees that the subproblem is infeasible."""
+    _name, fams, w, d = captured[0]
+    rbar = np.array(d.rbar, float).copy()
+    rbar[0] = rbar[0] + 0.5
+    d = dataclasses.replace(d, rbar=rbar, delta=0.01)
+    c_status, _, _ = solve_clarabel(fams, d, w)
+    assert c_status == "infeasible"
+    lay = layout_of(d)
+    asm = assemble(fams, lay, d)
+    m0, n_l, n_soc = cone_rows(asm)
+    res = solve_socp(asm.A, asm.b, lay.objective(*w), m0, n_l, n_soc, lay, d.m)
+    assert res.status == "infeasible"
+    y = res.z
+    assert asm.b @ y == pytest.approx(-1.0)
+    assert np.abs(asm.A.T @ y).max() <= 1e-6
+    # y in the dual cone: nonnegative rows >= 0, each SOC(4) part in the cone
+    assert y[m0:m0 + n_l].min() >= -1e-9
+    yq = y[m0 + n_l:].reshape(-1, 4)
+    assert (yq[:, 0] - np.linalg.norm(yq[:, 1:], axis=1)).min() >= -1e-9
+    # through the registry: not optimal, so Clarabel solves it again and says infeasible too
+    status, _, out = solve_conic("hopipm", fams, d, w)
+    assert status == "infeasible"
+
+
+def test_degenerate_duplicated_rows(captured):
+    """Every equality row and every cone written twice (a rank-deficient equality block and
+    duplicated cones): the same optimum as Clarabel's on the original problem, "optimal"."""
+    _name, fams, w, d = captured[1]
+    lay = layout_of(d)
+    asm = assemble(fams, lay, d)
+    m0, n_l, n_soc = cone_rows(asm)
+    A = asm.A.tocsr()
+    eq, nn, so = slice(0, m0), slice(m0, m0 + n_l), slice(m0 + n_l, A.shape[0])
+    A2 = sp.vstack([A[eq], A[eq], A[nn], A[nn], A[so], A[so]]).tocsc()
+    b2 = np.concatenate([asm.b[eq], asm.b[eq], asm.b[nn], asm.b[nn], asm.b[so], asm.b[so]])
+    q = lay.objective(*w)
+    res = solve_socp(A2, b2, q, 2 * m0, 2 * n_l, 2 * n_soc, lay, d.m)
+    c_status, _, c = solve_clarabel(fams, d, w)
+    assert c_status == "optimal"
+    assert res.status == "optimal"
+    assert abs(q @ res.x - c["objective"]) <= 1e-6 * max(1.0, abs(c["objective"]))
+
+
+def test_zero_trust_radius_at_a_feasible_centre(captured):
+    """Trust radius 0 about Clarabel's own optimal positions: every r_k is pinned (the trust cones
+    hold with s on their boundary apex, a degenerate optimum without a strictly feasible point).
+    The method reaches Clarabel's objective to 1e-6 relative, "optimal" or "optimal_inaccurate"
+    wherever Clarabel does."""
+    _name, fams, w, d = captured[1]
+    _, _, c = solve_clarabel(fams, d, w)
+    d0 = dataclasses.replace(d, rbar=c["r"].copy(), delta=0.0)
+    c_status, _, c0 = solve_clarabel(fams, d0, w)
+    status, _, x = solve_hopipm(fams, d0, w, {"fallback": False})
+    if c_status in ("optimal", "optimal_inaccurate"):
+        assert status in ("optimal", "optimal_inaccurate")
+        assert abs(x["objective"] - c0["objective"]) <= 1e-6 * max(1.0, abs(c0["objective"]))
+
+
+def test_analytic_socp():
+    """Reference: min -x1 - x2 s.t. ||(x1, x2, x3)|| <= 1, x3 = 0.5, x1 >= 0 (the cone written as
+    one SOC(4) with a constant head).  On the disc of radius sqrt(1 - 0.25) the linear objective is
+    least at x1 = x2 = sqrt(0.75 / 2) (the direction of (1, 1)), objective -sqrt(1.5)."""
+    # rows: zero (x3 = 0.5), nonneg (-x1 <= 0), SOC (1, -x1, -x2, -x3)
+    A = sp.csc_matrix(np.array([[0, 0, 1.0], [-1.0, 0, 0], [0, 0, 0], [-1.0, 0, 0], [0, -1.0, 0],
+                                [0, 0, -1.0]]))
+    b = np.array([0.5, 0.0, 1.0, 0.0, 0.0, 0.0])
+    q = np.array([-1.0, -1.0, 0.0])
+    res = solve_socp(A, b, q, 1, 1, 1, Layout(0, 0), 1, IPMSettings(equilibrate_iters=0))
+    assert res.status == "optimal"
+    a = np.sqrt(0.375)
+    np.testing.assert_allclose(res.x, [a, a, 0.5], atol=1e-4)  # x error ~ sqrt(gap) on a curved boundary
+    assert q @ res.x == pytest.approx(-np.sqrt(1.5), abs=1e-8)
+    # the dual closes the gap: q'x + b'z = 0
+    assert abs(q @ res.x + b @ res.z) <= 1e-7
+
+
+def test_fallback_counted_on_a_forced_failure(captured):
+    """With one interior-point iteration allowed the method cannot end "optimal": the registry
+    hands the subproblem to Clarabel, whose answer comes back marked solver_fallback True."""
+    _name, fams, w, d = captured[0]
+    status, _, x = solve_conic("hopipm", fams, d, w, {"max_iter": 1})
+    c_status, _, c = solve_clarabel(fams, d, w)
+    assert status == c_status
+    assert x["solver_fallback"] is True and x["ipm_status"] != "optimal"
+    assert x["objective"] == c["objective"]
+    with pytest.raises(AttributeError):
+        solve_conic("hopipm", fams, d, w, {"no_such_setting": 1})
+
+
+
+
+
+def test_scp_solve_with_hopipm_matches_clarabel(core_shape, config):
+    """The whole SCP solve of M08 at 1.5 h (N = 24, paper formulation) with scp.conic_solver hopipm:
+    the same status and iteration count as with Clarabel, the fuel within 1 g, and every iteration
+    record carries solver_fallback (a bool; their sum is the job's fallback count)."""
+    from hoplib.gravity import PolyhedralGravity
+
+    bp = BodyParams.from_config(config["body"])
+    cat = mission_catalog(core_shape, config["sites_km"], config["missions"], bp.mu_km3_s2, bp.mean_radius_km)
+    m = cat["M08"]
+    models = HopModels(PolyhedralGravity(core_shape, bp.density_kg_m3), core_shape)
+    sols = {}
+    for solver in ("clarabel", "hopipm"):
+        st = dataclasses.replace(SCPSettings.from_config(config["scp"]), formulation="paper",
+                                 conic_solver=solver, n_intervals=N)
+        prob = HopProblem.build((m.origin.position, m.origin.normal, m.target.position, m.target.normal),
+                                1.5 * 3600.0, N, Spacecraft.from_config(config["spacecraft"]), bp.omega_rad_s,
+                                m.id, 0)
+        sols[solver] = solve_hop(prob, Reference(np.linspace(m.origin.position, m.target.position, N + 1)),
+                                 models, Formulation.from_settings(st), audit=False)
+    a, b = sols["clarabel"], sols["hopipm"]
+    assert b.status == a.status and b.iterations == a.iterations
+    assert abs(b.fuel_kg - a.fuel_kg) <= 1e-3
+    assert all(isinstance(r["solver_fallback"], bool) for r in b.log)
+    assert not any(r["solver_fallback"] for r in a.log)
