@@ -40,7 +40,7 @@ from hoplib.scp.ipm_cones import (
     soc_step,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
-from hoplib.scp.ipm_ldl import ldl_numeric, ldl_solve
+from hoplib.scp.ipm_ldl import kkt_solve_refined, ldl_numeric
 
 __all__ = ["IPMSettings", "IPMResult", "solve_socp", "equilibrate"]
 
@@ -55,9 +55,10 @@ class IPMSettings:
     "optimal_inaccurate" level of gap and feasibility; static_reg: delta of the regularized Newton
     system (relative to 1 after equilibration); dyn_eps, dyn_delta: a pivot of the wrong sign or below
     dyn_eps in magnitude becomes sign * dyn_delta; refine_steps: iterative-refinement passes at
-    most (refinement stops at a residual of 1e-14 |rhs|_inf, or when a pass gains less than a factor 2);
+    most (refinement stops at a residual of refine_tol (1 + |rhs|_inf), or when a pass gains less than
+    a factor 2);
     equilibrate_iters: Ruiz passes (0: none); step_fraction: fraction of the largest step to the
-    cone boundary."""
+    cone boundary; verbose: print one line per iteration (gap, residuals, tau, kappa, step)."""
 
     max_iter: int = 200
     tol_gap_abs: float = 1e-8
@@ -70,8 +71,10 @@ class IPMSettings:
     dyn_eps: float = 1e-13
     dyn_delta: float = 2e-7
     refine_steps: int = 10
+    refine_tol: float = 1e-13
     equilibrate_iters: int = 10
     step_fraction: float = 0.99
+    verbose: bool = False
 
 
 @dataclasses.dataclass
@@ -118,7 +121,7 @@ class _Newton:
     """Factor and solve the Newton system for the current scaling (scaled problem)."""
 
     def __init__(self, As: sp.csc_matrix, ks: KKTStructure, m0: int, l: int, k: int, st: IPMSettings):
-        self.A, self.AT = As, As.T.tocsc()
+        self.A = As
         self.ks, self.m0, self.l, self.k, self.st = ks, m0, l, k, st
         self.N = ks.n + ks.m
         self.vals = np.empty(ks.n + As.nnz + m0 + l + 10 * k)
@@ -141,37 +144,13 @@ class _Newton:
         self.n_reg += nr
         self.factor_s += time.perf_counter() - t
 
-    def _apply(self, dx: np.ndarray, dz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The unregularized K times (dx, dz)."""
-        m0, l = self.m0, self.l
-        rz = self.A @ dx
-        rz[m0:m0 + l] -= self.w2_l * dz[m0:m0 + l]
-        rz[m0 + l:] -= soc_apply(self.W2, dz[m0 + l:].reshape(-1, 4)).ravel()
-        return self.AT @ dz, rz
-
     def solve(self, rx: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(dx, dz) with K (dx, dz) = (rx, rz), refined against the unregularized K."""
-        ks, n = self.ks, self.ks.n
-        rhs = np.concatenate([rx, rz])
-        norm = 1.0 + np.abs(rhs).max()
-        sol = np.zeros(self.N)
-        res = rhs
-        best = math.inf
-        for _ in range(self.st.refine_steps + 1):
-            step = np.empty(self.N)
-            step[ks.perm] = ldl_solve(self.N, ks.Lp, self.Li, self.Lx, self.D, res[ks.perm])
-            trial = sol + step
-            ax, az = self._apply(trial[:n], trial[n:])
-            r = rhs - np.concatenate([ax, az])
-            e = np.abs(r).max()
-            if e >= best:
-                break
-            improved = e < best / 2.0
-            sol, res, best = trial, r, e
-            if e <= 1e-14 * norm or not improved:
-                break
+        ks, n, A = self.ks, self.ks.n, self.A
+        sol, _ = kkt_solve_refined(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr, A.indices, A.data,
+                                   self.m0, self.l, self.w2_l, self.W2, np.concatenate([rx, rz]),
+                                   self.st.refine_steps, self.st.refine_tol)
         return sol[:n], sol[n:]
-
 
 def _cone_step(s: np.ndarray, ds: np.ndarray, z: np.ndarray, dz: np.ndarray, m0: int, l: int) -> float:
     """Largest step keeping the inequality parts of s and z in their cones."""
@@ -293,6 +272,10 @@ def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg
         scale_p = max(1.0, nb + np.abs(xu).max(initial=0.0) + np.abs(su).max(initial=0.0))
         scale_d = max(1.0, nq + np.abs(xu).max(initial=0.0) + np.abs(zu).max(initial=0.0))
         feas = max(res_p / scale_p, res_d / scale_d)
+        if st.verbose:
+            print(f"{it:3d} p {pcost:+.8e} d {dcost:+.8e} gap {gap:.1e} rel {gap_rel:.1e} res_p "
+                  f"{res_p / scale_p:.1e} res_d {res_d / scale_d:.1e} tau {tau:.1e} kappa {kappa:.1e} "
+                  f"reg {nt.n_reg}")
         if feas <= st.tol_feas and (gap <= st.tol_gap_abs or gap_rel <= st.tol_gap_rel):
             status = "optimal"
             break
@@ -335,6 +318,9 @@ def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg
         d_k = tau * kappa + dta * dka - sigma * mu
         dx, dz, ds, dtau, dk, _, _ = _direction(nt, sc, res, qs, bs, tau, 1.0 - sigma, d_l, d_q, d_k)
         alpha = min(1.0, st.step_fraction * _step_to_boundary(s, z, tau, kappa, ds, dz, dtau, dk, m0, l))
+        if not (np.isfinite(dx).all() and np.isfinite(dz).all() and math.isfinite(dtau + dk)):
+            status = "numerical_error"
+            break
         if not math.isfinite(alpha) or alpha < 1e-10:
             status = "insufficient_progress"
             break

@@ -2,8 +2,8 @@
 
 For the conic problem A x + s = b (rows: m0 zero, l nonnegative, k SOC(4)) the system is
 
-    K = [ delta I      A^T          ]
-        [ A        -(W^T W + reg) ]
+    K = [ delta I      A^T    ]
+        [ A        -(W^T W) ]
 
 with W the Nesterov–Todd scaling of the inequality rows (diagonal on the nonnegative rows, a 4x4
 block per cone) and, on the zero rows, -delta in place of W^T W (static regularization).  Its size is
@@ -12,12 +12,14 @@ n + m (variables, then rows).
 Elimination order (the structure of the hop, :class:`hoplib.scp.families.Layout`): every variable
 and every row gets the stage of the node it belongs to (a row: the first node among its variables;
 an interval's nu and t and a clearance point's slack: the interval's, or node's, stage).  Within a
-stage: first the per-interval variables (nu, t, slacks) and the rows that touch only them, then the
-inequality rows that touch node variables, then the node variables (r, v, u, sigma, z), then the
-equality rows.  Every row of the hop couples at most two neighbouring nodes, so the factor fills
-only within neighbouring stages: the cost of a factorization grows linearly with N.  The ordering
-and the symbolic factorization depend on the pattern only; :func:`kkt_structure` caches them per
-pattern (the same for every SCP iteration of a hop with the same active clearance points).
+stage: first the rows that touch only per-interval variables, then those variables (nu, t, slacks),
+then the inequality rows that touch node variables, then the node variables (r, v, u, sigma, z),
+then the equality rows.  A variable is eliminated after its inequality rows, so that its pivot holds
+their A' W^-2 A rather than the regularization alone.  Every row of the hop couples at most two
+neighbouring nodes, so the factor fills only within neighbouring stages: the cost of a factorization
+grows linearly with N.  The ordering and the symbolic factorization depend on the pattern only;
+:func:`kkt_structure` caches them per pattern (the same for every SCP iteration of a hop with the
+same active clearance points).
 """
 
 from __future__ import annotations
@@ -106,10 +108,10 @@ def stage_order(A: sp.csc_matrix, m_zero: int, lay: Layout | None, m_interior: i
     np.minimum.at(other, rows, vstage[cols])
     rstage = np.where(rnode, rstage, other)
     rstage[rstage == big] = 0
-    # class within a stage: 0 per-interval variables and rows touching only them, 1 inequality rows
-    # on node variables, 2 node variables, 3 equality rows on node variables
-    vcls = np.where(vnode, 2, 0)
-    rcls = np.where(~rnode, 0, np.where(np.arange(m) < m_zero, 3, 1))
+    # class within a stage: 0 rows touching only per-interval variables, 1 per-interval variables,
+    # 2 inequality rows on node variables, 3 node variables, 4 equality rows on node variables
+    vcls = np.where(vnode, 3, 1)
+    rcls = np.where(~rnode, 0, np.where(np.arange(m) < m_zero, 4, 2))
     stage = np.concatenate([vstage, rstage])
     cls = np.concatenate([vcls, rcls])
     return np.lexsort((np.arange(n + m), cls, stage))

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["ldl_symbolic", "ldl_numeric", "ldl_solve"]
+__all__ = ["ldl_symbolic", "ldl_numeric", "ldl_solve", "kkt_solve_refined"]
 
 
 @njit(cache=True)
@@ -114,3 +114,66 @@ def ldl_solve(n, Lp, Li, Lx, D, b):
             acc -= Lx[p] * x[Li[p]]
         x[j] = acc
     return x
+
+
+@njit(cache=True)
+def _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, v, out):
+    """out = K0 v for K0 = [[0, A'], [A, -W'W]] (zero rows: 0 block), v and out (n+m,)."""
+    m = out.shape[0] - n
+    for i in range(m):
+        out[n + i] = 0.0
+    for j in range(n):
+        acc = 0.0
+        vj = v[j]
+        for p in range(Ap[j], Ap[j + 1]):
+            r = Ai[p]
+            acc += Ax[p] * v[n + r]
+            out[n + r] += Ax[p] * vj
+        out[j] = acc
+    o = n + m0
+    for i in range(n_l):
+        out[o + i] -= w2_l[i] * v[o + i]
+    o = n + m0 + n_l
+    for c in range(W2.shape[0]):
+        b = o + 4 * c
+        for i in range(4):
+            out[b + i] -= (W2[c, i, 0] * v[b] + W2[c, i, 1] * v[b + 1] + W2[c, i, 2] * v[b + 2]
+                           + W2[c, i, 3] * v[b + 3])
+
+
+@njit(cache=True)
+def kkt_solve_refined(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, max_steps, rel_tol):
+    """Solve K0 v = rhs (K0 of :func:`_kkt_apply`; rhs and v in K's natural order) with the factor
+    L D L' of the regularized K (elimination order perm) and iterative refinement against K0: at
+    most ``max_steps`` refinement passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a
+    pass gains less than a factor 2.  Returns (v, residual inf-norm)."""
+    N = rhs.shape[0]
+    norm = 0.0
+    for i in range(N):
+        norm = max(norm, abs(rhs[i]))
+    sol = np.zeros(N)
+    res = rhs.copy()
+    trial = np.empty(N)
+    kv = np.empty(N)
+    best = np.inf
+    for _ in range(max_steps + 1):
+        work = np.empty(N)
+        for i in range(N):
+            work[i] = res[perm[i]]
+        step = ldl_solve(N, Lp, Li, Lx, D, work)
+        for i in range(N):
+            trial[perm[i]] = sol[perm[i]] + step[i]
+        _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, trial, kv)
+        e = 0.0
+        for i in range(N):
+            kv[i] = rhs[i] - kv[i]
+            e = max(e, abs(kv[i]))
+        if e >= best:
+            break
+        improved = e < 0.5 * best
+        sol[:] = trial
+        res[:] = kv
+        best = e
+        if e <= rel_tol * (1.0 + norm) or not improved:
+            break
+    return sol, best
