@@ -58,7 +58,8 @@ class IPMSettings:
     most (refinement stops at a residual of refine_tol (1 + |rhs|_inf), or when a pass gains less than
     a factor 2);
     equilibrate_iters: Ruiz passes (0: none); step_fraction: fraction of the largest step to the
-    cone boundary; verbose: print one line per iteration (gap, residuals, tau, kappa, step)."""
+    cone boundary; retry_reg_factor: static regularization of the second run after a numerical
+    error (1: no second run); verbose: print one line per iteration (gap, residuals, tau, kappa, step)."""
 
     max_iter: int = 200
     tol_gap_abs: float = 1e-8
@@ -74,6 +75,7 @@ class IPMSettings:
     refine_tol: float = 1e-13
     equilibrate_iters: int = 10
     step_fraction: float = 0.99
+    retry_reg_factor: float = 10.0
     verbose: bool = False
 
 
@@ -118,7 +120,10 @@ def equilibrate(A: sp.csc_matrix, m0: int, n_nonneg: int, n_soc: int,
 
 
 class _Newton:
-    """Factor and solve the Newton system for the current scaling (scaled problem)."""
+    """Factor and solve the Newton system for the current scaling (scaled problem): the factor is of
+    K with static_reg added to every pivot (+ on the variables, - on the rows, the inequality rows
+    included, so that a vanishing W'W of an active row never reaches a pivot); the solves are refined
+    against the unregularized K."""
 
     def __init__(self, As: sp.csc_matrix, ks: KKTStructure, m0: int, l: int, k: int, st: IPMSettings):
         self.A = As
@@ -136,8 +141,9 @@ class _Newton:
         t = time.perf_counter()
         self.w2_l, self.W2 = w2_l, W2
         o = self.ks.n + self.A.nnz + self.m0
-        self.vals[o:o + self.l] = -w2_l
-        self.vals[o + self.l:] = -W2[:, _IU, _JU].ravel()
+        reg = self.st.static_reg
+        self.vals[o:o + self.l] = -(w2_l + reg)
+        self.vals[o + self.l:] = -(W2[:, _IU, _JU] + reg * (_IU == _JU)).ravel()
         ks = self.ks
         self.Li, self.Lx, self.D, nr = ldl_numeric(self.N, ks.Kp, ks.Ki, self.vals[ks.src], ks.parent, ks.Lp,
                                                    ks.signs, self.st.dyn_eps, self.st.dyn_delta)
@@ -224,13 +230,34 @@ def _step_to_boundary(s, z, tau, kappa, ds, dz, dtau, dk, m0: int, l: int) -> fl
     return a
 
 
+_RETRY = ("numerical_error", "insufficient_progress")
+
+
 def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg: int, n_soc: int,
-               lay: Layout, m_interior: int, settings: IPMSettings | None = None) -> IPMResult:
+               lay: Layout | None, m_interior: int, settings: IPMSettings | None = None) -> IPMResult:
     """Solve min q'x s.t. A x + s = b, s in {0}^m0 x R+^n_nonneg x SOC(4)^n_soc (rows in that order;
     lay, m_interior: the hop layout and interior clearance points per interval, for the elimination
-    order).  See the module doc for the method and the status words."""
-    t0 = time.perf_counter()
+    order).  See the module doc for the method and the status words.  A run that ends in a numerical
+    error or without progress (e.g. on duplicated rows, whose pivots cancel to the regularization)
+    is run once more with ``retry_reg_factor`` times the static regularization; the result reports
+    both runs' iterations and seconds."""
     st = settings or IPMSettings()
+    res = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior, st)
+    if res.status in _RETRY and st.retry_reg_factor > 1.0:
+        again = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior,
+                            dataclasses.replace(st, static_reg=st.static_reg * st.retry_reg_factor))
+        again.iterations += res.iterations
+        again.seconds += res.seconds
+        again.factor_s += res.factor_s
+        again.n_reg += res.n_reg
+        res = again
+    return res
+
+
+def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg: int, n_soc: int,
+                lay: Layout | None, m_interior: int, st: IPMSettings) -> IPMResult:
+    """One run of the method (see :func:`solve_socp`)."""
+    t0 = time.perf_counter()
     l, k = n_nonneg, n_soc
     n, m = A.shape[1], A.shape[0]
     A = sp.csc_matrix(A)

@@ -2,12 +2,12 @@
 
 For the conic problem A x + s = b (rows: m0 zero, l nonnegative, k SOC(4)) the system is
 
-    K = [ delta I      A^T    ]
-        [ A        -(W^T W) ]
+    K = [ delta I      A^T             ]
+        [ A        -(W^T W + delta I) ]
 
 with W the Nesterov–Todd scaling of the inequality rows (diagonal on the nonnegative rows, a 4x4
-block per cone) and, on the zero rows, -delta in place of W^T W (static regularization).  Its size is
-n + m (variables, then rows).
+block per cone; W^T W = 0 on the zero rows) and delta the static regularization.  Its size is n + m
+(variables, then rows).
 
 Elimination order (the structure of the hop, :class:`hoplib.scp.families.Layout`): every variable
 and every row gets the stage of the node it belongs to (a row: the first node among its variables;
