@@ -56,6 +56,7 @@ SETUPS: dict[str, tuple[str, dict]] = {
     "clarabel no refinement": ("clarabel", {"iterative_refinement_enable": False}),
     # the hop interior-point method on its own (no Clarabel fallback: its own statuses and times)
     "hopipm": ("hopipm", {"fallback": False}),
+    "hopipm static_reg 1e-10": ("hopipm", {"fallback": False, "static_reg": 1e-10}),
     # Clarabel at tolerances 1e-11: the reference of the "rel. objective diff to 1e-11" column
     "clarabel 1e-11": ("clarabel", {"tol_gap_abs": 1e-11, "tol_gap_rel": 1e-11, "tol_feas": 1e-11}),
 }

@@ -35,8 +35,10 @@ from hoplib.scp.ipm_cones import (
     jordan_solve,
     nonneg_step,
     nt_scaling,
+    ruiz,
     soc_apply,
     soc_min_eig,
+    soc_square,
     soc_step,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
@@ -83,7 +85,9 @@ class IPMSettings:
 class IPMResult:
     """status (Clarabel's status words); x, s, z: primal point, slack and dual (unscaled; at an
     infeasibility certificate x, s are NaN and z is y with A'y ~ 0, b'y = -1); iterations; seconds
-    (set-up + solve); factor_s: time in factorization; n_reg: regularized pivots over the run."""
+    (set-up + solve); factor_s, solve_s: time in factorization and in the refined solves; n_reg:
+    regularized pivots over the run; n_solves, n_passes: refined solves and the triangular solves
+    they made."""
 
     status: str
     x: np.ndarray
@@ -93,31 +97,19 @@ class IPMResult:
     seconds: float
     factor_s: float
     n_reg: int
+    solve_s: float = 0.0
+    n_solves: int = 0
+    n_passes: int = 0
 
 
 def equilibrate(A: sp.csc_matrix, m0: int, n_nonneg: int, n_soc: int,
                 iters: int) -> tuple[np.ndarray, np.ndarray]:
     """Ruiz scaling of A: (D (n,) column factors, E (m,) row factors, equal over each cone's 4 rows)
     with E A D of unit-order row and column infinity norms; factors bounded to [1e-4, 1e4]."""
-    n, m = A.shape[1], A.shape[0]
-    D, E = np.ones(n), np.ones(m)
-    if iters <= 0:
-        return D, E
-    M = abs(A).tocsc()
+    m = A.shape[0]
     cone_of = np.concatenate([np.arange(m0 + n_nonneg), m0 + n_nonneg + np.repeat(np.arange(n_soc), 4)])
-    for _ in range(iters):
-        S = sp.diags(E) @ M @ sp.diags(D)
-        cn = np.asarray(S.max(axis=0).todense()).ravel()
-        rn = np.asarray(S.max(axis=1).todense()).ravel()
-        rc = np.zeros(m0 + n_nonneg + n_soc)
-        np.maximum.at(rc, cone_of, rn)
-        rn = rc[cone_of]
-        cn = np.where(cn > 0, cn, 1.0)
-        rn = np.where(rn > 0, rn, 1.0)
-        D = np.clip(D / np.sqrt(cn), 1e-4, 1e4)
-        E = np.clip(E / np.sqrt(rn), 1e-4, 1e4)
-    return D, E
-
+    return ruiz(A.shape[1], m, A.indptr.astype(np.int64), A.indices.astype(np.int64), np.abs(A.data),
+                cone_of.astype(np.int64), m0 + n_nonneg + n_soc, iters)
 
 class _Newton:
     """Factor and solve the Newton system for the current scaling (scaled problem): the factor is of
@@ -134,7 +126,10 @@ class _Newton:
         self.vals[ks.n:ks.n + As.nnz] = As.data
         self.vals[ks.n + As.nnz:ks.n + As.nnz + m0] = -st.static_reg
         self.factor_s = 0.0
+        self.solve_s = 0.0
         self.n_reg = 0
+        self.n_solves = 0
+        self.n_passes = 0
 
     def factor(self, w2_l: np.ndarray, W2: np.ndarray) -> None:
         """Factor K for the scaling W'W: w2_l (l,) nonnegative diagonal, W2 (k,4,4) cone blocks."""
@@ -152,10 +147,14 @@ class _Newton:
 
     def solve(self, rx: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(dx, dz) with K (dx, dz) = (rx, rz), refined against the unregularized K."""
+        t = time.perf_counter()
         ks, n, A = self.ks, self.ks.n, self.A
-        sol, _ = kkt_solve_refined(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr, A.indices, A.data,
-                                   self.m0, self.l, self.w2_l, self.W2, np.concatenate([rx, rz]),
-                                   self.st.refine_steps, self.st.refine_tol)
+        sol, _, passes = kkt_solve_refined(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr, A.indices,
+                                           A.data, self.m0, self.l, self.w2_l, self.W2,
+                                           np.concatenate([rx, rz]), self.st.refine_steps, self.st.refine_tol)
+        self.n_solves += 1
+        self.n_passes += passes
+        self.solve_s += time.perf_counter() - t
         return sol[:n], sol[n:]
 
 def _cone_step(s: np.ndarray, ds: np.ndarray, z: np.ndarray, dz: np.ndarray, m0: int, l: int) -> float:
@@ -249,7 +248,8 @@ def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg
         again.iterations += res.iterations
         again.seconds += res.seconds
         again.factor_s += res.factor_s
-        again.n_reg += res.n_reg
+        for k in ("n_reg", "solve_s", "n_solves", "n_passes"):
+            setattr(again, k, getattr(again, k) + getattr(res, k))
         res = again
     return res
 
@@ -266,6 +266,7 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
     As = sp.csc_matrix(sp.diags(E) @ A @ sp.diags(D))
     As.sort_indices()
     bs, qs = E * b, D * q
+    AsT = As.T.tocsr()
     ks = kkt_structure(As, m0, l, k, lay, m_interior)
     nt = _Newton(As, ks, m0, l, k, st)
     deg = l + k + 1
@@ -286,7 +287,8 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         return D * x / tau, s / E / tau, E * z / tau
 
     for it in range(st.max_iter + 1):
-        rx = As.T @ z + qs * tau
+        atz = AsT @ z
+        rx = atz + qs * tau
         rz = As @ x + s - bs * tau
         rt = qs @ x + bs @ z + kappa
         # stopping tests on the unscaled point
@@ -312,7 +314,7 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         yv = E * z
         by = b @ yv
         if by < -st.tol_infeas_abs * max(1.0, np.abs(yv).max()):
-            aty = np.abs((As.T @ z) / D).max(initial=0.0)
+            aty = np.abs(atz / D).max(initial=0.0)
             if aty <= -st.tol_infeas_rel * by:
                 status = "infeasible"
                 break
@@ -323,7 +325,7 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         sq, zq = s[m0 + l:].reshape(-1, 4), z[m0 + l:].reshape(-1, 4)
         w_l, W, Wi, lam_l, lam_q = nt_scaling(sl, zl, sq, zq)
         mu = (sl @ zl + float(np.sum(sq * zq)) + tau * kappa) / deg
-        W2 = np.einsum("kij,kjl->kil", W, W)
+        W2 = soc_square(W)
         nt.factor(w_l * w_l, W2)
         x1, z1 = nt.solve(-qs, bs)
         den0 = max(kappa / tau - (qs @ x1 + bs @ z1), 1e-300)
@@ -359,9 +361,11 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         yv = E * z
         yv = yv / -(b @ yv)
         nan = np.full(n, np.nan)
-        return IPMResult(status, nan, np.full(m, np.nan), yv, it, seconds, nt.factor_s, nt.n_reg)
+        return IPMResult(status, nan, np.full(m, np.nan), yv, it, seconds, nt.factor_s, nt.n_reg, nt.solve_s,
+                         nt.n_solves, nt.n_passes)
     xu, su, zu = unscaled(x, s, z, tau)
     if status != "optimal" and best_inacc is not None:
         status = "optimal_inaccurate"
         xu, su, zu = best_inacc
-    return IPMResult(status, xu, su, zu, it, seconds, nt.factor_s, nt.n_reg)
+    return IPMResult(status, xu, su, zu, it, seconds, nt.factor_s, nt.n_reg, nt.solve_s, nt.n_solves,
+                     nt.n_passes)

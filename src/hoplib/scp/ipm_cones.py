@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["nt_scaling", "soc_step", "nonneg_step", "jordan_solve", "jordan_product", "soc_apply",
-           "soc_min_eig"]
+           "soc_min_eig", "soc_square", "ruiz"]
 
 
 @njit(cache=True)
@@ -72,6 +72,19 @@ def soc_apply(M, x):
         for i in range(4):
             out[c, i] = (M[c, i, 0] * x[c, 0] + M[c, i, 1] * x[c, 1] + M[c, i, 2] * x[c, 2]
                          + M[c, i, 3] * x[c, 3])
+    return out
+
+
+@njit(cache=True)
+def soc_square(M):
+    """Batched 4x4 squares M @ M, (k,4,4)."""
+    k = M.shape[0]
+    out = np.zeros((k, 4, 4))
+    for c in range(k):
+        for i in range(4):
+            for j in range(4):
+                out[c, i, j] = (M[c, i, 0] * M[c, 0, j] + M[c, i, 1] * M[c, 1, j] + M[c, i, 2] * M[c, 2, j]
+                                + M[c, i, 3] * M[c, 3, j])
     return out
 
 
@@ -152,3 +165,31 @@ def soc_step(x, d):
         if a < a_min:
             a_min = a
     return a_min
+
+
+@njit(cache=True)
+def ruiz(n, m, Ap, Ai, Aabs, cone_of, n_cones, iters):
+    """Ruiz equilibration of |A| (CSC: Ap, Ai, Aabs): ``iters`` passes of D_j /= sqrt(max_i |E A D|_ij)
+    and E_i /= sqrt(max over row i's cone of max_j |E A D|_ij) (one factor per cone: cone_of (m,)
+    maps a row to its cone, n_cones cones), factors bounded to [1e-4, 1e4].  Returns (D (n,), E (m,))."""
+    D = np.ones(n)
+    E = np.ones(m)
+    rn = np.empty(n_cones)
+    for _ in range(iters):
+        rn[:] = 0.0
+        for j in range(n):
+            cmax = 0.0
+            for p in range(Ap[j], Ap[j + 1]):
+                v = E[Ai[p]] * Aabs[p] * D[j]
+                if v > cmax:
+                    cmax = v
+                c = cone_of[Ai[p]]
+                if v > rn[c]:
+                    rn[c] = v
+            if cmax > 0.0:
+                D[j] = min(max(D[j] / math.sqrt(cmax), 1e-4), 1e4)
+        for i in range(m):
+            r = rn[cone_of[i]]
+            if r > 0.0:
+                E[i] = min(max(E[i] / math.sqrt(r), 1e-4), 1e4)
+    return D, E

@@ -146,7 +146,7 @@ def kkt_solve_refined(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs
     """Solve K0 v = rhs (K0 of :func:`_kkt_apply`; rhs and v in K's natural order) with the factor
     L D L' of the regularized K (elimination order perm) and iterative refinement against K0: at
     most ``max_steps`` refinement passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a
-    pass gains less than a factor 2.  Returns (v, residual inf-norm)."""
+    pass gains less than a factor 2.  Returns (v, residual inf-norm, triangular solves made)."""
     N = rhs.shape[0]
     norm = 0.0
     for i in range(N):
@@ -156,7 +156,9 @@ def kkt_solve_refined(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs
     trial = np.empty(N)
     kv = np.empty(N)
     best = np.inf
+    passes = 0
     for _ in range(max_steps + 1):
+        passes += 1
         work = np.empty(N)
         for i in range(N):
             work[i] = res[perm[i]]
@@ -176,4 +178,4 @@ def kkt_solve_refined(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs
         best = e
         if e <= rel_tol * (1.0 + norm) or not improved:
             break
-    return sol, best
+    return sol, best, passes
