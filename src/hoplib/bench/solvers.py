@@ -252,7 +252,9 @@ def growth(ctx: dict, mission: str, ns: tuple[int, ...], setups: list[str], repe
     """Own time per subproblem against N: the first SCP subproblem (straight-line reference, safe
     formulation, the initial trust radius) of ``mission`` at every N of ``ns``, solved ``repeats``
     times by each set-up (median kept).  Returns {set-up: {"seconds": [...], "status": [...],
-    "exponent": least-squares slope of log(time) against log(N)}}."""
+    "iterations": IPM iterations (NaN for a solver that does not report them), "exponent":
+    least-squares slope of log(time) against log(N), "per_iteration_exponent": the same of the time
+    per IPM iteration}}."""
     from hoplib.scp import Formulation, build_data, families
     from hoplib.scp.loop import HopSolver
     from hoplib.scp.subproblem import solve_conic
@@ -269,26 +271,36 @@ def growth(ctx: dict, mission: str, ns: tuple[int, ...], setups: list[str], repe
         fams = families(f.cos_alpha, f.pointing_cos)
         for i in range(repeats):
             for j in range(len(setups)):
-                name, opts = SETUPS[setups[(i + j) % len(setups)]]
-                status, own, _ = solve_conic(name, fams, d, f.weights, opts)
-                out[setups[(i + j) % len(setups)]].setdefault(n, []).append(own)
+                setup = setups[(i + j) % len(setups)]
+                name, opts = SETUPS[setup]
+                status, own, x = solve_conic(name, fams, d, f.weights, opts)
+                out[setup].setdefault(n, []).append(own)
                 if i == 0:
-                    out[setups[(i + j) % len(setups)]]["status"].append(status)
+                    out[setup]["status"].append(status)
+                    its = float(x.get("ipm_iterations", math.nan)) if x is not None else math.nan
+                    out[setup].setdefault("iterations", []).append(its)
+    logn = np.log(np.asarray(ns, float))
     for s in setups:
         sec = [float(np.median(out[s].pop(n))) for n in ns]
         out[s]["seconds"] = sec
-        slope = np.polyfit(np.log(np.asarray(ns, float)), np.log(np.asarray(sec)), 1)[0]
-        out[s]["exponent"] = float(slope)
+        out[s]["exponent"] = float(np.polyfit(logn, np.log(np.asarray(sec)), 1)[0])
+        its = np.asarray(out[s]["iterations"])
+        out[s]["per_iteration_exponent"] = (float(np.polyfit(logn, np.log(np.asarray(sec) / its), 1)[0])
+                                            if np.all(np.isfinite(its)) else math.nan)
     return out
 
 
 def growth_table(g: dict, ns: tuple[int, ...]) -> str:
-    """The growth measurement as a markdown table (own seconds per subproblem; fitted exponent)."""
-    lines = ["| set-up | " + " | ".join(f"N = {n} s" for n in ns) + " | statuses | growth exponent |",
-             "|---|" + "---|" * (len(ns) + 2)]
+    """The growth measurement as a markdown table (own seconds per subproblem; fitted exponents of
+    the time and of the time per IPM iteration)."""
+    lines = ["| set-up | " + " | ".join(f"N = {n} s" for n in ns)
+             + " | statuses | IPM iterations | growth exponent | per IPM iteration |",
+             "|---|" + "---|" * (len(ns) + 4)]
     for s, r in g.items():
+        its = ", ".join("-" if not np.isfinite(v) else f"{v:.0f}" for v in r["iterations"])
         lines.append(f"| {s} | " + " | ".join(f"{t:.3f}" for t in r["seconds"])
-                     + f" | {', '.join(r['status'])} | {r['exponent']:.2f} |")
+                     + f" | {', '.join(r['status'])} | {its} | {r['exponent']:.2f} | "
+                     f"{r['per_iteration_exponent']:.2f} |")
     return "\n".join(lines) + "\n"
 
 

@@ -241,10 +241,12 @@ def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg
     is run once more with ``retry_reg_factor`` times the static regularization; the result reports
     both runs' iterations and seconds."""
     st = settings or IPMSettings()
-    res = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior, st)
+    with np.errstate(over="ignore", invalid="ignore"):  # a non-finite step ends the run, reported
+        res = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior, st)
     if res.status in _RETRY and st.retry_reg_factor > 1.0:
-        again = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior,
-                            dataclasses.replace(st, static_reg=st.static_reg * st.retry_reg_factor))
+        with np.errstate(over="ignore", invalid="ignore"):
+            again = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior,
+                                dataclasses.replace(st, static_reg=st.static_reg * st.retry_reg_factor))
         again.iterations += res.iterations
         again.seconds += res.seconds
         again.factor_s += res.factor_s
