@@ -16,8 +16,11 @@ Conditioning: the problem is equilibrated inside the solver (modified Ruiz scali
 columns of A, one factor per cone), and every stopping test is made on the unscaled quantities, so
 that the tolerances mean what Clarabel's mean (:class:`IPMSettings`): relative or absolute gap
 |q'x + b'z| below 1e-8, primal residual ||A x + s - b||_inf below 1e-8 max(1, ||b|| + ||x|| + ||s||),
-dual residual ||A'z + q||_inf below 1e-8 max(1, ||q|| + ||x|| + ||z||); "optimal_inaccurate" at 5e-5
-when the iterations end (limit, or no progress) before the full tolerances.
+dual residual ||A'z + q||_inf below 1e-8 max(1, ||q|| + ||x|| + ||z||); and one test Clarabel does
+not make: the objective error the residuals allow, |r_d'x| + |r_p'z|, below the same gap tolerances
+(with penalty weights of 1e5 in q a dual residual within the relative 1e-8 above still moved the
+objective of a subproblem by 1e-3 relative).  "optimal_inaccurate" at 5e-5 when the iterations end
+(limit, or no progress) before the full tolerances.
 """
 
 from __future__ import annotations
@@ -298,8 +301,12 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         pcost, dcost = q @ xu, -(b @ zu)
         gap = abs(pcost - dcost)
         gap_rel = gap / max(1.0, min(abs(pcost), abs(dcost)))
-        res_p = np.abs(rz / E).max(initial=0.0) / tau
-        res_d = np.abs(rx / D).max(initial=0.0) / tau
+        rp_vec, rd_vec = rz / E / tau, rx / D / tau
+        res_p = np.abs(rp_vec).max(initial=0.0)
+        res_d = np.abs(rd_vec).max(initial=0.0)
+        # what the residuals can move the objective by: q'x - p* <= gap + |r_d'x| + |r_p'z|
+        obj_err = abs(rd_vec @ xu) + abs(rp_vec @ zu)
+        obj_rel = obj_err / max(1.0, min(abs(pcost), abs(dcost)))
         scale_p = max(1.0, nb + np.abs(xu).max(initial=0.0) + np.abs(su).max(initial=0.0))
         scale_d = max(1.0, nq + np.abs(xu).max(initial=0.0) + np.abs(zu).max(initial=0.0))
         feas = max(res_p / scale_p, res_d / scale_d)
@@ -307,10 +314,12 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
             print(f"{it:3d} p {pcost:+.8e} d {dcost:+.8e} gap {gap:.1e} rel {gap_rel:.1e} res_p "
                   f"{res_p / scale_p:.1e} res_d {res_d / scale_d:.1e} tau {tau:.1e} kappa {kappa:.1e} "
                   f"reg {nt.n_reg}")
-        if feas <= st.tol_feas and (gap <= st.tol_gap_abs or gap_rel <= st.tol_gap_rel):
+        if feas <= st.tol_feas and (gap <= st.tol_gap_abs or gap_rel <= st.tol_gap_rel) and (
+                obj_err <= st.tol_gap_abs or obj_rel <= st.tol_gap_rel):
             status = "optimal"
             break
-        if feas <= st.reduced_tol and (gap <= st.reduced_tol or gap_rel <= st.reduced_tol):
+        if feas <= st.reduced_tol and (gap <= st.reduced_tol or gap_rel <= st.reduced_tol) and (
+                obj_err <= st.reduced_tol or obj_rel <= st.reduced_tol):
             best_inacc = (xu, su, zu)
         # infeasibility certificate: y = z (unscaled direction) with b'y < 0 and A'y ~ 0
         yv = E * z
