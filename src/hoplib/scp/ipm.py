@@ -45,7 +45,7 @@ from hoplib.scp.ipm_cones import (
     soc_step,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
-from hoplib.scp.ipm_ldl import kkt_solve_refined, ldl_numeric
+from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_solve_refined_pair, ldl_numeric
 
 __all__ = ["IPMSettings", "IPMResult", "solve_socp", "equilibrate"]
 
@@ -160,6 +160,21 @@ class _Newton:
         self.solve_s += time.perf_counter() - t
         return sol[:n], sol[n:]
 
+    def solve_pair(self, r1: tuple[np.ndarray, np.ndarray],
+                   r2: tuple[np.ndarray, np.ndarray]) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """:meth:`solve` of two right-hand sides (rx, rz) (the same answers), their refinement
+        passes sharing each traversal of the factor."""
+        t = time.perf_counter()
+        ks, n, A = self.ks, self.ks.n, self.A
+        v1, v2, passes = kkt_solve_refined_pair(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr,
+                                                A.indices, A.data, self.m0, self.l, self.w2_l, self.W2,
+                                                np.concatenate(r1), np.concatenate(r2), self.st.refine_steps,
+                                                self.st.refine_tol)
+        self.n_solves += 2
+        self.n_passes += passes
+        self.solve_s += time.perf_counter() - t
+        return (v1[:n], v1[n:]), (v2[:n], v2[n:])
+
 def _cone_step(s: np.ndarray, ds: np.ndarray, z: np.ndarray, dz: np.ndarray, m0: int, l: int) -> float:
     """Largest step keeping the inequality parts of s and z in their cones."""
     a = min(nonneg_step(s[m0:m0 + l], ds[m0:m0 + l]), nonneg_step(z[m0:m0 + l], dz[m0:m0 + l]))
@@ -196,20 +211,29 @@ class _Scaling:
     W: np.ndarray
     lam_l: np.ndarray
     lam_q: np.ndarray
-    x1: np.ndarray
-    z1: np.ndarray
+    x1: np.ndarray | None
+    z1: np.ndarray | None
     den0: float
 
 
+def _direction_rhs(nt: _Newton, sc: _Scaling, res: tuple, eta: float, d_l: np.ndarray,
+                   d_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The right-hand side of the Newton system of :func:`_direction`."""
+    rx, rz, _ = res
+    jw = _jordan_scaled(sc.w_l, sc.W, sc.lam_l, sc.lam_q, d_l, d_q, nt.m0)
+    return -eta * rx, -eta * rz + jw
+
+
 def _direction(nt: _Newton, sc: _Scaling, res: tuple, qs: np.ndarray, bs: np.ndarray, tau: float,
-               eta: float, d_l: np.ndarray, d_q: np.ndarray, d_k: float) -> tuple:
+               eta: float, d_l: np.ndarray, d_q: np.ndarray, d_k: float,
+               solved: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
     """Newton step of the embedding for residuals res = (rx, rz, rt) reduced by eta and the
     complementarity targets d (of s o z) and d_k (of tau kappa): (dx, dz, ds, dtau, dkappa,
-    W dz on the nonnegative rows, W dz on the cones)."""
+    W dz on the nonnegative rows, W dz on the cones).  solved: the solution of the Newton system
+    for :func:`_direction_rhs`, if already made."""
     m0, l = nt.m0, nt.l
-    rx, rz, rt = res
-    jw = _jordan_scaled(sc.w_l, sc.W, sc.lam_l, sc.lam_q, d_l, d_q, m0)
-    x2, z2 = nt.solve(-eta * rx, -eta * rz + jw)
+    rt = res[2]
+    x2, z2 = solved if solved is not None else nt.solve(*_direction_rhs(nt, sc, res, eta, d_l, d_q))
     dtau = (-d_k / tau + eta * rt + qs @ x2 + bs @ z2) / sc.den0
     dx, dz = x2 + dtau * sc.x1, z2 + dtau * sc.z1
     # ds = -W (lam \ d + W dz) on the inequality rows, 0 on the zero rows
@@ -338,15 +362,15 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         mu = (sl @ zl + float(np.sum(sq * zq)) + tau * kappa) / deg
         W2 = soc_square(W)
         nt.factor(w_l * w_l, W2)
-        x1, z1 = nt.solve(-qs, bs)
-        den0 = max(kappa / tau - (qs @ x1 + bs @ z1), 1e-300)
-
-        # predictor (affine scaling)
+        # the embedding's first solve and the predictor's (affine scaling) share the passes
         lam_q2 = jordan_product(lam_q, lam_q)
-        sc = _Scaling(w_l, W, lam_l, lam_q, x1, z1, den0)
+        sc = _Scaling(w_l, W, lam_l, lam_q, None, None, 0.0)
         res = (rx, rz, rt)
+        (x1, z1), aff = nt.solve_pair((-qs, bs), _direction_rhs(nt, sc, res, 1.0, lam_l * lam_l, lam_q2))
+        den0 = max(kappa / tau - (qs @ x1 + bs @ z1), 1e-300)
+        sc.x1, sc.z1, sc.den0 = x1, z1, den0
         dxa, dza, dsa, dta, dka, wdz_l, wdz_q = _direction(nt, sc, res, qs, bs, tau, 1.0, lam_l * lam_l,
-                                                           lam_q2, tau * kappa)
+                                                           lam_q2, tau * kappa, aff)
         a_aff = min(1.0, _step_to_boundary(s, z, tau, kappa, dsa, dza, dta, dka, m0, l))
         sigma = (1.0 - a_aff) ** 3
         # corrector: Mehrotra's second-order term (W^{-1} ds_a) o (W dz_a)

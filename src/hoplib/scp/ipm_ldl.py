@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["ldl_symbolic", "ldl_numeric", "ldl_solve", "kkt_solve_refined"]
+__all__ = ["ldl_symbolic", "ldl_numeric", "ldl_solve", "kkt_solve_refined", "kkt_solve_refined_pair"]
 
 
 @njit(cache=True)
@@ -102,6 +102,13 @@ def ldl_numeric(n, Kp, Ki, Kx, parent, Lp, signs, eps, delta):
 def ldl_solve(n, Lp, Li, Lx, D, b):
     """x with L D L^T x = b (all in the elimination order)."""
     x = b.copy()
+    _ldl_solve_inplace(n, Lp, Li, Lx, D, x)
+    return x
+
+
+@njit(cache=True)
+def _ldl_solve_inplace(n, Lp, Li, Lx, D, x):
+    """x <- (L D L^T)^{-1} x."""
     for j in range(n):
         xj = x[j]
         for p in range(Lp[j], Lp[j + 1]):
@@ -113,7 +120,6 @@ def ldl_solve(n, Lp, Li, Lx, D, b):
         for p in range(Lp[j], Lp[j + 1]):
             acc -= Lx[p] * x[Li[p]]
         x[j] = acc
-    return x
 
 
 @njit(cache=True)
@@ -179,3 +185,104 @@ def kkt_solve_refined(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs
         if e <= rel_tol * (1.0 + norm) or not improved:
             break
     return sol, best, passes
+
+
+@njit(cache=True)
+def _ldl_solve_pair(n, Lp, Li, Lx, D, x, y):
+    """x <- (L D L^T)^{-1} x and y <- (L D L^T)^{-1} y in one traversal of L (the same arithmetic as
+    :func:`ldl_solve` on each)."""
+    for j in range(n):
+        xj = x[j]
+        yj = y[j]
+        for p in range(Lp[j], Lp[j + 1]):
+            li = Li[p]
+            lx = Lx[p]
+            x[li] -= lx * xj
+            y[li] -= lx * yj
+    for j in range(n):
+        x[j] /= D[j]
+        y[j] /= D[j]
+    for j in range(n - 1, -1, -1):
+        ax = x[j]
+        ay = y[j]
+        for p in range(Lp[j], Lp[j + 1]):
+            li = Li[p]
+            lx = Lx[p]
+            ax -= lx * x[li]
+            ay -= lx * y[li]
+        x[j] = ax
+        y[j] = ay
+
+
+@njit(cache=True)
+def _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, norm, sol, res, step, trial, kv, best, rel_tol):
+    """Accept or reject the correction step (elimination order) of one refinement pass of
+    :func:`kkt_solve_refined`: updates sol, res, best in place; returns True if refinement goes on."""
+    N = rhs.shape[0]
+    for i in range(N):
+        pi = perm[i]
+        trial[pi] = sol[pi] + step[i]
+    _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, trial, kv)
+    e = 0.0
+    for i in range(N):
+        kv[i] = rhs[i] - kv[i]
+        e = max(e, abs(kv[i]))
+    if e >= best[0]:
+        return False
+    improved = e < 0.5 * best[0]
+    sol[:] = trial
+    res[:] = kv
+    best[0] = e
+    return not (e <= rel_tol * (1.0 + norm) or not improved)
+
+
+@njit(cache=True)
+def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, rhs2, max_steps,
+                           rel_tol):
+    """:func:`kkt_solve_refined` of two right-hand sides with the same arithmetic on each (the same
+    solutions, residuals and passes), their triangular solves sharing one traversal of L while both
+    are still being refined.  Returns (v1, v2, triangular solves made, summed over the two)."""
+    N = rhs1.shape[0]
+    norm1 = 0.0
+    norm2 = 0.0
+    for i in range(N):
+        norm1 = max(norm1, abs(rhs1[i]))
+        norm2 = max(norm2, abs(rhs2[i]))
+    sol1 = np.zeros(N)
+    sol2 = np.zeros(N)
+    res1 = rhs1.copy()
+    res2 = rhs2.copy()
+    w1 = np.empty(N)
+    w2 = np.empty(N)
+    trial = np.empty(N)
+    kv = np.empty(N)
+    best1 = np.full(1, np.inf)
+    best2 = np.full(1, np.inf)
+    on1 = True
+    on2 = True
+    passes = 0
+    for _ in range(max_steps + 1):
+        if not (on1 or on2):
+            break
+        if on1:
+            for i in range(N):
+                w1[i] = res1[perm[i]]
+        if on2:
+            for i in range(N):
+                w2[i] = res2[perm[i]]
+        if on1 and on2:
+            _ldl_solve_pair(N, Lp, Li, Lx, D, w1, w2)
+            passes += 2
+        elif on1:
+            _ldl_solve_inplace(N, Lp, Li, Lx, D, w1)
+            passes += 1
+        else:
+            _ldl_solve_inplace(N, Lp, Li, Lx, D, w2)
+            passes += 1
+        if on1:
+            on1 = _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, norm1, sol1, res1, w1, trial, kv,
+                               best1, rel_tol)
+        if on2:
+            on2 = _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs2, norm2, sol2, res2, w2, trial, kv,
+                               best2, rel_tol)
+    return sol1, sol2, passes
