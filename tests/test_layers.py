@@ -157,3 +157,15 @@ def test_no_module_imports_a_later_layer(graph):
     bad = sorted((m, t) for m, ts in graph.items() for t in ts
                  if m != "hoplib" and _layer(t) > _layer(m))
     assert bad == []
+
+
+def test_no_private_name_crosses_modules():
+    """``from hoplib.x import _name`` nowhere in the library or its tests: a name another module needs is
+    public (the issue's rule: shared kernels are public)."""
+    bad = []
+    for path in sorted([*PACKAGE.rglob("*.py"), *(SRC.parent / "tests").rglob("*.py")]):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("hoplib"):
+                bad += [f"{path.name}: {node.module}.{a.name}" for a in node.names
+                        if a.name.startswith("_") and not a.name.startswith("__")]
+    assert bad == []

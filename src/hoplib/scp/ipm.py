@@ -1,0 +1,406 @@
+"""A primal–dual interior-point method for the hop subproblem's conic family: linear objective,
+rows of the zero, nonnegative and SOC(4) cones (``scp.conic_solver: hopipm``).
+
+Problem (Clarabel's form, P = 0):  min q'x  s.t.  A x + s = b,  s in K = {0}^m0 x R+^l x SOC(4)^k.
+
+Method: the homogeneous self-dual embedding (variables x, s, z, tau, kappa; Andersen, Roos and
+Terlaky, *On implementing a primal-dual interior-point method for conic quadratic optimization*,
+Math. Prog. 95, 2003), so that one run ends either at an optimum (tau > 0) or at an infeasibility
+certificate (tau -> 0): y = z with A'y = 0, b'y < 0.  Mehrotra predictor–corrector steps with
+Nesterov–Todd scaling (:mod:`hoplib.scp.ipm_cones`); each step factors the quasi-definite Newton
+system once (:mod:`hoplib.scp.ipm_kkt`, :mod:`hoplib.scp.ipm_ldl`: stage order of the hop, static
+and dynamic regularization, iterative refinement against the unregularized system) and solves it
+twice (the embedding's two right-hand sides) per predictor and corrector.
+
+Conditioning: the problem is equilibrated inside the solver (modified Ruiz scaling of the rows and
+columns of A, one factor per cone), and every stopping test is made on the unscaled quantities, so
+that the tolerances mean what Clarabel's mean (:class:`IPMSettings`): relative or absolute gap
+|q'x + b'z| below 1e-8, primal residual ||A x + s - b||_inf below 1e-8 max(1, ||b|| + ||x|| + ||s||),
+dual residual ||A'z + q||_inf below 1e-8 max(1, ||q|| + ||x|| + ||z||); and one test Clarabel does
+not make: the objective error the residuals allow, |r_d'x| + |r_p'z|, below the same gap tolerances
+(with penalty weights of 1e5 in q a dual residual within the relative 1e-8 above still moved the
+objective of a subproblem by 1e-3 relative).  "optimal_inaccurate" at 5e-5 when the iterations end
+(limit, or no progress) before the full tolerances.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from hoplib.scp.families import Layout
+from hoplib.scp.ipm_cones import (
+    jordan_product,
+    jordan_solve,
+    nonneg_step,
+    nt_scaling,
+    ruiz,
+    soc_apply,
+    soc_min_eig,
+    soc_square,
+    soc_step,
+)
+from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
+from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_solve_refined_pair, ldl_numeric
+
+__all__ = ["IPMSettings", "IPMResult", "solve_socp", "equilibrate"]
+
+_IU, _JU = np.triu_indices(4)
+
+
+@dataclasses.dataclass
+class IPMSettings:
+    """Stopping tolerances (Clarabel's names and defaults) and the method's constants.
+
+    max_iter: interior-point iterations; tol_*: see the module doc; reduced_tol: the
+    "optimal_inaccurate" level of gap and feasibility; static_reg: delta of the regularized Newton
+    system (relative to 1 after equilibration); dyn_eps, dyn_delta: a pivot of the wrong sign or below
+    dyn_eps in magnitude becomes sign * dyn_delta; refine_steps: iterative-refinement passes at
+    most (refinement stops at a residual of refine_tol (1 + |rhs|_inf), or when a pass gains less than
+    a factor 2);
+    equilibrate_iters: Ruiz passes (0: none); step_fraction: fraction of the largest step to the
+    cone boundary; retry_reg_factor: static regularization of the second run after a numerical
+    error (1: no second run); verbose: print one line per iteration (gap, residuals, tau, kappa, step)."""
+
+    max_iter: int = 200
+    tol_gap_abs: float = 1e-8
+    tol_gap_rel: float = 1e-8
+    tol_feas: float = 1e-8
+    tol_infeas_abs: float = 1e-8
+    tol_infeas_rel: float = 1e-8
+    reduced_tol: float = 5e-5
+    static_reg: float = 1e-8
+    dyn_eps: float = 1e-13
+    dyn_delta: float = 2e-7
+    refine_steps: int = 10
+    refine_tol: float = 1e-13
+    equilibrate_iters: int = 10
+    step_fraction: float = 0.99
+    retry_reg_factor: float = 10.0
+    verbose: bool = False
+
+
+@dataclasses.dataclass
+class IPMResult:
+    """status (Clarabel's status words); x, s, z: primal point, slack and dual (unscaled; at an
+    infeasibility certificate x, s are NaN and z is y with A'y ~ 0, b'y = -1); iterations; seconds
+    (set-up + solve); factor_s, solve_s: time in factorization and in the refined solves; n_reg:
+    regularized pivots over the run; n_solves, n_passes: refined solves and the triangular solves
+    they made."""
+
+    status: str
+    x: np.ndarray
+    s: np.ndarray
+    z: np.ndarray
+    iterations: int
+    seconds: float
+    factor_s: float
+    n_reg: int
+    solve_s: float = 0.0
+    n_solves: int = 0
+    n_passes: int = 0
+
+
+def equilibrate(A: sp.csc_matrix, m0: int, n_nonneg: int, n_soc: int,
+                iters: int) -> tuple[np.ndarray, np.ndarray]:
+    """Ruiz scaling of A: (D (n,) column factors, E (m,) row factors, equal over each cone's 4 rows)
+    with E A D of unit-order row and column infinity norms; factors bounded to [1e-4, 1e4]."""
+    m = A.shape[0]
+    cone_of = np.concatenate([np.arange(m0 + n_nonneg), m0 + n_nonneg + np.repeat(np.arange(n_soc), 4)])
+    return ruiz(A.shape[1], m, A.indptr.astype(np.int64), A.indices.astype(np.int64), np.abs(A.data),
+                cone_of.astype(np.int64), m0 + n_nonneg + n_soc, iters)
+
+class _Newton:
+    """Factor and solve the Newton system for the current scaling (scaled problem): the factor is of
+    K with static_reg added to every pivot (+ on the variables, - on the rows, the inequality rows
+    included, so that a vanishing W'W of an active row never reaches a pivot); the solves are refined
+    against the unregularized K."""
+
+    def __init__(self, As: sp.csc_matrix, ks: KKTStructure, m0: int, l: int, k: int, st: IPMSettings):
+        self.A = As
+        self.ks, self.m0, self.l, self.k, self.st = ks, m0, l, k, st
+        self.N = ks.n + ks.m
+        self.vals = np.empty(ks.n + As.nnz + m0 + l + 10 * k)
+        self.vals[:ks.n] = st.static_reg
+        self.vals[ks.n:ks.n + As.nnz] = As.data
+        self.vals[ks.n + As.nnz:ks.n + As.nnz + m0] = -st.static_reg
+        self.factor_s = 0.0
+        self.solve_s = 0.0
+        self.n_reg = 0
+        self.n_solves = 0
+        self.n_passes = 0
+
+    def factor(self, w2_l: np.ndarray, W2: np.ndarray) -> None:
+        """Factor K for the scaling W'W: w2_l (l,) nonnegative diagonal, W2 (k,4,4) cone blocks."""
+        t = time.perf_counter()
+        self.w2_l, self.W2 = w2_l, W2
+        o = self.ks.n + self.A.nnz + self.m0
+        reg = self.st.static_reg
+        self.vals[o:o + self.l] = -(w2_l + reg)
+        self.vals[o + self.l:] = -(W2[:, _IU, _JU] + reg * (_IU == _JU)).ravel()
+        ks = self.ks
+        self.Li, self.Lx, self.D, nr = ldl_numeric(self.N, ks.Kp, ks.Ki, self.vals[ks.src], ks.parent, ks.Lp,
+                                                   ks.signs, self.st.dyn_eps, self.st.dyn_delta)
+        self.n_reg += nr
+        self.factor_s += time.perf_counter() - t
+
+    def solve(self, rx: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(dx, dz) with K (dx, dz) = (rx, rz), refined against the unregularized K."""
+        t = time.perf_counter()
+        ks, n, A = self.ks, self.ks.n, self.A
+        sol, _, passes = kkt_solve_refined(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr, A.indices,
+                                           A.data, self.m0, self.l, self.w2_l, self.W2,
+                                           np.concatenate([rx, rz]), self.st.refine_steps, self.st.refine_tol)
+        self.n_solves += 1
+        self.n_passes += passes
+        self.solve_s += time.perf_counter() - t
+        return sol[:n], sol[n:]
+
+    def solve_pair(self, r1: tuple[np.ndarray, np.ndarray],
+                   r2: tuple[np.ndarray, np.ndarray]) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+        """:meth:`solve` of two right-hand sides (rx, rz) (the same answers), their refinement
+        passes sharing each traversal of the factor."""
+        t = time.perf_counter()
+        ks, n, A = self.ks, self.ks.n, self.A
+        v1, v2, passes = kkt_solve_refined_pair(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr,
+                                                A.indices, A.data, self.m0, self.l, self.w2_l, self.W2,
+                                                np.concatenate(r1), np.concatenate(r2), self.st.refine_steps,
+                                                self.st.refine_tol)
+        self.n_solves += 2
+        self.n_passes += passes
+        self.solve_s += time.perf_counter() - t
+        return (v1[:n], v1[n:]), (v2[:n], v2[n:])
+
+def _cone_step(s: np.ndarray, ds: np.ndarray, z: np.ndarray, dz: np.ndarray, m0: int, l: int) -> float:
+    """Largest step keeping the inequality parts of s and z in their cones."""
+    a = min(nonneg_step(s[m0:m0 + l], ds[m0:m0 + l]), nonneg_step(z[m0:m0 + l], dz[m0:m0 + l]))
+    a = min(a, soc_step(s[m0 + l:].reshape(-1, 4), ds[m0 + l:].reshape(-1, 4)),
+            soc_step(z[m0 + l:].reshape(-1, 4), dz[m0 + l:].reshape(-1, 4)))
+    return a
+
+
+def _shift_into_cone(v: np.ndarray, m0: int, l: int) -> np.ndarray:
+    """v with its inequality part shifted by (1 - a) e into the interior, a its smallest
+    eigenvalue (unchanged if already inside by 1e-8); the zero-cone part unchanged."""
+    v = v.copy()
+    lo = min(np.min(v[m0:m0 + l], initial=np.inf), soc_min_eig(v[m0 + l:].reshape(-1, 4)))
+    if lo < 1e-8:
+        a = 1.0 - lo
+        v[m0:m0 + l] += a
+        v[m0 + l::4] += a
+    return v
+
+
+def _jordan_scaled(w_l, W, lam_l, lam_q, d_l, d_q, m0):
+    """W (lam \\ d): the term of the Newton right-hand side from the complementarity target d."""
+    out_l = w_l * (d_l / lam_l)
+    out_q = soc_apply(W, jordan_solve(lam_q, d_q))
+    return np.concatenate([np.zeros(m0), out_l, out_q.ravel()])
+
+
+@dataclasses.dataclass
+class _Scaling:
+    """The NT scaling of one iteration and the embedding's first solve (x1, z1) = K^{-1}(-q, b),
+    den0 = kappa/tau - (q'x1 + b'z1) > 0."""
+
+    w_l: np.ndarray
+    W: np.ndarray
+    lam_l: np.ndarray
+    lam_q: np.ndarray
+    x1: np.ndarray | None
+    z1: np.ndarray | None
+    den0: float
+
+
+def _direction_rhs(nt: _Newton, sc: _Scaling, res: tuple, eta: float, d_l: np.ndarray,
+                   d_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The right-hand side of the Newton system of :func:`_direction`."""
+    rx, rz, _ = res
+    jw = _jordan_scaled(sc.w_l, sc.W, sc.lam_l, sc.lam_q, d_l, d_q, nt.m0)
+    return -eta * rx, -eta * rz + jw
+
+
+def _direction(nt: _Newton, sc: _Scaling, res: tuple, qs: np.ndarray, bs: np.ndarray, tau: float,
+               eta: float, d_l: np.ndarray, d_q: np.ndarray, d_k: float,
+               solved: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
+    """Newton step of the embedding for residuals res = (rx, rz, rt) reduced by eta and the
+    complementarity targets d (of s o z) and d_k (of tau kappa): (dx, dz, ds, dtau, dkappa,
+    W dz on the nonnegative rows, W dz on the cones).  solved: the solution of the Newton system
+    for :func:`_direction_rhs`, if already made."""
+    m0, l = nt.m0, nt.l
+    rt = res[2]
+    x2, z2 = solved if solved is not None else nt.solve(*_direction_rhs(nt, sc, res, eta, d_l, d_q))
+    dtau = (-d_k / tau + eta * rt + qs @ x2 + bs @ z2) / sc.den0
+    dx, dz = x2 + dtau * sc.x1, z2 + dtau * sc.z1
+    # ds = -W (lam \ d + W dz) on the inequality rows, 0 on the zero rows
+    ds = np.zeros(len(dz))
+    wdz_l = sc.w_l * dz[m0:m0 + l]
+    ds[m0:m0 + l] = -sc.w_l * (d_l / sc.lam_l + wdz_l)
+    wdz_q = soc_apply(sc.W, dz[m0 + l:].reshape(-1, 4))
+    ds[m0 + l:] = -soc_apply(sc.W, jordan_solve(sc.lam_q, d_q) + wdz_q).ravel()
+    dk = -eta * rt - qs @ dx - bs @ dz
+    return dx, dz, ds, dtau, dk, wdz_l, wdz_q
+
+
+def _step_to_boundary(s, z, tau, kappa, ds, dz, dtau, dk, m0: int, l: int) -> float:
+    """Largest step keeping s, z in their cones and tau, kappa positive."""
+    a = _cone_step(s, ds, z, dz, m0, l)
+    if dtau < 0:
+        a = min(a, -tau / dtau)
+    if dk < 0:
+        a = min(a, -kappa / dk)
+    return a
+
+
+_RETRY = ("numerical_error", "insufficient_progress")
+
+
+def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg: int, n_soc: int,
+               lay: Layout | None, m_interior: int, settings: IPMSettings | None = None) -> IPMResult:
+    """Solve min q'x s.t. A x + s = b, s in {0}^m0 x R+^n_nonneg x SOC(4)^n_soc (rows in that order;
+    lay, m_interior: the hop layout and interior clearance points per interval, for the elimination
+    order).  See the module doc for the method and the status words.  A run that ends in a numerical
+    error or without progress (e.g. on duplicated rows, whose pivots cancel to the regularization)
+    is run once more with ``retry_reg_factor`` times the static regularization; the result reports
+    both runs' iterations and seconds."""
+    st = settings or IPMSettings()
+    with np.errstate(over="ignore", invalid="ignore"):  # a non-finite step ends the run, reported
+        res = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior, st)
+    if res.status in _RETRY and st.retry_reg_factor > 1.0:
+        with np.errstate(over="ignore", invalid="ignore"):
+            again = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior,
+                                dataclasses.replace(st, static_reg=st.static_reg * st.retry_reg_factor))
+        again.iterations += res.iterations
+        again.seconds += res.seconds
+        again.factor_s += res.factor_s
+        for k in ("n_reg", "solve_s", "n_solves", "n_passes"):
+            setattr(again, k, getattr(again, k) + getattr(res, k))
+        res = again
+    return res
+
+
+def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg: int, n_soc: int,
+                lay: Layout | None, m_interior: int, st: IPMSettings) -> IPMResult:
+    """One run of the method (see :func:`solve_socp`)."""
+    t0 = time.perf_counter()
+    l, k = n_nonneg, n_soc
+    n, m = A.shape[1], A.shape[0]
+    A = sp.csc_matrix(A)
+    A.sort_indices()
+    D, E = equilibrate(A, m0, l, k, st.equilibrate_iters)
+    As = sp.csc_matrix(sp.diags(E) @ A @ sp.diags(D))
+    As.sort_indices()
+    bs, qs = E * b, D * q
+    AsT = As.T.tocsr()
+    ks = kkt_structure(As, m0, l, k, lay, m_interior)
+    nt = _Newton(As, ks, m0, l, k, st)
+    deg = l + k + 1
+    nb, nq = np.abs(b).max(initial=0.0), np.abs(q).max(initial=0.0)
+
+    # initial point: least-squares primal and dual with W = I
+    nt.factor(np.ones(l), np.broadcast_to(np.eye(4), (k, 4, 4)).copy())
+    x, y = nt.solve(np.zeros(n), bs)
+    s = _shift_into_cone(-y, m0, l)
+    _, z = nt.solve(-qs, np.zeros(m))
+    z = _shift_into_cone(z, m0, l)
+    s[:m0] = 0.0
+    tau = kappa = 1.0
+    status, it = "max_iterations", 0
+    best_inacc = None
+
+    def unscaled(x, s, z, tau):
+        return D * x / tau, s / E / tau, E * z / tau
+
+    for it in range(st.max_iter + 1):
+        atz = AsT @ z
+        rx = atz + qs * tau
+        rz = As @ x + s - bs * tau
+        rt = qs @ x + bs @ z + kappa
+        # stopping tests on the unscaled point
+        xu, su, zu = unscaled(x, s, z, tau)
+        pcost, dcost = q @ xu, -(b @ zu)
+        gap = abs(pcost - dcost)
+        gap_rel = gap / max(1.0, min(abs(pcost), abs(dcost)))
+        rp_vec, rd_vec = rz / E / tau, rx / D / tau
+        res_p = np.abs(rp_vec).max(initial=0.0)
+        res_d = np.abs(rd_vec).max(initial=0.0)
+        # what the residuals can move the objective by: q'x - p* <= gap + |r_d'x| + |r_p'z|
+        obj_err = abs(rd_vec @ xu) + abs(rp_vec @ zu)
+        obj_rel = obj_err / max(1.0, min(abs(pcost), abs(dcost)))
+        scale_p = max(1.0, nb + np.abs(xu).max(initial=0.0) + np.abs(su).max(initial=0.0))
+        scale_d = max(1.0, nq + np.abs(xu).max(initial=0.0) + np.abs(zu).max(initial=0.0))
+        feas = max(res_p / scale_p, res_d / scale_d)
+        if st.verbose:
+            print(f"{it:3d} p {pcost:+.8e} d {dcost:+.8e} gap {gap:.1e} rel {gap_rel:.1e} res_p "
+                  f"{res_p / scale_p:.1e} res_d {res_d / scale_d:.1e} tau {tau:.1e} kappa {kappa:.1e} "
+                  f"reg {nt.n_reg}")
+        if feas <= st.tol_feas and (gap <= st.tol_gap_abs or gap_rel <= st.tol_gap_rel) and (
+                obj_err <= st.tol_gap_abs or obj_rel <= st.tol_gap_rel):
+            status = "optimal"
+            break
+        if feas <= st.reduced_tol and (gap <= st.reduced_tol or gap_rel <= st.reduced_tol) and (
+                obj_err <= st.reduced_tol or obj_rel <= st.reduced_tol):
+            best_inacc = (xu, su, zu)
+        # infeasibility certificate: y = z (unscaled direction) with b'y < 0 and A'y ~ 0
+        yv = E * z
+        by = b @ yv
+        if by < -st.tol_infeas_abs * max(1.0, np.abs(yv).max()):
+            aty = np.abs(atz / D).max(initial=0.0)
+            if aty <= -st.tol_infeas_rel * by:
+                status = "infeasible"
+                break
+        if it == st.max_iter:
+            break
+        # Nesterov–Todd scaling
+        sl, zl = s[m0:m0 + l], z[m0:m0 + l]
+        sq, zq = s[m0 + l:].reshape(-1, 4), z[m0 + l:].reshape(-1, 4)
+        w_l, W, Wi, lam_l, lam_q = nt_scaling(sl, zl, sq, zq)
+        mu = (sl @ zl + float(np.sum(sq * zq)) + tau * kappa) / deg
+        W2 = soc_square(W)
+        nt.factor(w_l * w_l, W2)
+        # the embedding's first solve and the predictor's (affine scaling) share the passes
+        lam_q2 = jordan_product(lam_q, lam_q)
+        sc = _Scaling(w_l, W, lam_l, lam_q, None, None, 0.0)
+        res = (rx, rz, rt)
+        (x1, z1), aff = nt.solve_pair((-qs, bs), _direction_rhs(nt, sc, res, 1.0, lam_l * lam_l, lam_q2))
+        den0 = max(kappa / tau - (qs @ x1 + bs @ z1), 1e-300)
+        sc.x1, sc.z1, sc.den0 = x1, z1, den0
+        dxa, dza, dsa, dta, dka, wdz_l, wdz_q = _direction(nt, sc, res, qs, bs, tau, 1.0, lam_l * lam_l,
+                                                           lam_q2, tau * kappa, aff)
+        a_aff = min(1.0, _step_to_boundary(s, z, tau, kappa, dsa, dza, dta, dka, m0, l))
+        sigma = (1.0 - a_aff) ** 3
+        # corrector: Mehrotra's second-order term (W^{-1} ds_a) o (W dz_a)
+        wids_l = dsa[m0:m0 + l] / w_l
+        wids_q = soc_apply(Wi, dsa[m0 + l:].reshape(-1, 4))
+        d_l = lam_l * lam_l + wids_l * wdz_l - sigma * mu
+        d_q = lam_q2 + jordan_product(wids_q, wdz_q)
+        d_q[:, 0] -= sigma * mu
+        d_k = tau * kappa + dta * dka - sigma * mu
+        dx, dz, ds, dtau, dk, _, _ = _direction(nt, sc, res, qs, bs, tau, 1.0 - sigma, d_l, d_q, d_k)
+        alpha = min(1.0, st.step_fraction * _step_to_boundary(s, z, tau, kappa, ds, dz, dtau, dk, m0, l))
+        if not (np.isfinite(dx).all() and np.isfinite(dz).all() and math.isfinite(dtau + dk)):
+            status = "numerical_error"
+            break
+        if not math.isfinite(alpha) or alpha < 1e-10:
+            status = "insufficient_progress"
+            break
+        x, s, z = x + alpha * dx, s + alpha * ds, z + alpha * dz
+        s[:m0] = 0.0
+        tau, kappa = tau + alpha * dtau, kappa + alpha * dk
+    seconds = time.perf_counter() - t0
+    if status == "infeasible":
+        yv = E * z
+        yv = yv / -(b @ yv)
+        nan = np.full(n, np.nan)
+        return IPMResult(status, nan, np.full(m, np.nan), yv, it, seconds, nt.factor_s, nt.n_reg, nt.solve_s,
+                         nt.n_solves, nt.n_passes)
+    xu, su, zu = unscaled(x, s, z, tau)
+    if status != "optimal" and best_inacc is not None:
+        status = "optimal_inaccurate"
+        xu, su, zu = best_inacc
+    return IPMResult(status, xu, su, zu, it, seconds, nt.factor_s, nt.n_reg, nt.solve_s, nt.n_solves,
+                     nt.n_passes)

@@ -1,0 +1,288 @@
+"""Sparse LDL^T of the quasi-definite Newton system of :mod:`hoplib.scp.ipm`, compiled with numba.
+
+The matrix is given by its upper triangle (diagonal included) in compressed-column form, already in
+the elimination order (the stage order of :mod:`hoplib.scp.ipm_kkt`).  The symbolic step (elimination
+tree, column counts of L) depends on the pattern only and is done once per pattern; the numeric step
+is the up-looking row-by-row factorization (Davis, *Direct Methods for Sparse Linear Systems*, 2006,
+Ch. 4).  Quasi-definite: every pivot has a known sign (+1 for a variable, -1 for a constraint row);
+a pivot of the wrong sign or smaller than ``eps`` in magnitude is replaced by ``sign * delta``
+(dynamic regularization), and the count of replaced pivots is returned.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+__all__ = ["ldl_symbolic", "ldl_numeric", "ldl_solve", "kkt_solve_refined", "kkt_solve_refined_pair"]
+
+
+@njit(cache=True)
+def ldl_symbolic(n, Kp, Ki):
+    """Elimination tree and column pointers of L for the upper-triangular pattern (Kp, Ki):
+    returns (parent (n,), Lp (n+1,)); parent -1 at a root."""
+    parent = -np.ones(n, np.int64)
+    flag = -np.ones(n, np.int64)
+    lnz = np.zeros(n, np.int64)
+    for j in range(n):
+        flag[j] = j
+        for p in range(Kp[j], Kp[j + 1]):
+            i = Ki[p]
+            if i >= j:
+                continue
+            while flag[i] != j:
+                if parent[i] == -1:
+                    parent[i] = j
+                lnz[i] += 1
+                flag[i] = j
+                i = parent[i]
+    Lp = np.zeros(n + 1, np.int64)
+    for j in range(n):
+        Lp[j + 1] = Lp[j] + lnz[j]
+    return parent, Lp
+
+
+@njit(cache=True)
+def ldl_numeric(n, Kp, Ki, Kx, parent, Lp, signs, eps, delta):
+    """L (strictly lower, by columns: Li rows, Lx values over Lp) and D of K = L D L^T; returns
+    (Li, Lx, D, number of regularized pivots)."""
+    nnz = Lp[n]
+    Li = np.empty(nnz, np.int64)
+    Lx = np.empty(nnz)
+    D = np.empty(n)
+    y = np.zeros(n)
+    flag = -np.ones(n, np.int64)
+    fill = np.zeros(n, np.int64)
+    stack = np.empty(n, np.int64)
+    path = np.empty(n, np.int64)
+    n_reg = 0
+    for j in range(n):
+        top = n
+        flag[j] = j
+        dj = 0.0
+        for p in range(Kp[j], Kp[j + 1]):
+            i = Ki[p]
+            if i == j:
+                dj += Kx[p]
+                continue
+            if i > j:
+                continue
+            y[i] += Kx[p]
+            ln = 0
+            while flag[i] != j:
+                path[ln] = i
+                ln += 1
+                flag[i] = j
+                i = parent[i]
+            while ln > 0:
+                ln -= 1
+                top -= 1
+                stack[top] = path[ln]
+        for t in range(top, n):
+            i = stack[t]
+            yi = y[i]
+            y[i] = 0.0
+            p0 = Lp[i]
+            for p in range(p0, p0 + fill[i]):
+                y[Li[p]] -= Lx[p] * yi
+            lji = yi / D[i]
+            dj -= yi * lji
+            q = p0 + fill[i]
+            Li[q] = j
+            Lx[q] = lji
+            fill[i] += 1
+        if dj * signs[j] <= eps:
+            dj = signs[j] * delta
+            n_reg += 1
+        D[j] = dj
+    return Li, Lx, D, n_reg
+
+
+@njit(cache=True)
+def ldl_solve(n, Lp, Li, Lx, D, b):
+    """x with L D L^T x = b (all in the elimination order)."""
+    x = b.copy()
+    _ldl_solve_inplace(n, Lp, Li, Lx, D, x)
+    return x
+
+
+@njit(cache=True)
+def _ldl_solve_inplace(n, Lp, Li, Lx, D, x):
+    """x <- (L D L^T)^{-1} x."""
+    for j in range(n):
+        xj = x[j]
+        for p in range(Lp[j], Lp[j + 1]):
+            x[Li[p]] -= Lx[p] * xj
+    for j in range(n):
+        x[j] /= D[j]
+    for j in range(n - 1, -1, -1):
+        acc = x[j]
+        for p in range(Lp[j], Lp[j + 1]):
+            acc -= Lx[p] * x[Li[p]]
+        x[j] = acc
+
+
+@njit(cache=True)
+def _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, v, out):
+    """out = K0 v for K0 = [[0, A'], [A, -W'W]] (zero rows: 0 block), v and out (n+m,)."""
+    m = out.shape[0] - n
+    for i in range(m):
+        out[n + i] = 0.0
+    for j in range(n):
+        acc = 0.0
+        vj = v[j]
+        for p in range(Ap[j], Ap[j + 1]):
+            r = Ai[p]
+            acc += Ax[p] * v[n + r]
+            out[n + r] += Ax[p] * vj
+        out[j] = acc
+    o = n + m0
+    for i in range(n_l):
+        out[o + i] -= w2_l[i] * v[o + i]
+    o = n + m0 + n_l
+    for c in range(W2.shape[0]):
+        b = o + 4 * c
+        for i in range(4):
+            out[b + i] -= (W2[c, i, 0] * v[b] + W2[c, i, 1] * v[b + 1] + W2[c, i, 2] * v[b + 2]
+                           + W2[c, i, 3] * v[b + 3])
+
+
+@njit(cache=True)
+def kkt_solve_refined(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, max_steps, rel_tol):
+    """Solve K0 v = rhs (K0 of :func:`_kkt_apply`; rhs and v in K's natural order) with the factor
+    L D L' of the regularized K (elimination order perm) and iterative refinement against K0: at
+    most ``max_steps`` refinement passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a
+    pass gains less than a factor 2.  Returns (v, residual inf-norm, triangular solves made)."""
+    N = rhs.shape[0]
+    norm = 0.0
+    for i in range(N):
+        norm = max(norm, abs(rhs[i]))
+    sol = np.zeros(N)
+    res = rhs.copy()
+    trial = np.empty(N)
+    kv = np.empty(N)
+    best = np.inf
+    passes = 0
+    for _ in range(max_steps + 1):
+        passes += 1
+        work = np.empty(N)
+        for i in range(N):
+            work[i] = res[perm[i]]
+        step = ldl_solve(N, Lp, Li, Lx, D, work)
+        for i in range(N):
+            trial[perm[i]] = sol[perm[i]] + step[i]
+        _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, trial, kv)
+        e = 0.0
+        for i in range(N):
+            kv[i] = rhs[i] - kv[i]
+            e = max(e, abs(kv[i]))
+        if e >= best:
+            break
+        improved = e < 0.5 * best
+        sol[:] = trial
+        res[:] = kv
+        best = e
+        if e <= rel_tol * (1.0 + norm) or not improved:
+            break
+    return sol, best, passes
+
+
+@njit(cache=True)
+def _ldl_solve_pair(n, Lp, Li, Lx, D, x, y):
+    """x <- (L D L^T)^{-1} x and y <- (L D L^T)^{-1} y in one traversal of L (the same arithmetic as
+    :func:`ldl_solve` on each)."""
+    for j in range(n):
+        xj = x[j]
+        yj = y[j]
+        for p in range(Lp[j], Lp[j + 1]):
+            li = Li[p]
+            lx = Lx[p]
+            x[li] -= lx * xj
+            y[li] -= lx * yj
+    for j in range(n):
+        x[j] /= D[j]
+        y[j] /= D[j]
+    for j in range(n - 1, -1, -1):
+        ax = x[j]
+        ay = y[j]
+        for p in range(Lp[j], Lp[j + 1]):
+            li = Li[p]
+            lx = Lx[p]
+            ax -= lx * x[li]
+            ay -= lx * y[li]
+        x[j] = ax
+        y[j] = ay
+
+
+@njit(cache=True)
+def _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, norm, sol, res, step, trial, kv, best, rel_tol):
+    """Accept or reject the correction step (elimination order) of one refinement pass of
+    :func:`kkt_solve_refined`: updates sol, res, best in place; returns True if refinement goes on."""
+    N = rhs.shape[0]
+    for i in range(N):
+        pi = perm[i]
+        trial[pi] = sol[pi] + step[i]
+    _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, trial, kv)
+    e = 0.0
+    for i in range(N):
+        kv[i] = rhs[i] - kv[i]
+        e = max(e, abs(kv[i]))
+    if e >= best[0]:
+        return False
+    improved = e < 0.5 * best[0]
+    sol[:] = trial
+    res[:] = kv
+    best[0] = e
+    return not (e <= rel_tol * (1.0 + norm) or not improved)
+
+
+@njit(cache=True)
+def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, rhs2, max_steps,
+                           rel_tol):
+    """:func:`kkt_solve_refined` of two right-hand sides with the same arithmetic on each (the same
+    solutions, residuals and passes), their triangular solves sharing one traversal of L while both
+    are still being refined.  Returns (v1, v2, triangular solves made, summed over the two)."""
+    N = rhs1.shape[0]
+    norm1 = 0.0
+    norm2 = 0.0
+    for i in range(N):
+        norm1 = max(norm1, abs(rhs1[i]))
+        norm2 = max(norm2, abs(rhs2[i]))
+    sol1 = np.zeros(N)
+    sol2 = np.zeros(N)
+    res1 = rhs1.copy()
+    res2 = rhs2.copy()
+    w1 = np.empty(N)
+    w2 = np.empty(N)
+    trial = np.empty(N)
+    kv = np.empty(N)
+    best1 = np.full(1, np.inf)
+    best2 = np.full(1, np.inf)
+    on1 = True
+    on2 = True
+    passes = 0
+    for _ in range(max_steps + 1):
+        if not (on1 or on2):
+            break
+        if on1:
+            for i in range(N):
+                w1[i] = res1[perm[i]]
+        if on2:
+            for i in range(N):
+                w2[i] = res2[perm[i]]
+        if on1 and on2:
+            _ldl_solve_pair(N, Lp, Li, Lx, D, w1, w2)
+            passes += 2
+        elif on1:
+            _ldl_solve_inplace(N, Lp, Li, Lx, D, w1)
+            passes += 1
+        else:
+            _ldl_solve_inplace(N, Lp, Li, Lx, D, w2)
+            passes += 1
+        if on1:
+            on1 = _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, norm1, sol1, res1, w1, trial, kv,
+                               best1, rel_tol)
+        if on2:
+            on2 = _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs2, norm2, sol2, res2, w2, trial, kv,
+                               best2, rel_tol)
+    return sol1, sol2, passes
