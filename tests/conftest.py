@@ -79,3 +79,20 @@ def config() -> dict:
     from hoplib.config import load_config
 
     return load_config(REPO / "config" / "config.yaml")
+
+
+@pytest.fixture(scope="session")
+def bilobed_body(tmp_path_factory) -> dict:
+    """The generated bilobed body (tests/data/make_bilobed.py; not Eros): its shape, exact constant-density
+    gravity (the script's DENSITY_KG_M3) and spin rate rad/s (the script's SPIN_PERIOD_H)."""
+    import math
+
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
+    from hoplib.scp import HopModels
+
+    spec = importlib.util.spec_from_file_location("make_bilobed", REPO / "tests" / "data" / "make_bilobed.py")
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    shape = load_shape(gen.ensure(tmp_path_factory.mktemp("bilobed") / "bilobed.tab"))
+    return {"shape": shape, "models": HopModels(PolyhedralGravity(shape, gen.DENSITY_KG_M3), shape),
+            "omega": 2.0 * math.pi / (gen.SPIN_PERIOD_H * 3600.0)}

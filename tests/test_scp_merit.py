@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import importlib.util
 import math
 from pathlib import Path
 
@@ -14,10 +13,9 @@ import numpy as np
 import pytest
 
 from hoplib.config import SCPSettings, Spacecraft
-from hoplib.models.body import load_shape, snap_site
+from hoplib.models.body import snap_site
 from hoplib.models.geometry import signed_clearance
-from hoplib.models.gravity.polyhedron import PolyhedralGravity
-from hoplib.scp import HopModels, HopProblem, Reference, build_data, solve_hop
+from hoplib.scp import HopProblem, Reference, build_data, solve_hop
 from hoplib.scp.discretize import hermite_points
 from hoplib.scp.loop import (
     MERIT_EPS,
@@ -39,20 +37,10 @@ SITES_KM = {"A_end": (-2.2, 0.0, 0.0), "A_top": (-0.95, 0.0, 1.0), "B_top": (0.7
 PAIRS = [("A_top", "B_top"), ("A_end", "B_end"), ("neck_s", "B_top"), ("A_top", "A_end")]
 
 
-def _generator():
-    spec = importlib.util.spec_from_file_location("make_bilobed", HERE / "data" / "make_bilobed.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 @pytest.fixture(scope="module")
-def body(tmp_path_factory):
-    """The bilobed body: shape, its exact gravity (2000 kg/m^3), spin rate (4 h period) rad/s."""
-    gen = _generator()
-    shape = load_shape(gen.ensure(tmp_path_factory.mktemp("bilobed") / "bilobed.tab"))
-    return {"shape": shape, "models": HopModels(PolyhedralGravity(shape, gen.DENSITY_KG_M3), shape),
-            "omega": 2.0 * math.pi / (gen.SPIN_PERIOD_H * 3600.0)}
+def body(bilobed_body):
+    """The bilobed body of tests/conftest.py (shape, exact gravity, spin rate rad/s)."""
+    return bilobed_body
 
 
 @pytest.fixture(scope="module")

@@ -9,12 +9,10 @@ import math
 
 import numpy as np
 import pytest
-from test_scp_merit import PAIRS, _generator, _hop, p_fuel_bound
+from test_scp_merit import PAIRS, _hop, p_fuel_bound
 
 from hoplib.config import SCPSettings
-from hoplib.models.body import load_shape
-from hoplib.models.gravity.polyhedron import PolyhedralGravity
-from hoplib.scp import HopModels, build_data, solve_hop
+from hoplib.scp import build_data, solve_hop
 from hoplib.scp.linearize import glide_masks
 from hoplib.scp.loop import HopSolver, glide_violation, merit_stationary
 from hoplib.scp.settings import Formulation
@@ -23,12 +21,9 @@ GLIDE_KM = 0.3
 
 
 @pytest.fixture(scope="module")
-def body(tmp_path_factory):
-    """The bilobed body: shape, its exact gravity, spin rate rad/s (as in test_scp_merit)."""
-    gen = _generator()
-    shape = load_shape(gen.ensure(tmp_path_factory.mktemp("bilobed") / "bilobed.tab"))
-    return {"shape": shape, "models": HopModels(PolyhedralGravity(shape, gen.DENSITY_KG_M3), shape),
-            "omega": 2.0 * math.pi / (gen.SPIN_PERIOD_H * 3600.0)}
+def body(bilobed_body):
+    """The bilobed body of tests/conftest.py (shape, exact gravity, spin rate rad/s)."""
+    return bilobed_body
 
 
 @pytest.fixture(scope="module")
