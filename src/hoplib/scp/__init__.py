@@ -10,7 +10,11 @@ Layers, each in its own module:
 * :mod:`~hoplib.scp.families` — the constraint families, each an emitter of Clarabel rows with a cvxpy
   twin; :mod:`~hoplib.scp.subproblem` — their assembly, the conic solve (Clarabel, or QOCO by
   ``scp.conic_solver``) and the cvxpy oracle;
-* :mod:`~hoplib.scp.loop` — the SCP state, one ``step`` per iteration, the convergence and trust rules;
+* :mod:`~hoplib.scp.ipm` — the hop interior-point method (``scp.conic_solver: hopipm``), its loop apart
+  from the numba kernels of :mod:`~hoplib.scp.ipm_cones` (Nesterov–Todd scaling), :mod:`~hoplib.scp.ipm_kkt`
+  (the Newton system in the hop's stage order) and :mod:`~hoplib.scp.ipm_ldl` (its sparse LDL);
+* :mod:`~hoplib.scp.loop` — the SCP state, one ``step`` per iteration, the convergence and trust rules
+  (``scp.trust_rule``: the contraction rule, or the SCvx ratio test on an exact-penalty merit);
 * :mod:`~hoplib.scp.audit` — the dense clearance audit and the exact-gravity replay.
 
 Convex subproblem (scaled units, see :mod:`~hoplib.scp.problem`): variables r, v, u, sigma, z =
