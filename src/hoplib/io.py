@@ -45,6 +45,7 @@ __all__ = [
     "read_units",
     "markdown_table",
     "TRAJECTORY_UNITS",
+    "CONTROL_INTERPOLATION",
     "Trajectory",
     "trajectory_frame",
     "read_trajectory",
@@ -144,7 +145,10 @@ def write_parquet(
     table = pa.Table.from_pandas(df, preserve_index=False)
     fields = [f.with_metadata({b"unit": units[f.name].encode()}) for f in table.schema]
     meta = dict(table.schema.metadata or {})
-    meta[META_KEY] = json.dumps(to_jsonable(dict(metadata or {})), sort_keys=True).encode()
+    metadata = dict(metadata or {})
+    if set(TRAJECTORY_UNITS) <= set(cols):  # a trajectory table says how its control is flown
+        metadata.setdefault("control_interpolation", CONTROL_INTERPOLATION)
+    meta[META_KEY] = json.dumps(to_jsonable(metadata), sort_keys=True).encode()
     meta[UNITS_KEY] = json.dumps({c: units[c] for c in cols}).encode()
     table = table.cast(pa.schema(fields, metadata=meta))
     return atomic_write(path, lambda tmp: pq.write_table(table, tmp))
@@ -214,6 +218,12 @@ TRAJECTORY_UNITS = {
 }
 
 
+#: how a trajectory file's control is flown between nodes: the thrust acceleration u = T/m (``ux..uz``)
+#: held first-order (linear in time) between nodes, as the optimizer's discretization does.  Holding the
+#: force T first-order instead is a different control and flies a different path.
+CONTROL_INTERPOLATION = "acceleration_foh"
+
+
 def trajectory_frame(sol: Any, clearance_km: np.ndarray, cruise: np.ndarray) -> pd.DataFrame:
     """Per-node table of a solution with fields t s, r km, v km/s, m kg, T kN, u km/s^2, sigma km/s^2,
     plus the node clearances (km) and cruise flags (columns and units: :data:`TRAJECTORY_UNITS`)."""
@@ -259,6 +269,12 @@ class Trajectory:
     def tf_s(self) -> float:
         """Flight time, s."""
         return float(self.t[-1] - self.t[0])
+
+    @property
+    def control_interpolation(self) -> str:
+        """How the control is flown between nodes (:data:`CONTROL_INTERPOLATION` unless the file says
+        otherwise)."""
+        return str(self.meta.get("control_interpolation", CONTROL_INTERPOLATION))
 
     @property
     def fuel_kg(self) -> float:

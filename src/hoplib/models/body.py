@@ -19,6 +19,9 @@ __all__ = [
     "ShapeError",
     "Shape",
     "load_shape",
+    "read_mesh",
+    "check_units",
+    "MESH_SUFFIXES",
     "Site",
     "snap_site",
     "Mission",
@@ -231,6 +234,151 @@ def load_shape(path: str | Path) -> Shape:
                 )
     shape = Shape(np.asarray(verts, dtype=np.float64), np.asarray(faces, dtype=np.int64), digest, str(path))
     shape.validate()
+    return shape
+
+
+#: file endings :func:`read_mesh` reads: PDS plate models, ICQ, and the formats trimesh loads
+MESH_SUFFIXES = (".tab", ".icq", ".obj", ".ply", ".stl", ".off")
+
+#: a mean radius above this many km is taken as a mesh in metres (no small body is that large)
+_METRE_MESH_KM = 1000.0
+
+
+def _read_pds(path: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
+    """``v x y z`` / ``f i j k`` records; facets 0- or 1-based, told apart by their range."""
+    verts: list[tuple[float, ...]] = []
+    faces: list[tuple[int, int, int]] = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        m = _V_RE.match(s)
+        if m:
+            if faces:
+                raise ShapeError(f"{path}:{lineno}: vertex after the facet table started")
+            verts.append(tuple(float(m.group(i).replace("D", "E").replace("d", "e")) for i in (1, 2, 3)))
+            continue
+        m = _F_RE.match(s)
+        if m:
+            faces.append((int(m.group(1)), int(m.group(2)), int(m.group(3))))
+            continue
+        raise ShapeError(f"{path}:{lineno}: not a 'v x y z' or 'f i j k' record: {line!r}")
+    if not verts or not faces:
+        raise ShapeError(f"{path}: no vertices or no facets found")
+    f = np.asarray(faces, np.int64)
+    n = len(verts)
+    lo, hi = int(f.min()), int(f.max())
+    if lo == 0 and hi <= n - 1:
+        pass
+    elif lo >= 1 and hi == n:
+        f = f - 1
+    else:
+        raise ShapeError(f"{path}: facet indices span {lo}..{hi}, neither 0..{n - 1} (0-based) nor "
+                         f"1..{n} (1-based) for {n} vertices")
+    return np.asarray(verts, np.float64), f
+
+
+def _read_icq(path: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
+    """Implicitly connected quadrilateral (ICQ) model: first line q, then 6 (q+1)^2 vertex lines
+    (faces 1..6 of the cube, each a (q+1) x (q+1) grid, index i fastest); each quad split in two."""
+    lines = [ln.split() for ln in text.splitlines() if ln.strip()]
+    try:
+        q = int(lines[0][0])
+        xyz = np.array([[float(x) for x in ln[:3]] for ln in lines[1:]], np.float64)
+    except (ValueError, IndexError) as exc:
+        raise ShapeError(f"{path}: not an ICQ model (first line q, then 'x y z' lines): {exc}") from exc
+    want = 6 * (q + 1) ** 2
+    if q < 1 or xyz.shape != (want, 3):
+        raise ShapeError(f"{path}: ICQ with q = {q} needs {want} vertex lines, the file holds {len(xyz)}")
+    grid = xyz.reshape(6, q + 1, q + 1, 3)  # face, j, i
+    # the shared edges of the six grids hold the same points: merge equal coordinates
+    _, inverse = np.unique(np.round(grid.reshape(-1, 3), 9), axis=0, return_inverse=True)
+    idx = inverse.reshape(6, q + 1, q + 1)
+    a, b = idx[:, :-1, :-1].ravel(), idx[:, :-1, 1:].ravel()
+    c, d = idx[:, 1:, 1:].ravel(), idx[:, 1:, :-1].ravel()
+    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    verts = grid.reshape(-1, 3)[np.unique(inverse, return_index=True)[1]]
+    six_vol = np.einsum("ij,ij->i", verts[faces[:, 0]], np.cross(verts[faces[:, 1]], verts[faces[:, 2]]))
+    if six_vol.sum() < 0:
+        faces = faces[:, ::-1]  # the ICQ grid order does not fix the winding: make it outward
+    return verts, faces.astype(np.int64)
+
+
+def _read_trimesh(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """A mesh file trimesh loads (OBJ, PLY, STL, OFF, ...): coincident vertices merged, order kept."""
+    import trimesh
+
+    try:
+        mesh = trimesh.load(path, force="mesh", process=False)
+    except Exception as exc:  # trimesh raises many kinds on unreadable files
+        raise ShapeError(f"{path}: trimesh could not read it: {exc}") from exc
+    v, f = np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64)
+    if len(v) == 0 or len(f) == 0:
+        raise ShapeError(f"{path}: no vertices or no faces found")
+    if f.shape[1] != 3:
+        raise ShapeError(f"{path}: only triangular faces are supported")
+    # STL stores every triangle's corners apart: merge identical coordinates, first occurrence first
+    _, first, inverse = np.unique(v, axis=0, return_index=True, return_inverse=True)
+    if len(first) < len(v):
+        order = np.argsort(first)
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        v, f = v[np.sort(first)], rank[inverse.reshape(-1)][f]
+    return v, f
+
+
+def check_units(shape: Shape, scale: float) -> None:
+    """ShapeError when a mesh read without ``scale`` (1.0) is metre-sized: a mean radius above 1000 km."""
+    r = (3.0 * abs(shape.volume) / (4.0 * np.pi)) ** (1.0 / 3.0)
+    if scale == 1.0 and r > _METRE_MESH_KM:
+        raise ShapeError(f"{shape.source}: mean radius {r:.4g} km: coordinates look like metres; "
+                         f"pass scale=1e-3 (the library works in km)")
+
+
+def read_mesh(path: str | Path, scale: float = 1.0) -> Shape:
+    """Read a closed triangle mesh in km from any supported file: ``.tab`` (PDS plate model, ``v``/``f``
+    records, facets 0- or 1-based: detected from their range and checked), ``.icq`` (ICQ), or what trimesh
+    loads (``.obj``, ``.ply``, ``.stl``, ``.off``).  Coordinates are multiplied by ``scale`` (1.0: the
+    file is in km; 1e-3 for a file in metres).  The mesh is validated as :meth:`Shape.validate` (closed,
+    consistently outward, Euler 2, no degenerate face) and refused when it looks metre-sized without
+    ``scale``; every problem is one :class:`ShapeError` naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"shape file not found: {path}")
+    if not (np.isfinite(scale) and scale > 0):
+        raise ShapeError(f"{path}: scale must be a positive number, got {scale!r}")
+    suffix = path.suffix.lower()
+    raw = path.read_bytes()
+    if suffix == ".tab":
+        return _scaled(load_shape(path), scale) if _zero_based(raw) else _finish(
+            path, raw, *_read_pds(path, raw.decode("ascii", errors="replace")), scale)
+    if suffix == ".icq":
+        return _finish(path, raw, *_read_icq(path, raw.decode("ascii", errors="replace")), scale)
+    if suffix in MESH_SUFFIXES:
+        return _finish(path, raw, *_read_trimesh(path), scale)
+    raise ShapeError(f"{path}: unknown mesh format {suffix or '(no suffix)'}; "
+                     f"supported: {', '.join(MESH_SUFFIXES)}")
+
+
+def _zero_based(raw: bytes) -> bool:
+    """True when a ``.tab`` file's facets use vertex 0 (the PDS convention, read by :func:`load_shape`)."""
+    return re.search(rb"^\s*f\s+(?:0\s|\d+\s+0\s|\d+\s+\d+\s+0\s*$)", raw, flags=re.M) is not None
+
+
+def _scaled(shape: Shape, scale: float) -> Shape:
+    check_units(shape, scale)
+    if scale == 1.0:
+        return shape
+    out = Shape(shape.vertices * scale, shape.faces, shape.sha256, shape.source)
+    out.validate()
+    return out
+
+
+def _finish(path: Path, raw: bytes, v: np.ndarray, f: np.ndarray, scale: float) -> Shape:
+    shape = Shape(np.ascontiguousarray(v * scale), np.ascontiguousarray(f, dtype=np.int64),
+                  hashlib.sha256(raw).hexdigest(), str(path))
+    shape.validate()
+    check_units(shape, scale)
     return shape
 
 
