@@ -294,13 +294,14 @@ def _read_icq(path: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
     # the shared edges of the six grids hold the same points: merge equal coordinates
     _, inverse = np.unique(np.round(grid.reshape(-1, 3), 9), axis=0, return_inverse=True)
     idx = inverse.reshape(6, q + 1, q + 1)
-    a, b = idx[:, :-1, :-1].ravel(), idx[:, :-1, 1:].ravel()
-    c, d = idx[:, 1:, 1:].ravel(), idx[:, 1:, :-1].ravel()
-    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
     verts = grid.reshape(-1, 3)[np.unique(inverse, return_index=True)[1]]
-    six_vol = np.einsum("ij,ij->i", verts[faces[:, 0]], np.cross(verts[faces[:, 1]], verts[faces[:, 2]]))
-    if six_vol.sum() < 0:
-        faces = faces[:, ::-1]  # the ICQ grid order does not fix the winding: make it outward
+    blocks = []
+    for g in idx:  # each cube face's grid: two triangles per quad, wound outward (its volume share > 0)
+        a, b, c, d = g[:-1, :-1].ravel(), g[:-1, 1:].ravel(), g[1:, 1:].ravel(), g[1:, :-1].ravel()
+        tri = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+        six_vol = np.einsum("ij,ij->i", verts[tri[:, 0]], np.cross(verts[tri[:, 1]], verts[tri[:, 2]]))
+        blocks.append(tri if six_vol.sum() > 0 else tri[:, ::-1])
+    faces = np.concatenate(blocks)
     return verts, faces.astype(np.int64)
 
 
