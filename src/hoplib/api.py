@@ -27,7 +27,8 @@ from hoplib.config import ConfigError, Spacecraft, load_schema, schema_defaults
 from hoplib.io import CONTROL_INTERPOLATION, TRAJECTORY_UNITS, Trajectory, trajectory_frame, write_parquet
 from hoplib.models.body import Mission, Shape, ShapeError, Site, ballistic_dv, read_mesh, tangent_basis
 
-__all__ = ["Body", "Hop", "HopSweep", "design_hop", "sweep_hop", "SiteLike", "ShapeError"]
+__all__ = ["Body", "Hop", "HopSweep", "design_hop", "sweep_hop", "SiteLike", "ShapeError",
+           "resolve_settings"]
 
 #: a site: a vertex id (int), body-fixed coordinates (x, y, z) km, or {"lat": deg, "lon": deg}
 SiteLike = int | Sequence[float] | Mapping[str, float]
@@ -200,9 +201,10 @@ def _section(name: str, overrides: Mapping[str, Any] | None) -> dict:
     return sec
 
 
-def _resolve(spacecraft: Spacecraft | Mapping[str, Any] | None,
+def resolve_settings(spacecraft: Spacecraft | Mapping[str, Any] | None,
              settings: Mapping[str, Mapping[str, Any]] | None) -> dict:
-    """The sections a hop uses (``spacecraft``, ``scp``, ``warmstart``, ``selection``), validated."""
+    """The config sections a hop uses (``spacecraft``, ``scp``, ``warmstart``, ``selection``): the packaged
+    schema's defaults with the overrides, validated (ConfigError naming the key otherwise)."""
     settings = dict(settings or {})
     unknown = sorted(set(settings) - {"scp", "warmstart", "selection", "spacecraft"})
     if unknown:
@@ -430,7 +432,7 @@ def design_hop(body: Body, from_site: SiteLike, to_site: SiteLike, tf_h: float,
     from hoplib.mission.solve import solve_single
 
     _check_run(tf_h, seed, init)
-    sections = _resolve(spacecraft, settings)
+    sections = resolve_settings(spacecraft, settings)
     setup = _setup(body, from_site, to_site, sections)
     ws = _warmstart(body, setup, int(seed), init, float(tf_h), sections)
     sol = solve_single(setup, ws, float(tf_h), sections["scp"], sections["spacecraft"], _body_section(body),
@@ -506,7 +508,7 @@ def sweep_hop(body: Body, from_site: SiteLike, to_site: SiteLike, tf_grid_h: Seq
         raise ValueError(f"tf_grid_h must be distinct ascending hours, got {grid}")
     for t in grid:
         _check_run(t, seed, init)
-    sections = _resolve(spacecraft, settings)
+    sections = resolve_settings(spacecraft, settings)
     setup = _setup(body, from_site, to_site, sections)
     ws = _warmstart(body, setup, int(seed), init, grid[0], sections)
     sols = compute_sweep(setup, ws, grid, sections["scp"], sections["spacecraft"], _body_section(body),

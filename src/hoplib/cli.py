@@ -1,8 +1,15 @@
 """Command line: ``hoplib hop``, ``hoplib sweep``, ``hoplib bench``.
 
     hoplib hop FROM TO --tf HOURS --seed S --init {bo,line} -o FILE.parquet [--config PATH] [--surface-tol KM]
+    hoplib hop FROM TO --tf HOURS --body MESH --density KG_M3 --spin-period-h H -o FILE.parquet [--scale S]
     hoplib sweep FROM TO --seed S -o DIR [--config PATH] [--surface-tol KM]
     hoplib bench {gravity,geometry,scp,solvers,warmstart,scaling,montecarlo,tour}
+
+With ``--body`` (any mesh :meth:`hoplib.api.Body.from_file` reads, km; no config file needed) the hop is
+designed by :func:`hoplib.api.design_hop` on that body: FROM / TO are ``x,y,z`` (km), ``lat,lon`` (deg) or
+``vN`` (vertex N), projected onto the surface (a point farther than the mesh's mean edge length is refused);
+settings are the packaged schema's defaults, or the sections of ``--config`` when one is given, with
+``--n-intervals`` for the node count.  Without ``--body``, the config's body (the paper's Eros) is used.
 
 FROM / TO: a site name of the config (``P3``) or body-fixed coordinates in km (``15.032,-3.657,0.466``),
 snapped to the nearest mesh vertex (the snap distance is reported); a point farther than ``--surface-tol``
@@ -25,6 +32,7 @@ import argparse
 import importlib
 import inspect
 import logging
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -109,11 +117,37 @@ def _tolerance_km(s: str) -> float:
     return v
 
 
+def _positive(flag: str, unit: str) -> Callable[[str], float]:
+    def parse(s: str) -> float:
+        try:
+            v = float(s)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{flag} must be a number ({unit}), got {s!r}") from exc
+        if not (v > 0 and np.isfinite(v)):
+            raise argparse.ArgumentTypeError(f"{flag} must be positive ({unit}), got {s!r}")
+        return v
+
+    return parse
+
+
 def _add_common(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("origin", metavar="FROM", help="site name (P1) or x,y,z in km")
     sp.add_argument("target", metavar="TO", help="site name (P3) or x,y,z in km")
-    sp.add_argument("--seed", type=_seed, required=True, help="seed of the BO warm start")
+    sp.add_argument("--seed", type=_seed, default=0, help="seed of the BO warm start (default 0)")
     sp.add_argument("--config", type=Path, default=None, help="config YAML (default: config/config.yaml)")
+    g = sp.add_argument_group("a body of your own (no config file needed)")
+    g.add_argument("--body", type=Path, default=None, metavar="MESH",
+                   help="closed mesh in km: .tab (PDS, 0- or 1-based), .icq, .obj, .ply, .stl, .off")
+    g.add_argument("--density", type=_positive("--density", "kg/m^3"), default=None, metavar="KG_M3",
+                   help="bulk density of --body, kg/m^3")
+    g.add_argument("--spin-period-h", type=_positive("--spin-period-h", "hours"), default=None, metavar="H",
+                   help="spin period of --body about +z, h")
+    g.add_argument("--omega-rad-s", type=_positive("--omega-rad-s", "rad/s"), default=None, metavar="RAD_S",
+                   help="spin rate of --body about +z, rad/s (instead of --spin-period-h)")
+    g.add_argument("--scale", type=_positive("--scale", "a factor"), default=1.0,
+                   help="multiplies the mesh coordinates (1e-3 for a mesh in metres; default 1)")
+    g.add_argument("--n-intervals", type=int, default=None, metavar="N",
+                   help="SCP and warm-start node intervals (default: the schema's / config's)")
     sp.add_argument(
         "--grid",
         type=Path,
@@ -151,7 +185,10 @@ def _add_bench(sub: Any) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``hoplib`` argument parser: one sub-parser per entry of :data:`COMMANDS`."""
-    p = argparse.ArgumentParser(prog="hoplib", description="Fuel-optimal powered hops on 433 Eros.")
+    p = argparse.ArgumentParser(
+        prog="hoplib",
+        description="Fuel-optimal, collision-free powered hops between surface sites of small bodies "
+                    "(any closed mesh with --body; the default config is the study's asteroid, 433 Eros).")
     sub = p.add_subparsers(dest="command", required=True)
     for add_parser, _ in COMMANDS.values():
         add_parser(sub)
@@ -290,9 +327,121 @@ class _Setup:
         return write_trajectory(sol, path, self.mission, self.sc, clearance, glide, extra)
 
 
+def _body_site(text: str) -> Any:
+    """FROM/TO with ``--body``: ``vN`` (vertex id), ``x,y,z`` km or ``lat,lon`` deg; CLIError otherwise."""
+    t = text.strip().replace(" ", "")
+    if re.fullmatch(r"v\d+", t):
+        return int(t[1:])
+    try:
+        vals = [float(p) for p in t.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) == 3 and np.all(np.isfinite(vals)):
+        return tuple(vals)
+    if len(vals) == 2 and np.all(np.isfinite(vals)):
+        return {"lat": vals[0], "lon": vals[1]}
+    raise CLIError(f"site {text!r}: with --body give x,y,z (km), lat,lon (deg) or vN (vertex N)")
+
+
+class _BodySetup:
+    """A hop on ``--body``: the body, both sites and the settings, every one checked before any solve."""
+
+    def __init__(self, args: argparse.Namespace, out) -> None:
+        from hoplib.api import Body, resolve_settings
+
+        check_output(args.output, "file" if args.command == "hop" else "dir")
+        if args.density is None or (args.spin_period_h is None) == (args.omega_rad_s is None):
+            raise CLIError("--body needs --density and one of --spin-period-h and --omega-rad-s")
+        if args.n_intervals is not None and args.n_intervals < 10:
+            raise CLIError(f"--n-intervals must be at least 10, got {args.n_intervals}")
+        overrides: dict = {}
+        if args.config is not None:
+            from hoplib.config import load_config
+
+            cfg = load_config(args.config)
+            overrides = {k: dict(cfg[k]) for k in ("scp", "warmstart", "selection", "spacecraft")}
+            self.tf_grid = check_tf_tags(cfg["tf_grid_h"])
+        else:
+            from hoplib.api import schema_defaults_top
+
+            self.tf_grid = check_tf_tags(schema_defaults_top("tf_grid_h"))
+        overrides.setdefault("scp", {})["gravity_source"] = "exact"
+        if args.n_intervals is not None:
+            overrides["scp"]["n_intervals"] = args.n_intervals
+            overrides.setdefault("warmstart", {})["n_nodes"] = args.n_intervals
+        if args.command == "hop":
+            self.tf_grid = [args.tf]
+        try:
+            self.body = Body.from_file(args.body, args.density, spin_period_h=args.spin_period_h,
+                                       omega_rad_s=args.omega_rad_s, scale=args.scale)
+            self.sections = resolve_settings(None, overrides)
+            radius = float(self.sections["scp"]["site_normal_radius_km"])
+            self.sites = [_body_site(args.origin), _body_site(args.target)]
+            for spec, text in zip(self.sites, (args.origin, args.target), strict=True):
+                site = self.body.site(spec, text, radius)
+                print(f"site {text}: {np.round(site.position, 4).tolist()} km on the surface "
+                      f"(moved {1000 * site.snap_km:.1f} m)", file=out)
+        except CLIError:
+            raise
+        except ValueError as exc:  # a bad mesh, site or setting: one line, before any solve
+            raise CLIError(str(exc)) from exc
+        self.settings = {k: v for k, v in self.sections.items() if k != "spacecraft"}
+        print(f"body {args.body}: {len(self.body.shape.faces)} faces, mean radius "
+              f"{self.body.mean_radius_km:.3f} km, density {args.density:g} kg/m^3, spin "
+              f"{self.body.omega_rad_s:.4g} rad/s; gravity: exact polyhedron; formulation "
+              f"{self.sections['scp']['formulation']}", file=out)
+
+
+def _no_body_flags(args: argparse.Namespace) -> None:
+    """CLIError when a flag of ``--body`` is given without it."""
+    given = [f for f, v in (("--density", args.density), ("--spin-period-h", args.spin_period_h),
+                            ("--omega-rad-s", args.omega_rad_s), ("--n-intervals", args.n_intervals))
+             if v is not None] + (["--scale"] if args.scale != 1.0 else [])
+    if given:
+        raise CLIError(f"{', '.join(given)} describe(s) a body of your own: give --body MESH too")
+
+
+def _cmd_body_hop(args: argparse.Namespace, out) -> int:
+    from hoplib.api import design_hop
+
+    s = _BodySetup(args, out)
+    hop = design_hop(s.body, s.sites[0], s.sites[1], args.tf, s.sections["spacecraft"], s.settings,
+                     seed=args.seed, init=args.init)
+    hop.to_parquet(args.output)
+    print(f"{args.origin} -> {args.target} t_f {args.tf:g} h: fuel {hop.fuel_kg:.4f} kg, {hop.iterations} "
+          f"iterations, {hop.status}, min cruise clearance {1000 * hop.min_clearance_km:.1f} m -> "
+          f"{args.output}", file=out)
+    return 0 if hop.converged else 3
+
+
+def _cmd_body_sweep(args: argparse.Namespace, out) -> int:
+    from hoplib.api import sweep_hop
+    from hoplib.io import write_parquet
+    from hoplib.mission.timegrid import tf_tag
+
+    s = _BodySetup(args, out)
+    sw = sweep_hop(s.body, s.sites[0], s.sites[1], s.tf_grid, s.sections["spacecraft"], s.settings,
+                   seed=args.seed)
+    for hop in sw.hops:
+        f = hop.to_parquet(args.output / f"tf{tf_tag(hop.tf_h)}.parquet")
+        print(f"t_f {hop.tf_h:g} h: fuel {hop.fuel_kg:.4f} kg, {hop.iterations} iterations, {hop.status} "
+              f"-> {f}", file=out)
+    front = sw.front
+    units = {"tf_h": "h", "fuel_kg": "kg", "m_final_kg": "kg", "converged": "", "status": "",
+             "utopia_distance": "1", "selected": ""}
+    write_parquet(front, args.output / "pareto.parquet", {"none_converged": sw.none_converged}, units)
+    sel = sw.best.to_parquet(args.output / "selected.parquet")
+    sw.plot(args.output / "pareto.png")
+    print(f"selected t_f {sw.best.tf_h:g} h (fuel {sw.best.fuel_kg:.4f} kg) -> {sel}", file=out)
+    return 0
+
+
 def _cmd_hop(args: argparse.Namespace, out) -> int:
     from hoplib.mission.solve import solve_single
 
+    if args.body is not None:
+        return _cmd_body_hop(args, out)
+    _no_body_flags(args)
     s = _Setup(args, out)
     ws = s.warmstart(args.seed, args.init, args.tf)
     sol = solve_single(s.setup, ws, args.tf, s.scp, s.sc, s.body, args.seed)
@@ -311,6 +460,9 @@ def _cmd_sweep(args: argparse.Namespace, out) -> int:
     from hoplib.mission.timegrid import tf_tag
     from hoplib.steps.optimize import run_selection
 
+    if args.body is not None:
+        return _cmd_body_sweep(args, out)
+    _no_body_flags(args)
     s = _Setup(args, out)
     ws = s.warmstart(args.seed, "bo", s.tf_grid[0])
     sols = compute_sweep(s.setup, ws, s.tf_grid, s.scp, s.sc, s.body, args.seed)
