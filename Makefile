@@ -6,7 +6,7 @@ BIN     := $(VENV)/bin
 JOBS    ?= 2
 STAMP   := $(VENV)/.hoplib-installed
 
-.PHONY: run test smoke lint setup report
+.PHONY: run test smoke lint setup report examples docs
 run: $(STAMP)
 	$(BIN)/snakemake --profile workflow/profiles/default -j$(JOBS)
 
@@ -23,8 +23,18 @@ report: $(STAMP)
 	$(BIN)/snakemake --profile workflow/profiles/default -j$(JOBS) $(SMK)
 	$(BIN)/snakemake --profile workflow/profiles/default $(SMK) --report results/report.zip
 
+# The examples (examples/*.py), each writing into examples/out/; the Eros one needs the NEAR shape file
+# (HOPLIB_DATA_DIR, else the PDS archive).  tests/test_examples.py runs the same scripts.
+EXAMPLES := obj_hop sweep_pareto tour eros_hop
+examples: $(STAMP)
+	set -e; for e in $(EXAMPLES); do echo "== examples/$$e.py"; $(BIN)/python examples/$$e.py examples/out; done
+
+# The documentation site (mkdocs.yml, docs/): built into site/ in strict mode, so a broken reference fails.
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict --site-dir site
+
 lint: $(STAMP)
-	$(BIN)/ruff check src tests workflow/scripts
+	$(BIN)/ruff check src tests workflow/scripts examples
 	$(BIN)/snakemake --lint
 
 setup: $(STAMP)
