@@ -87,14 +87,22 @@ def parse_site(text: str, sites_km: dict[str, Sequence[float]]) -> SiteSpec:
     raise CLIError(f"site {text!r} is neither a configured site ({known}) nor 'x,y,z' coordinates in km")
 
 
-def _positive_hours(s: str) -> float:
-    try:
-        v = float(s)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"--tf must be a number of hours, got {s!r}") from exc
-    if not (v > 0 and np.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"--tf must be positive hours, got {s!r}")
-    return v
+def _positive(flag: str, unit: str) -> Callable[[str], float]:
+    """An argparse type: a positive finite number of ``unit``; the message names ``flag``."""
+
+    def parse(s: str) -> float:
+        try:
+            v = float(s)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{flag} must be a number of {unit}, got {s!r}") from exc
+        if not (v > 0 and np.isfinite(v)):
+            raise argparse.ArgumentTypeError(f"{flag} must be positive {unit}, got {s!r}")
+        return v
+
+    return parse
+
+
+_positive_hours = _positive("--tf", "hours")
 
 
 def _seed(s: str) -> int:
@@ -117,19 +125,6 @@ def _tolerance_km(s: str) -> float:
     return v
 
 
-def _positive(flag: str, unit: str) -> Callable[[str], float]:
-    def parse(s: str) -> float:
-        try:
-            v = float(s)
-        except ValueError as exc:
-            raise argparse.ArgumentTypeError(f"{flag} must be a number ({unit}), got {s!r}") from exc
-        if not (v > 0 and np.isfinite(v)):
-            raise argparse.ArgumentTypeError(f"{flag} must be positive ({unit}), got {s!r}")
-        return v
-
-    return parse
-
-
 def _add_common(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("origin", metavar="FROM", help="site name (P1) or x,y,z in km")
     sp.add_argument("target", metavar="TO", help="site name (P3) or x,y,z in km")
@@ -144,7 +139,7 @@ def _add_common(sp: argparse.ArgumentParser) -> None:
                    help="spin period of --body about +z, h")
     g.add_argument("--omega-rad-s", type=_positive("--omega-rad-s", "rad/s"), default=None, metavar="RAD_S",
                    help="spin rate of --body about +z, rad/s (instead of --spin-period-h)")
-    g.add_argument("--scale", type=_positive("--scale", "a factor"), default=1.0,
+    g.add_argument("--scale", type=_positive("--scale", "times"), default=1.0,
                    help="multiplies the mesh coordinates (1e-3 for a mesh in metres; default 1)")
     g.add_argument("--n-intervals", type=int, default=None, metavar="N",
                    help="SCP and warm-start node intervals (default: the schema's / config's)")
@@ -530,14 +525,7 @@ def _cmd_show(args: argparse.Namespace, out) -> int:
     print(f"{src} -> {res}", file=out)
     return 0
 # ------------------------------------------------------------------------------------------ hoplib tour
-def _tour_budget(s: str) -> float:
-    try:
-        v = float(s)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"--budget must be a number of hours, got {s!r}") from exc
-    if not (v > 0 and np.isfinite(v)):
-        raise argparse.ArgumentTypeError(f"--budget must be positive hours, got {s!r}")
-    return v
+_tour_budget = _positive("--budget", "hours")
 
 
 def _add_tour(sub: Any) -> None:

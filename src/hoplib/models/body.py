@@ -173,7 +173,8 @@ def _label_rows(lbl: Path) -> tuple[int, int] | None:
 
 
 def load_shape(path: str | Path) -> Shape:
-    """Read a PDS plate-model ``.tab`` (``v x y z`` / ``f i j k``, 0-based) or a Wavefront ``.obj`` (1-based).
+    """Read a PDS plate-model ``.tab`` (``v x y z`` / ``f i j k``; 0-based as the PDS files, or 1-based:
+    told apart by the facet range) or a Wavefront ``.obj`` (1-based).
 
     Coordinates are taken as km.  A ``.lbl`` beside a ``.tab`` is used to check the vertex and
     facet row counts.  The mesh is validated (closed, consistently outward, Euler 2, no degenerate
@@ -185,40 +186,31 @@ def load_shape(path: str | Path) -> Shape:
     raw = path.read_bytes()
     digest = hashlib.sha256(raw).hexdigest()
     is_obj = path.suffix.lower() == ".obj"
-    verts: list[tuple[float, float, float]] = []
-    faces: list[tuple[int, int, int]] = []
-    for lineno, line in enumerate(raw.decode("ascii", errors="replace").splitlines(), start=1):
+    text = raw.decode("ascii", errors="replace")
+    if not is_obj:
+        v_arr, f_arr = _read_pds(path, text)
+        verts, faces = list(v_arr), list(f_arr)
+    else:
+        verts, faces = [], []
+    for lineno, line in enumerate(text.splitlines() if is_obj else [], start=1):
         s = line.strip()
         if not s or s.startswith("#"):
             continue
-        if is_obj:
-            tag = s.split(None, 1)[0]
-            if tag == "v":
-                m = _V_RE.match(s) or _OBJ_V_RE.match(s)
-                if not m:
-                    raise ShapeError(f"{path}:{lineno}: malformed vertex line: {line!r}")
-                verts.append(tuple(float(m.group(i).replace("D", "E").replace("d", "e")) for i in (1, 2, 3)))
-            elif tag == "f":
-                m = _OBJ_F_RE.match(s)
-                if not m:
-                    raise ShapeError(f"{path}:{lineno}: only triangular faces are supported: {line!r}")
-                try:
-                    idx = [int(m.group(i).split("/")[0]) for i in (1, 2, 3)]
-                except ValueError as exc:
-                    raise ShapeError(f"{path}:{lineno}: malformed face line: {line!r}") from exc
-                faces.append(tuple(i - 1 if i > 0 else len(verts) + i for i in idx))
-            continue
-        m = _V_RE.match(s)
-        if m:
-            if faces:
-                raise ShapeError(f"{path}:{lineno}: vertex after the facet table started")
+        tag = s.split(None, 1)[0]
+        if tag == "v":
+            m = _V_RE.match(s) or _OBJ_V_RE.match(s)
+            if not m:
+                raise ShapeError(f"{path}:{lineno}: malformed vertex line: {line!r}")
             verts.append(tuple(float(m.group(i).replace("D", "E").replace("d", "e")) for i in (1, 2, 3)))
-            continue
-        m = _F_RE.match(s)
-        if m:
-            faces.append((int(m.group(1)), int(m.group(2)), int(m.group(3))))
-            continue
-        raise ShapeError(f"{path}:{lineno}: not a 'v x y z' or 'f i j k' record: {line!r}")
+        elif tag == "f":
+            m = _OBJ_F_RE.match(s)
+            if not m:
+                raise ShapeError(f"{path}:{lineno}: only triangular faces are supported: {line!r}")
+            try:
+                idx = [int(m.group(i).split("/")[0]) for i in (1, 2, 3)]
+            except ValueError as exc:
+                raise ShapeError(f"{path}:{lineno}: malformed face line: {line!r}") from exc
+            faces.append(tuple(i - 1 if i > 0 else len(verts) + i for i in idx))
     if not verts or not faces:
         raise ShapeError(f"{path}: no vertices or no facets found")
     if not is_obj:
@@ -351,19 +343,13 @@ def read_mesh(path: str | Path, scale: float = 1.0) -> Shape:
     suffix = path.suffix.lower()
     raw = path.read_bytes()
     if suffix == ".tab":
-        return _scaled(load_shape(path), scale) if _zero_based(raw) else _finish(
-            path, raw, *_read_pds(path, raw.decode("ascii", errors="replace")), scale)
+        return _scaled(load_shape(path), scale)
     if suffix == ".icq":
         return _finish(path, raw, *_read_icq(path, raw.decode("ascii", errors="replace")), scale)
     if suffix in MESH_SUFFIXES:
         return _finish(path, raw, *_read_trimesh(path), scale)
     raise ShapeError(f"{path}: unknown mesh format {suffix or '(no suffix)'}; "
                      f"supported: {', '.join(MESH_SUFFIXES)}")
-
-
-def _zero_based(raw: bytes) -> bool:
-    """True when a ``.tab`` file's facets use vertex 0 (the PDS convention, read by :func:`load_shape`)."""
-    return re.search(rb"^\s*f\s+(?:0\s|\d+\s+0\s|\d+\s+\d+\s+0\s*$)", raw, flags=re.M) is not None
 
 
 def _scaled(shape: Shape, scale: float) -> Shape:
