@@ -443,8 +443,10 @@ def design_hop(body: Body, from_site: SiteLike, to_site: SiteLike, tf_h: float,
 # ----------------------------------------------------------------------------------------------- sweep
 @dataclasses.dataclass(eq=False)
 class HopSweep:
-    """A t_f sweep of one hop: ``hops`` (one :class:`Hop` per flight time, ascending), the utopia choice
-    ``selected`` (index into ``hops``) and the front table (:attr:`front`)."""
+    """A t_f sweep of one hop: ``hops`` (one :class:`Hop` per flight time, ascending in h), the utopia
+    choice ``selected`` (index into ``hops``), ``distances`` (n,) the utopia distances (dimensionless: t_f
+    and final mass each normalized), ``none_converged``, and the front table (:attr:`front`: t_f h,
+    fuel kg)."""
 
     hops: list[Hop]
     selected: int
