@@ -172,6 +172,8 @@ def test_a_hop_on_an_obj_body_converges_and_is_audited(hop):
     df = hop.trajectory
     assert len(df) == 61 and df["t"].iloc[-1] == pytest.approx(3600.0)
     assert 0 < hop.iterations <= hop.settings["scp"]["max_iterations"]
+    fig = hop.show()  # no path: the viewer as a plotly figure
+    assert {tr.type for tr in fig.data} >= {"mesh3d", "scatter3d"}
 
 
 def test_the_file_names_its_control_and_reads_back(hop, tmp_path):

@@ -37,6 +37,10 @@ def test_hop_on_an_obj_body_without_a_config(tmp_path, monkeypatch, capsys):
     assert tr.meta["body"]["density_kg_m3"] == 2000.0
     assert tr.meta["body"]["omega_rad_s"] == pytest.approx(2 * np.pi / (4 * 3600))
     assert len(tr.t) == 61
+    # drawn on the same mesh with the hop's own sites (not the config's Eros sites)
+    assert main(["show", str(out), "--shape", str(OBJ), "-o", str(tmp_path / "hop.html")]) == 0
+    html = (tmp_path / "hop.html").read_text()
+    assert "plotly" in html and "(-0.95, 0, 1)" in html and "(0.75, 0, 0.9)" in html
 
 
 def _bad_mesh(tmp_path: Path, kind: str) -> Path:

@@ -15,6 +15,7 @@ clearance constraints and the audit are measured on it.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -280,14 +281,19 @@ class Hop:
     def min_clearance_km(self) -> float:
         """Smallest exact signed clearance of the cruise nodes (farther than the glide radius from both
         sites), km."""
-        df = self.trajectory
+        df = self._frame
         cl = df.loc[df["cruise"], "clearance"] if df["cruise"].any() else df["clearance"]
         return float(cl.min())
 
     @property
     def trajectory(self) -> pd.DataFrame:
         """Per-node table: t s, x y z km, vx vy vz km/s, m kg, Tx Ty Tz kN, ux uy uz km/s^2, sigma km/s^2,
-        clearance km (exact signed distance to the body), cruise (bool); units in :data:`TRAJECTORY_UNITS`."""
+        clearance km (exact signed distance to the body), cruise (bool); units in :data:`TRAJECTORY_UNITS`.
+        A fresh copy each time."""
+        return self._frame.copy()
+
+    @functools.cached_property
+    def _frame(self) -> pd.DataFrame:
         from hoplib.models.geometry import cruise_mask, signed_clearance
 
         r = np.asarray(self.solution.r, float)
@@ -380,8 +386,7 @@ def _setup(body: Body, from_site: SiteLike, to_site: SiteLike, sections: dict) -
     from hoplib.scp import HopModels
 
     radius = float(sections["scp"]["site_normal_radius_km"])
-    a = body.site(from_site, "A" if not isinstance(from_site, str) else from_site, radius)
-    b = body.site(to_site, "B" if not isinstance(to_site, str) else to_site, radius)
+    a, b = body.site(from_site, normal_radius_km=radius), body.site(to_site, normal_radius_km=radius)
     d = float(np.linalg.norm(b.position - a.position))
     if d == 0.0:
         raise ValueError("from_site and to_site are the same surface point")

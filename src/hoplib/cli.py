@@ -496,9 +496,10 @@ def _add_show_parser(sub: Any) -> None:
     sh.add_argument("-o", "--output", type=Path, default=None, metavar="VIEW.html|VIEW.png",
                     help="output file (default: FILE with .html)")
     sh.add_argument("--config", type=Path, default=None, help="config YAML (default: config/config.yaml)")
-    sh.add_argument("--shape", type=Path, default=None, metavar="PLATES.tab",
-                    help="plate model to draw the hop on (km, PDS v/f format; default: the config's "
-                         "data.shape, found through the config's search path or downloaded)")
+    sh.add_argument("--shape", type=Path, default=None, metavar="MESH",
+                    help="mesh to draw the hop on, with the hop's own sites (km; .tab, .icq, .obj, .ply, "
+                         ".stl, .off; default: the config's data.shape and sites, found through the "
+                         "config's search path or downloaded)")
 
 
 def _cmd_show(args: argparse.Namespace, out) -> int:
@@ -517,9 +518,20 @@ def _cmd_show(args: argparse.Namespace, out) -> int:
     cfg = load_config(args.config)
     if args.shape is not None and not Path(args.shape).is_file():
         raise CLIError(f"--shape {str(args.shape)!r} does not exist")
-    shape_file = Path(args.shape) if args.shape is not None else _shape_path(cfg)
+    if args.shape is not None:  # any mesh; the hop's own sites, not the config's
+        from hoplib.io import read_parquet
+        from hoplib.models.body import read_mesh
+
+        shape = read_mesh(args.shape)
+        try:
+            meta = read_parquet(src)[1]
+        except Exception as exc:  # not a Parquet file
+            raise CLIError(f"FILE {str(src)!r} is not a trajectory written by hoplib hop: {exc}") from exc
+        sites = {str(meta.get(k, k)): meta[f"{k}_km"] for k in ("origin", "target") if f"{k}_km" in meta}
+    else:
+        shape, sites = load_shape(_shape_path(cfg)), cfg["sites_km"]
     try:
-        res = show_hop(src, dest, load_shape(shape_file), cfg["sites_km"])
+        res = show_hop(src, dest, shape, sites)
     except ValueError as exc:  # not a trajectory table / not a hoplib Parquet file
         raise CLIError(f"FILE {str(src)!r} is not a trajectory written by hoplib hop: {exc}") from exc
     print(f"{src} -> {res}", file=out)
