@@ -2,6 +2,8 @@ site_name: hoplib
 site_description: Fuel-optimal, collision-free powered hops between surface sites of small bodies
 docs_dir: docs
 strict: true
+exclude_docs: |
+  hooks/
 theme:
   name: material
   features: [navigation.sections, content.code.copy]
