@@ -351,7 +351,6 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     formulation's hop at that t_f (its flown path as the reference), equal to that solve done by hand, with
     the same audit as every row; a sweep of another formulation or a time off the grid is refused by name."""
     from hoplib.io import read_trajectory
-    from hoplib.mission.floors import AuditFloors
     from hoplib.multistart.rows import PAPER_START_CORRIDOR, SWEEP_UNITS, candidate_row
     from hoplib.multistart.starts import PathStart
     from hoplib.steps.multistart import SweepSolves, sweep_files
@@ -378,14 +377,13 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     assert len(rep) >= 1  # the front's long hop at the short time: no chain went downward
     assert not rep.duplicated(["start_candidate", "start_tf_h", "tf_h", "seed"]).any()
     setup_ = sjob.setup()
-    floors = AuditFloors.from_scp(cfg["scp"])
     for f, (_, row) in zip(paper.sweep, ps.iterrows(), strict=True):
         tr = read_trajectory(f)
         assert tr.meta["formulation"] == "paper"
         t = float(tr.meta["tf_h"])
         hand = solve_single(setup_, PathStart(np.asarray(tr.r), t * 3600.0, "paper_start"), t,
                                      cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
-        want = candidate_row(hand, "M01", 0, "paper_start", None, floors, 0.0)
+        want = candidate_row(hand, "M01", 0, "paper_start", None, 0.0)
         assert row["fuel_kg"] == hand.fuel_kg and row["iterations"] == hand.iterations
         for k in ("found", "status", "audit_cruise_km", "replay_miss_km"):
             assert row[k] == want[k], k
@@ -403,7 +401,6 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     solved at the neighbouring grid times from its own solution, time-rescaled (a row equal to that chained
     solve done by hand), except where a chain already made that solve; no (hop, t_f) pair is solved twice,
     and a round with nothing new to solve ends the repair."""
-    from hoplib.mission.floors import AuditFloors
     from hoplib.mission.sweep import rescale_reference
     from hoplib.multistart.front import repair_front
     from hoplib.multistart.rows import TIE_KG, candidate_row
@@ -415,14 +412,13 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
                     scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
                     audit_path=job.audit_path)
     setup_ = sjob.setup()
-    floors = AuditFloors.from_scp(cfg["scp"])
     sections = {"warmstart": cfg["warmstart"], "spacecraft": cfg["spacecraft"], "body": cfg["body"]}
     sols = {}
     for t in TF_GRID:
         ws = compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
                                         t, sections)
         sols[t] = solve_single(setup_, ws, t, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
-    rows = {t: {**candidate_row(s, "M01", 0, "line", None, floors, 0.0), "corridor": 0,
+    rows = {t: {**candidate_row(s, "M01", 0, "line", None, 0.0), "corridor": 0,
                 "start_candidate": "line", "start_tf_h": t} for t, s in sols.items()}
     assert all(r["found"] for r in rows.values()), "both stand-in line hops must be found for this test"
     lo, hi = TF_GRID
@@ -436,7 +432,7 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     prob = setup_.problem(lo, N, cfg["spacecraft"], cfg["body"]["omega_rad_s"], 0)
     hand = solve_hop(prob, Reference(r, v, z, "repair+sweep"), setup_.models, cfg["scp"])
     assert first["fuel_kg"] == hand.fuel_kg and first["iterations"] == hand.iterations
-    assert first["found"] == candidate_row(hand, "M01", 0, "x", None, floors, 0.0)["found"]
+    assert first["found"] == candidate_row(hand, "M01", 0, "x", None, 0.0)["found"]
     # on two grid times each round has one new pair: the hop that just improved the front at its time (by
     # more than TIE_KG: solver noise does not count), carried to the other time; a solve that does not
     # improve the front ends the repair

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hoplib.mission.floors import AuditFloors
+from hoplib.mission.floors import found
 from hoplib.multistart.corridors import corridors
 from hoplib.multistart.front import best_of_portfolio
 from hoplib.multistart.rows import RUN_UNITS, candidate_row
@@ -69,19 +69,19 @@ def test_corridors_and_best_of_portfolio_by_hand():
     assert best.loc["M02", "n_corridors"] == 0
 
 
-FLOORS = AuditFloors(cruise_km=0.049, replay_tol_km=0.02)
-
-
-def test_found_needs_convergence_clearance_and_a_flyable_replay():
+def test_found_is_the_audits_verdict_on_a_converged_solve():
     r = np.linspace([0, 0, 0], [4, 0, 0], 5)
     base = {"converged": True, "tf_s": 7200.0, "fuel_kg": 1.0, "status": "converged", "iterations": 5,
-            "audit_min_flown_cruise_km": 0.0495, "replay_miss_km": 0.002, "r": r, "formulation": "safe"}
-    ok = candidate_row(base, "M01", 0, "primary", None, FLOORS, 0.0)
+            "audit_min_flown_cruise_km": 0.0495, "replay_miss_km": 0.002, "audit_ok": True, "r": r,
+            "formulation": "safe"}
+    ok = candidate_row(base, "M01", 0, "primary", None, 0.0)
     assert ok["found"] and ok["tf_h"] == pytest.approx(2.0) and ok["mid_x"] == pytest.approx(2.0)
-    assert not candidate_row({**base, "audit_min_flown_cruise_km": 0.0485}, "M01", 0, "x", None, FLOORS,
-                             0.0)["found"]
-    assert not candidate_row({**base, "replay_miss_km": 0.03}, "M01", 0, "x", None, FLOORS, 0.0)["found"]
-    assert not candidate_row({**base, "converged": False}, "M01", 0, "x", None, FLOORS, 0.0)["found"]
+    # a glide or velocity failure the clearance and position figures do not show
+    assert not candidate_row({**base, "audit_ok": False}, "M01", 0, "x", None, 0.0)["found"]
+    assert not candidate_row({**base, "converged": False}, "M01", 0, "x", None, 0.0)["found"]
+    no_audit = {k: v for k, v in base.items() if k != "audit_ok"}
+    assert not candidate_row(no_audit, "M01", 0, "x", None, 0.0)["found"]
+    assert found(True, {"audit_ok": True}) and not found(True, None) and not found(False, {"audit_ok": True})
 
 
 def test_portfolio_settings_name_the_bad_key_or_candidate(config):

@@ -1,5 +1,6 @@
-"""What a solve must hold to count as found: the audit's floors from the config ``scp`` section (one home of
-d_safe - audit margin outside the SCP's own audit).  Lengths km."""
+"""The audit's floors from the config ``scp`` section (one home of d_safe - audit margin outside the SCP's
+own audit), and whether a solve counts as found: converged and passed by its audit (:func:`found`).
+Lengths km."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["AuditFloors"]
+__all__ = ["AuditFloors", "found"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,6 +24,10 @@ class AuditFloors:
         """The floors of a validated config ``scp`` section."""
         return cls(float(scp["d_safe_km"]) - float(scp["audit_margin_km"]), float(scp["replay_tol_km"]))
 
-    def found(self, converged: bool, cruise_km: float, replay_miss_km: float) -> bool:
-        """Converged, clear of the cruise floor and within the replay tolerance."""
-        return bool(converged and cruise_km >= self.cruise_km and replay_miss_km <= self.replay_tol_km)
+
+
+def found(converged: bool, audit: Mapping[str, Any] | None) -> bool:
+    """Whether a solve counts as found: converged and passed by its audit (``audit_ok`` of the audit record,
+    :meth:`hoplib.scp.audit.Audit.record`: cruise clearance of the nominal and flown paths, glide-region
+    depth, replay position and velocity miss on exact gravity).  No audit record: not found."""
+    return bool(converged and audit is not None and bool(audit.get("audit_ok", False)))

@@ -23,7 +23,6 @@ import numpy as np
 import pandas as pd
 
 from hoplib.mission.basins import cluster_basins
-from hoplib.mission.floors import AuditFloors
 from hoplib.mission.solve import solve_single
 from hoplib.mission.sweep import chain_solves
 from hoplib.mission.timegrid import TimeGrid
@@ -65,7 +64,6 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
     (config slices); setup: its ``setup()``.  trace: filled with (solution, the solution it was chained
     from) per row when given."""
     scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
-    floors = AuditFloors.from_scp(scp)
     grid = TimeGrid.of(tf_grid_h)
     t0_h = float(sol.tf_s) / 3600.0
     if grid.match(t0_h) is None:
@@ -79,7 +77,7 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
         for tf_h in leg:  # one time per call, to time each solve
             t_start = time.perf_counter()
             (s,) = chain_solves(problem, [tf_h], setup.models, scp, "corridor", last=last)
-            row = candidate_row(s, setup.mission.id, seed, "corridor_sweep", None, floors,
+            row = candidate_row(s, setup.mission.id, seed, "corridor_sweep", None,
                                 time.perf_counter() - t_start)
             rows.append({**row, "corridor": int(corridor), "start_candidate": start_candidate,
                          "start_tf_h": t0_h})
@@ -103,7 +101,6 @@ def paper_start_rows(setup: Any, job: Any, paper_hops: Sequence[Any], mission: s
     paper formulation, at a time of tf_grid_h (h), once each: else ValueError.  trace: filled with
     (solution, None) per row when given."""
     grid = TimeGrid(tuple(float(t) for t in tf_grid_h))
-    floors = AuditFloors.from_scp(job.scp)
     rows: list[dict] = []
     seen: set[float] = set()
     for tr in paper_hops:
@@ -124,7 +121,7 @@ def paper_start_rows(setup: Any, job: Any, paper_hops: Sequence[Any], mission: s
         t0 = time.perf_counter()
         w = PathStart(np.asarray(tr.r, float), t * 3600.0, "paper_start")
         sol = solve_single(setup, w, t, job.scp, job.spacecraft, job.body, seed)
-        row = candidate_row(sol, mission, seed, "paper_start", None, floors, time.perf_counter() - t0)
+        row = candidate_row(sol, mission, seed, "paper_start", None, time.perf_counter() - t0)
         rows.append({**row, "corridor": PAPER_START_CORRIDOR, "start_candidate": "paper_formulation",
                      "start_tf_h": t})
         if trace is not None:

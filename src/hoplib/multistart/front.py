@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hoplib.mission.floors import AuditFloors
 from hoplib.mission.selection import utopia_distances
 from hoplib.mission.sweep import chain_solves
 from hoplib.mission.timegrid import TimeGrid
@@ -82,7 +81,6 @@ def repair_front(setup: Any, job: Any, pool: list, done: set, tf_grid_h: Sequenc
     :meth:`hoplib.mission.timegrid.TimeGrid.key`) pairs already solved (by a chain or an earlier round): not
     solved again.  A round with nothing left to solve ends the repair.  Returns (rows, rounds run)."""
     scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
-    floors = AuditFloors.from_scp(scp)
     grid = TimeGrid.of(tf_grid_h)
     g = list(grid)
     rows: list[dict] = []
@@ -101,7 +99,7 @@ def repair_front(setup: Any, job: Any, pool: list, done: set, tf_grid_h: Sequenc
             seed = int(src_row["seed"])
             problem = setup.problem(t, int(scp["n_intervals"]), sc, float(body["omega_rad_s"]), seed)
             (s,) = chain_solves(problem, [t], setup.models, scp, "repair", last=src)
-            row = candidate_row(s, setup.mission.id, seed, "front_repair", None, floors,
+            row = candidate_row(s, setup.mission.id, seed, "front_repair", None,
                                 time.perf_counter() - t0)
             row.update(corridor=int(src_row["corridor"]), start_candidate=str(src_row["candidate"]),
                        start_tf_h=t_src)

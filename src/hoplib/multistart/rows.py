@@ -1,8 +1,9 @@
-"""The rows of the multi-start tables and the audit floors that decide whether a hop counts ("found").
+"""The rows of the multi-start tables.
 
-A candidate counts only when it converged and its audit passed: dense flown cruise clearance on the audit
-shape >= d_safe - audit margin and open-loop replay on exact gravity within the replay tolerance.  Units:
-km, h, kg.
+A candidate counts ("found") only when it converged and its audit passed (``audit_ok``,
+:func:`hoplib.mission.floors.found`): cruise clearance of the nominal and the flown path on the audit shape
+>= d_safe - audit margin, the glide regions no deeper than the audit margin, and the open-loop replay on
+exact gravity within the position and velocity tolerances.  Units: km, h, kg.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from hoplib.mission.basins import mid_arc
-from hoplib.mission.floors import AuditFloors
+from hoplib.mission.floors import found
 
 __all__ = ["CANDIDATES", "TIE_KG", "RUN_UNITS", "CORRIDOR_UNITS", "PORTFOLIO_UNITS", "SWEEP_UNITS",
            "ENVELOPE_UNITS", "SOLVED", "PAPER_START_CORRIDOR", "candidate_row", "primary_row"]
@@ -49,9 +50,9 @@ PAPER_START_CORRIDOR = -1  # a paper start's corridor: none of the portfolio's (
 
 
 def candidate_row(sol: Any, mission_id: str, seed: int, candidate: str, p1: Sequence[float] | None,
-                  floors: AuditFloors, wall_s: float) -> dict:
+                  wall_s: float) -> dict:
     """One row of :data:`RUN_UNITS` from a solve (``HopSolution`` or a trajectory's metadata mapping with
-    the same keys); ``found`` by ``floors``."""
+    the same keys); ``found``: converged and passed by its audit (:func:`hoplib.mission.floors.found`)."""
     get = (lambda k, d=math.nan: sol.get(k, d)) if isinstance(sol, Mapping) else (
         lambda k, d=math.nan: getattr(sol, k, d))
     audit = (sol.get("audit") or sol) if isinstance(sol, Mapping) else (sol.audit or {})
@@ -64,13 +65,13 @@ def candidate_row(sol: Any, mission_id: str, seed: int, candidate: str, p1: Sequ
             "tf_h": float(get("tf_s")) / 3600.0,
             "fuel_kg": float(get("fuel_kg")), "status": str(get("status", "")), "converged": converged,
             "iterations": int(get("iterations", 0)), "audit_cruise_km": clr, "replay_miss_km": miss,
-            "found": floors.found(converged, clr, miss), "mid_x": mid[0], "mid_y": mid[1], "mid_z": mid[2],
+            "found": found(converged, audit), "mid_x": mid[0], "mid_y": mid[1], "mid_z": mid[2],
             "p1_x": p[0], "p1_y": p[1], "p1_z": p[2], "wall_s": float(wall_s),
             "formulation": str(get("formulation", "")), "shared_from_seed": -1}
 
 
-def primary_row(selected: Any, floors: AuditFloors, p1: Sequence[float] | None = None) -> dict:
+def primary_row(selected: Any, p1: Sequence[float] | None = None) -> dict:
     """The row (:data:`RUN_UNITS`) of a seed's selected hop (:class:`hoplib.io.Trajectory`), candidate
     ``primary``."""
     meta = dict(selected.meta, r=selected.r)
-    return candidate_row(meta, str(meta["mission"]), int(meta["seed"]), "primary", p1, floors, 0.0)
+    return candidate_row(meta, str(meta["mission"]), int(meta["seed"]), "primary", p1, 0.0)

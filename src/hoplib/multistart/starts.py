@@ -30,7 +30,6 @@ from typing import Any
 import numpy as np
 from scipy.stats import qmc
 
-from hoplib.mission.floors import AuditFloors
 from hoplib.mission.solve import compute_warmstart, solve_single
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.rows import candidate_row
@@ -177,7 +176,6 @@ def run_candidates(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSetti
     others are not started); solutions: filled with candidate name -> its ``HopSolution`` when given."""
     scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
     seed, tf_h, mid = seed_in.seed, seed_in.tf_h, setup.mission.id
-    floors = AuditFloors.from_scp(scp)
     rows: list[dict] = []
     memo = {} if memo is None else memo
     for name, make in _starts(setup, job, seed_in, st, warmstart_cfg):
@@ -192,7 +190,7 @@ def run_candidates(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSetti
             memo[key] = (seed, sol)
         else:
             sol = src[1]
-        row = candidate_row(sol, mid, seed, name, None if w.init == "line" else w.p1_km, floors,
+        row = candidate_row(sol, mid, seed, name, None if w.init == "line" else w.p1_km,
                             time.perf_counter() - t0)
         row["shared_from_seed"] = -1 if src is None else int(src[0])
         rows.append(row)

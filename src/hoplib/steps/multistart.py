@@ -15,7 +15,6 @@ import numpy as np
 import pandas as pd
 
 from hoplib.io import read_parquet, read_trajectory, write_parquet
-from hoplib.mission.floors import AuditFloors
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.corridors import corridors, paper_start_rows, sweep_corridor
 from hoplib.multistart.front import at_selected_times, best_of_portfolio, envelope, repair_front, utopia_best
@@ -116,7 +115,7 @@ def run_files(job: Any, seeds: Sequence[SeedFiles], warmstart_cfg: Mapping[str, 
     return rows
 
 
-def _catalog_sweep_rows(files: SeedFiles, best: Any, corridor: int, floors: AuditFloors, pool_entry: list,
+def _catalog_sweep_rows(files: SeedFiles, best: Any, corridor: int, pool_entry: list,
                         done: set) -> tuple[list[dict], list[tuple[dict, Any]]]:
     """Rows (candidate ``catalog_sweep``) of a corridor whose cheapest hop is the seed's selected one: that
     seed's own sweep, read from its files; ``pool_entry`` gets the selected hop's trajectory and ``done``
@@ -134,7 +133,7 @@ def _catalog_sweep_rows(files: SeedFiles, best: Any, corridor: int, floors: Audi
         if TimeGrid.key(float(tr.meta["tf_h"])) == TimeGrid.key(start_tf):
             pool_entry[1] = tr  # the selected hop itself: already a portfolio row
             continue
-        row = candidate_row(dict(tr.meta, r=tr.r), str(best["mission"]), seed, "catalog_sweep", None, floors,
+        row = candidate_row(dict(tr.meta, r=tr.r), str(best["mission"]), seed, "catalog_sweep", None,
                             0.0)
         rows.append({**row, "corridor": int(corridor), "start_candidate": "primary", "start_tf_h": start_tf})
         extra.append((rows[-1], tr))
@@ -144,8 +143,7 @@ def _catalog_sweep_rows(files: SeedFiles, best: Any, corridor: int, floors: Audi
 def _mission_runs(job: Any, run_file: PathLike, primaries: list, st: PortfolioSettings) -> tuple[Any, str]:
     """The mission's candidate rows with its primaries, clustered into corridors as the aggregate does."""
     cand, _ = read_parquet(run_file)
-    floors = AuditFloors.from_scp(job.scp)
-    prim = pd.DataFrame([primary_row(p, floors) for p in primaries], columns=list(RUN_UNITS))
+    prim = pd.DataFrame([primary_row(p) for p in primaries], columns=list(RUN_UNITS))
     _, runs = corridors(pd.concat([prim, cand], ignore_index=True), st.corridor_km)
     mission = str(primaries[0].meta["mission"])
     if set(runs["mission"]) != {mission}:
@@ -177,7 +175,6 @@ def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmst
     primaries = [read_trajectory(f.selected) for f in seeds]
     ids = [int(p.meta["seed"]) for p in primaries]
     runs, mission = _mission_runs(job, run_file, primaries, st)
-    floors = AuditFloors.from_scp(job.scp)
     setup = functools.lru_cache(maxsize=1)(job.setup)  # loaded on first use
     rows: list[dict] = []
     # every hop of the mission with its solution where one is in memory (the repair's sources), and the
@@ -191,7 +188,7 @@ def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmst
         best = g.loc[g["fuel_kg"].idxmin()]
         i = ids.index(int(best["seed"]))
         if best["candidate"] == "primary":
-            more, pairs = _catalog_sweep_rows(seeds[i], best, int(c), floors, pool[best.name], done)
+            more, pairs = _catalog_sweep_rows(seeds[i], best, int(c), pool[best.name], done)
             rows += more
             extra += pairs
             continue
@@ -282,9 +279,8 @@ def aggregate_files(files: Sequence[PathLike], selected_files: Sequence[PathLike
     for the utopia distances.  Returns the summary (totals, kg)."""
     st = PortfolioSettings.from_config(portfolio_cfg)
     cs = CorridorSweepSettings.from_config(corridor_sweep_cfg)
-    floors = AuditFloors.from_scp(scp)
     cand, _ = concat_tables(files) if files else (pd.DataFrame(columns=list(RUN_UNITS)), {})
-    prim = pd.DataFrame([primary_row(read_trajectory(f), floors) for f in selected_files],
+    prim = pd.DataFrame([primary_row(read_trajectory(f)) for f in selected_files],
                         columns=list(RUN_UNITS))
     runs = pd.concat([prim, cand], ignore_index=True)
     corr, runs = corridors(runs, st.corridor_km)
