@@ -142,14 +142,17 @@ def test_truth_fields_on_grid_equal_generic(monkeypatch, body, exact, grid):
 
 def test_a_fresh_process_loads_the_specializations_from_the_cache(body, exact, grid):
     """After one in-process call has compiled (and cached) them, a new interpreter must find the
-    Monte Carlo and replay specializations in numba's cache: no compilation."""
+    Monte Carlo and replay specializations in numba's cache (the model error's open loop on exact truth
+    gravity among them): no compilation."""
     from hoplib.dynamics.propagation import Propagation, propagate
 
     ref, prob, dr0, xi = _hover_flight(grid)
     surf = surface_index(body)
     tk.simulate(ref, grid, prob, dr0, xi, surf)
-    propagate(ref.r[0], np.zeros(3), 500.0, np.linspace(0, 60, 3), np.zeros((3, 3)), exact,
-              Propagation(OMEGA, 2.157))
+    truth = me_truth.build_truth(me_config.TruthModel("t", None, 1.02, (0.01, 0.0, 0.0)), body, exact, RHO)
+    for g in (exact, me_truth.exact_truth_gravity(truth, OMEGA)):
+        propagate(ref.r[0], np.zeros(3), 500.0, np.linspace(0, 60, 3), np.zeros((3, 3)), g,
+                  Propagation(OMEGA, 2.157))
     code = textwrap.dedent(f"""
         import numpy as np, sys
         sys.path.insert(0, {str(Path(__file__).parent)!r})
@@ -165,12 +168,17 @@ def test_a_fresh_process_loads_the_specializations_from_the_cache(body, exact, g
         grid = GravityGrid.build(exact, 0.25, [2.5, 2.5, 2.5], coarse_factor=2, band_cells=1)
         ref, prob, dr0, xi = _hover_flight(grid)
         tk.simulate(ref, grid, prob, dr0, xi, surface_index(body))
-        dynamics.propagate(ref.r[0], np.zeros(3), 500.0, np.linspace(0, 60, 3), np.zeros((3, 3)), exact,
-                           dynamics.Propagation(OMEGA, 2.157))
-        for f in (tk.tracker_grid_surface, dynamics._propagate_polyhedron):
+        from hoplib.studies.model_error import config as me_config, truth as me_truth
+        model = me_config.TruthModel("t", None, 1.02, (0.01, 0.0, 0.0))
+        truth = me_truth.build_truth(model, body, exact, RHO)
+        for g in (exact, me_truth.exact_truth_gravity(truth, OMEGA)):
+            dynamics.propagate(ref.r[0], np.zeros(3), 500.0, np.linspace(0, 60, 3), np.zeros((3, 3)), g,
+                               dynamics.Propagation(OMEGA, 2.157))
+        for f in (tk.tracker_grid_surface, dynamics._propagate_polyhedron,
+                  me_truth._propagate_truth_polyhedron):
             print(sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))
     """)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                          env={**__import__("os").environ, "PYTHONPATH": str(SRC)})
     counts = [tuple(map(int, line.split())) for line in out.stdout.strip().splitlines()]
-    assert counts == [(1, 0), (1, 0)], out.stdout + out.stderr
+    assert counts == [(1, 0), (1, 0), (1, 0)], out.stdout + out.stderr

@@ -162,7 +162,9 @@ def test_compiled_kernel_loop_equals_python_stages(shape, hold, control, dense, 
         calls.append(1)
         return compiled(*args)
 
-    monkeypatch.setattr(dynamics, "_propagate_polyhedron", counted)
+    from hoplib.models.gravity.polyhedron import point_field
+
+    monkeypatch.setitem(dynamics._PROPAGATORS, point_field, counted)  # the registered specialization
 
     grav = PolyhedralGravity(shape)
     rng = np.random.default_rng(3)

@@ -90,6 +90,32 @@ def test_exact_shape_difference_is_the_other_body(body, design):
         me_truth.truth_gravity(truth, design, OMEGA)
 
 
+def test_exact_truth_gravity_is_the_truth_body_and_flies_in_its_compiled_propagator(body, design):
+    """The open-loop field: s times the truth shape's exact gravity translated by d, minus the centrifugal
+    change; propagated by the cached compiled loop, the same path as the point-by-point RK4."""
+    from hoplib.dynamics.propagation import Propagation, propagate
+
+    other = icosphere(3, (5.1, 3.9, 3.05))
+    d = np.array([0.04, -0.03, 0.05])
+    truth = me_truth.build_truth(me_config.TruthModel("t", "other.tab", 0.97, tuple(d)), body, design, RHO,
+                                 truth_shape=other)
+    tg = me_truth.exact_truth_gravity(truth, OMEGA)
+    P = _points()
+    moved = PolyhedralGravity(Shape(other.vertices + d, other.faces), RHO * 0.97)
+    want = moved.acceleration(P) - OMEGA**2 * np.array([d[0], d[1], 0.0])
+    np.testing.assert_allclose(tg.acceleration(P), want, rtol=1e-10, atol=1e-10 * np.abs(want).max())
+    nominal = me_truth.build_truth(me_config.TruthModel("nominal"), body, design, RHO)
+    np.testing.assert_allclose(me_truth.exact_truth_gravity(nominal, OMEGA).acceleration(P),
+                               design.acceleration(P), rtol=1e-12, atol=1e-12 * np.abs(want).max())
+    t = np.linspace(0.0, 600.0, 7)
+    u = np.zeros((7, 3))
+    prop = Propagation(OMEGA, 3.0, substeps=3)
+    R1, V1, _ = propagate(np.array([6.5, 0.0, 1.0]), np.zeros(3), 250.0, t, u, tg, prop)
+    R2, V2, _ = propagate(np.array([[6.5, 0.0, 1.0]] * 5), np.zeros((5, 3)), 250.0, t, u, tg, prop)
+    np.testing.assert_allclose(R1, R2[:, 0], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(V1, V2[:, 0], rtol=1e-12, atol=1e-15)
+
+
 def _line_reference(n: int = 40, tf: float = 2000.0) -> Reference:
     r = np.stack([np.linspace(-6.0, 6.0, n + 1), np.full(n + 1, 0.5), np.full(n + 1, 4.0)], axis=1)
     v = np.tile([12.0 / tf, 0.0, 0.0], (n + 1, 1))

@@ -32,6 +32,8 @@ __all__ = [
     "hold_interpolate",
     "Propagation",
     "propagate",
+    "propagate_body",
+    "register_propagator",
     "replay",
 ]
 
@@ -80,7 +82,7 @@ def hold_interpolate(t_nodes: np.ndarray, values: np.ndarray, hold: str = "foh")
 
 
 @njit(fastmath=False, error_model="numpy", inline="always")
-def _propagate_body(kernel, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
+def propagate_body(kernel, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
                     R, V, M):  # pragma: no cover - compiled
     """Single-trajectory RK4 of :func:`propagate` in one compiled loop: the gravity point kernel
     ``kernel(*kargs, x, y, z, g_out, J_out)`` is called directly (no Python call per stage).  Same
@@ -162,25 +164,33 @@ def _propagate_body(kernel, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, su
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _propagate_polyhedron(kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
                           R, V, M):  # pragma: no cover - compiled
-    _propagate_body(point_field, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust,
+    propagate_body(point_field, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust,
                     dense, R, V, M)
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _propagate_grid(kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
                     R, V, M):  # pragma: no cover - compiled
-    _propagate_body(grid_point, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust,
+    propagate_body(grid_point, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust,
                     dense, R, V, M)
 
 
+#: cached compiled single-trajectory propagators by gravity point kernel (the exact polyhedron's, the
+#: gravity grid's; other fields register theirs with :func:`register_propagator`)
+_PROPAGATORS: dict[Any, Callable] = {point_field: _propagate_polyhedron, grid_point: _propagate_grid}
+
+
+def register_propagator(kernel: Any, compiled: Callable) -> None:
+    """Register the cached specialization ``compiled(kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex,
+    substeps, foh, thrust, dense, R, V, M)`` of :func:`propagate_body` for a gravity point kernel (as the
+    model-error study does for its truth fields), so :func:`propagate` flies that field in one compiled
+    loop, cached on disk."""
+    _PROPAGATORS[kernel] = compiled
+
+
 def _compiled_propagator(kernel: Any) -> Callable | None:
-    """The cached compiled single-trajectory propagator for a gravity point kernel (the exact
-    polyhedron's, the gravity grid's), else None."""
-    if kernel is point_field:
-        return _propagate_polyhedron
-    if kernel is grid_point:
-        return _propagate_grid
-    return None
+    """The cached compiled single-trajectory propagator for a gravity point kernel, else None."""
+    return _PROPAGATORS.get(kernel)
 
 
 class _KernelField:
@@ -281,7 +291,8 @@ def propagate(
     Returns r (N+1, [n_traj,] 3) km, v (same) km/s, m (N+1, [n_traj]) kg at the nodes, or with
     prop.dense=True at every RK4 step end (N*substeps+1 rows, the nodes at every substeps-th row).
     Gravity is evaluated for all trajectories at once (one ``field`` call per RK4 stage).  For up to
-    four trajectories on the exact polyhedron or the gravity grid (their njit point kernels), each
+    four trajectories on a field with a registered propagator (the exact polyhedron, the gravity grid,
+    :func:`register_propagator`), each
     trajectory is integrated instead by one cached compiled loop calling the kernel (the same
     arithmetic stage by stage, without a Python call per stage); another object with a point kernel
     (``kernel``/``kernel_args``) is evaluated point by point through it.

@@ -20,14 +20,15 @@ within metres to tens of metres of it): dg and its gradient dJ are evaluated exa
 reference, and a point r is mapped to its nearest reference segment, dg(r) ~ dg(p) + dJ(p) (r - p) with p the
 projection and dg, dJ linear along the segment.  ``exact_check_runs`` runs of the first trajectory are
 re-flown on the exact difference to bound this approximation.  Open loop (the node control history replayed
-without feedback, :func:`hoplib.dynamics.propagation.propagate`) leaves that tube, so it uses the exact
-difference.
+without feedback, :func:`hoplib.dynamics.propagation.propagate`) leaves that tube; it flies exact gravity, as
+the audit replay does: s g_exact(S_t)(r - d) - w^2 (d_x, d_y, 0), against the replay on the exact design
+polyhedron (so the drift measures the model error, not the design grid's).
 
 Per run: miss and terminal velocity error against the reference's last node, minimum clearance over
 the cruise steps on the clearance shape (exact signed distance below the audit threshold).  Per trajectory:
-the open-loop terminal miss, its drift from the design-model open-loop replay, and its minimum cruise-node
-clearance.  Draws are those of the nominal Monte Carlo (same run index -> same dispersion and noise), so
-runs pair across truth models.
+the open-loop terminal miss, its drift from the design polyhedron's open-loop replay, and its minimum
+cruise-node clearance.  Draws are those of the nominal Monte Carlo (same run index -> same dispersion and
+noise), so runs pair across truth models.
 
 Modules: ``config`` (truth models, settings, data files), ``truth`` (truth fields and their kernels),
 ``flight`` (closed-loop runs and open-loop replay per model), ``summary`` (the tables), ``near`` (the

@@ -15,7 +15,13 @@ from hoplib.studies.model_error.config import (
     TruthModel,
     truth_models_from_config,
 )
-from hoplib.studies.model_error.truth import ResolvedTruth, build_truth, reference_tube, truth_gravity
+from hoplib.studies.model_error.truth import (
+    ResolvedTruth,
+    build_truth,
+    exact_truth_gravity,
+    reference_tube,
+    truth_gravity,
+)
 
 __all__ = ["FlightContext", "fly_trajectory", "ME_UNITS", "ME_RUN_UNITS", "ModelInputs", "run_model"]
 
@@ -57,9 +63,10 @@ def fly_trajectory(
     check_runs: int = 0,
     runs_out: list | None = None,
 ) -> dict:
-    """Closed-loop runs (the first ``st.runs`` draws of the nominal Monte Carlo) and the open-loop replay of
-    trajectory ``tr`` (``hoplib.studies.Trajectory``) on ``truth``.  Returns one row of :data:`ME_UNITS`
-    (m, mm/s); appends one dict per run (:data:`ME_RUN_UNITS`) to ``runs_out``."""
+    """Closed-loop runs (the first ``st.runs`` draws of the nominal Monte Carlo, on the design grid plus the
+    truth model's difference) and the open-loop replay of trajectory ``tr`` (``hoplib.studies.Trajectory``)
+    on ``truth`` over exact gravity (its drift against the replay on the exact design polyhedron).  Returns
+    one row of :data:`ME_UNITS` (m, mm/s); appends one dict per run (:data:`ME_RUN_UNITS`) to ``runs_out``."""
     from hoplib.dynamics.tracker import (
         TrackingProblem,
         draw_dispersions,
@@ -86,9 +93,9 @@ def fly_trajectory(
     }
     row.update(summarize(out))
     row["min_clearance_is_lower_bound"] = bool(row["min_clearance_m"] >= ctx.tracker.audit_threshold_km * 1e3)
-    g_open = truth_gravity(truth, ctx.design, ctx.omega_rad_s, exact=True) if truth.shape_gravity else g_cl
-    R_t = _open_loop(tr, g_open, ctx, st.open_loop_substeps)
-    R_d = _open_loop(tr, ctx.design, ctx, st.open_loop_substeps)
+    # open loop on exact gravity, as the audit replay flies: the truth field against the design polyhedron's
+    R_t = _open_loop(tr, exact_truth_gravity(truth, ctx.omega_rad_s), ctx, st.open_loop_substeps)
+    R_d = _open_loop(tr, truth.design_exact, ctx, st.open_loop_substeps)
     cruise = np.asarray(tr.cruise, bool)
     clr = ctx.surface.signed_clearance(R_t[cruise]) if cruise.any() else np.array([np.nan])
     row.update(
@@ -139,8 +146,8 @@ ME_UNITS = {
     "min_clearance_m": "m (clearance shape, cruise, every integration step, every run)",
     "min_clearance_is_lower_bound": "",
     "sat_frac_mean": "1",
-    "open_miss_m": "m (open loop, to the target)",
-    "open_drift_m": "m (open loop, from the design-model replay)",
+    "open_miss_m": "m (open loop on exact gravity, to the target)",
+    "open_drift_m": "m (open loop on exact gravity, from the design polyhedron's replay)",
     "open_min_clearance_m": "m (open loop, clearance shape, cruise nodes)",
     "exact_check_runs": "1",
     "exact_check_dmiss_max_m": "m",

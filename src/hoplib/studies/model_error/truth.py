@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from hoplib.dynamics.propagation import propagate_body, register_propagator
 from hoplib.dynamics.tracker import fly_one, register_compiled
 from hoplib.models.body import G_KM3_KG_S2, Shape
 from hoplib.models.geometry import bounded_kernel
@@ -16,7 +17,11 @@ from hoplib.models.gravity.grid.kernels import grid_point
 from hoplib.models.gravity.polyhedron import point_field
 from hoplib.studies.model_error.config import TruthModel
 
-__all__ = ["TruthGravity", "ResolvedTruth", "build_truth", "reference_tube", "truth_gravity"]
+__all__ = ["TruthGravity", "ResolvedTruth", "build_truth", "reference_tube", "truth_gravity",
+           "exact_truth_gravity"]
+
+
+_EMPTY_TUBE = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 9)))
 
 
 @njit(cache=True)
@@ -62,11 +67,9 @@ def _tube_add(P, D, DJ, x, y, z, g, J):
 
 
 @njit(cache=True)
-def _tube_finish(s, dx, dy, w2, P, D, DJ, xs, ys, zs, u, g, J):  # pragma: no cover - compiled
-    """The truth field from the design field g, J (filled at the shifted point xs, ys, zs km): plus the
-    tube shape difference, times s, minus the centrifugal change; returns U (km^2/s^2)."""
-    if P.shape[0] > 1:
-        _tube_add(P, D, DJ, xs, ys, zs, g, J)
+def _scale_shift(s, dx, dy, w2, u, g, J):  # pragma: no cover - compiled
+    """g (km/s^2), J (1/s^2) times the density scale s, minus the centrifugal change of the centre-of-mass
+    offset (dx, dy) km (w2 = omega^2, 1/s^2); returns s u (km^2/s^2)."""
     for i in range(3):
         g[i] *= s
         for k in range(3):
@@ -74,6 +77,15 @@ def _tube_finish(s, dx, dy, w2, P, D, DJ, xs, ys, zs, u, g, J):  # pragma: no co
     g[0] -= w2 * dx
     g[1] -= w2 * dy
     return s * u
+
+
+@njit(cache=True)
+def _tube_finish(s, dx, dy, w2, P, D, DJ, xs, ys, zs, u, g, J):  # pragma: no cover - compiled
+    """The truth field from the design field g, J (filled at the shifted point xs, ys, zs km): plus the
+    tube shape difference, times s, minus the centrifugal change; returns U (km^2/s^2)."""
+    if P.shape[0] > 1:
+        _tube_add(P, D, DJ, xs, ys, zs, g, J)
+    return _scale_shift(s, dx, dy, w2, u, g, J)
 
 
 @njit(cache=True)
@@ -175,6 +187,30 @@ register_compiled(_truth_tube_grid, bounded_kernel, _mc_tube_grid_surface)
 register_compiled(_truth_exact_grid, bounded_kernel, _mc_exact_grid_surface)
 
 
+@njit(cache=True)
+def _truth_polyhedron(s, dx, dy, dz, w2, *rest):  # pragma: no cover - compiled
+    """The truth field on exact gravity: the truth shape's polyhedron (the design one when the model keeps
+    the design shape) at the shifted point, times s, minus the centrifugal change.  rest = (*polyhedron
+    kernel args, x, y, z, g_out, J_out); km, km/s^2, 1/s^2; returns U (km^2/s^2)."""
+    g = rest[-2]
+    J = rest[-1]
+    xs = rest[-5] - dx
+    ys = rest[-4] - dy
+    zs = rest[-3] - dz
+    u = point_field(*rest[:-5], xs, ys, zs, g, J)
+    return _scale_shift(s, dx, dy, w2, u, g, J)
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def _propagate_truth_polyhedron(kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust,
+                                dense, R, V, M):  # pragma: no cover - compiled
+    propagate_body(_truth_polyhedron, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh,
+                   thrust, dense, R, V, M)
+
+
+register_propagator(_truth_polyhedron, _propagate_truth_polyhedron)
+
+
 @njit
 def _batch(kern, kargs, P, g, J):
     for i in range(P.shape[0]):
@@ -202,9 +238,6 @@ class TruthGravity:
     def acceleration(self, P) -> np.ndarray:
         """g, (n,3) km/s^2, at P (n,3) km."""
         return self.field(P)[0]
-
-
-_EMPTY_TUBE = (np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 9)))
 
 
 @dataclass(frozen=True)
@@ -294,3 +327,17 @@ def truth_gravity(truth: ResolvedTruth, design, omega_rad_s: float, tube=None, e
     if design.kernel is grid_point:
         return TruthGravity(_truth_tube_grid, (*common, P, D, DJ, *design.kernel_args), name)
     return TruthGravity(_truth_tube, (*common, P, D, DJ, design.kernel, *design.kernel_args), name)
+
+
+def exact_truth_gravity(truth: ResolvedTruth, omega_rad_s: float) -> TruthGravity:
+    """The :class:`TruthGravity` of ``truth`` on exact gravity, as the audit replay flies:
+    s g_exact(S_t)(r - d) - w^2 (d_x, d_y, 0), with S_t the truth shape (the design shape when the model
+    keeps it): the design field plus the exact shape difference, without the design grid's error.
+    omega_rad_s: rad/s."""
+    poly = truth.shape_gravity if truth.shape_gravity is not None else truth.design_exact
+    if getattr(poly, "kernel", None) is not point_field or len(poly.kernel_args) != 6:
+        raise ValueError("exact truth gravity needs hoplib.models.gravity.polyhedron.PolyhedralGravity")
+    d = truth.com_offset_km
+    common = (float(truth.density_scale), float(d[0]), float(d[1]), float(d[2]), float(omega_rad_s) ** 2)
+    name = f"{truth.model.name} (exact gravity)"
+    return TruthGravity(_truth_polyhedron, (*common, *poly.kernel_args), name)
