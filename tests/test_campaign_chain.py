@@ -170,7 +170,7 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     import pandas as pd
 
     from hoplib.steps.multistart import run_files, seed_files
-    from hoplib.studies import StudyJob
+    from hoplib.studies.job import StudyJob
 
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
@@ -226,7 +226,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     from hoplib.mission.solve import solve_single
     from hoplib.multistart.starts import reverse_start
     from hoplib.steps.multistart import run_files, seed_files
-    from hoplib.studies import StudyJob
+    from hoplib.studies.job import StudyJob
 
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
@@ -283,7 +283,7 @@ def _line_portfolio(cfg, job, tmp_path):
     """One seed's chain, then its portfolio with the straight line alone (corridors split at 1e-6 km):
     (chain files, StudyJob, portfolio settings, run file)."""
     from hoplib.steps.multistart import run_files, seed_files
-    from hoplib.studies import StudyJob
+    from hoplib.studies.job import StudyJob
 
     files = _files(tmp_path / "s0")
     run_chain(job, files, TF_GRID, {k: cfg[k] for k in ("warmstart", "scp", "selection")})
@@ -405,7 +405,7 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     from hoplib.multistart.front import repair_front
     from hoplib.multistart.rows import TIE_KG, candidate_row
     from hoplib.scp import Reference, solve_hop
-    from hoplib.studies import StudyJob
+    from hoplib.studies.job import StudyJob
 
     cfg, job = setup
     sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],

@@ -7,7 +7,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
 from hoplib.steps.multistart import SweepSolves, seed_files, sweep_files  # noqa: E402
 from hoplib.steps.session import script_session  # noqa: E402
-from hoplib.studies import StudyJob  # noqa: E402
+from hoplib.studies.job import StudyJob  # noqa: E402
 
 
 def _files(x):

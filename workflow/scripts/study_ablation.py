@@ -1,8 +1,8 @@
 """Rule ablation_mission: straight line vs BO warm start at the selected t_f."""
 
 from hoplib.steps.session import script_session
-from hoplib.studies import StudyJob
 from hoplib.studies.ablation import run_files
+from hoplib.studies.job import StudyJob
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], f"ablation {sm.wildcards.mission}"):

@@ -7,7 +7,7 @@ sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
 from hoplib.steps.session import script_session  # noqa: E402
-from hoplib.studies import StudyJob  # noqa: E402
+from hoplib.studies.job import StudyJob  # noqa: E402
 from hoplib.studies.montecarlo import run_files  # noqa: E402
 
 with script_session(sm.log[0], f"montecarlo {sm.wildcards.mission}"):

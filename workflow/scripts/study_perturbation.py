@@ -1,7 +1,7 @@
 """Rule perturbation_run: displaced arrival targets of every study seed of one mission, each re-optimized."""
 
 from hoplib.steps.session import script_session
-from hoplib.studies import StudyJob
+from hoplib.studies.job import StudyJob
 from hoplib.studies.perturbation import run_file
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

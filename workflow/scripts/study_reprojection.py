@@ -1,7 +1,7 @@
 """Rule reprojection_mission: one more SCP pass per selected trajectory, clearance before/after."""
 
 from hoplib.steps.session import script_session
-from hoplib.studies import StudyJob
+from hoplib.studies.job import StudyJob
 from hoplib.studies.reprojection import run_files
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)

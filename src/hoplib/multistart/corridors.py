@@ -60,9 +60,9 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
     """Rows (:data:`hoplib.multistart.rows.SWEEP_UNITS`, candidate ``corridor_sweep``) of the corridor of
     ``sol`` (a converged ``HopSolution`` at a grid flight time) at every other t_f of ``tf_grid_h`` (h):
     chained upward from sol's t_f, then downward from it, each solve from the last converged one (rescaled
-    in time, :func:`hoplib.mission.sweep.chain_solves`), each audited.  job: :class:`hoplib.studies.StudyJob`
-    (config slices); setup: its ``setup()``.  trace: filled with (solution, the solution it was chained
-    from) per row when given."""
+    in time, :func:`hoplib.mission.sweep.chain_solves`), each audited.  job:
+    :class:`hoplib.studies.job.StudyJob` (config slices); setup: its ``setup()``.  trace: filled with
+    (solution, the solution it was chained from) per row when given."""
     scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
     grid = TimeGrid.of(tf_grid_h)
     t0_h = float(sol.tf_s) / 3600.0

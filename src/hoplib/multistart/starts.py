@@ -168,7 +168,7 @@ def run_candidates(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSetti
     """Rows (:data:`hoplib.multistart.rows.RUN_UNITS`) of every candidate of ``st`` for one (mission,
     seed).
 
-    setup: :class:`hoplib.mission.setup.HopSetup`; job: :class:`hoplib.studies.StudyJob` (config slices).
+    setup: :class:`hoplib.mission.setup.HopSetup`; job: :class:`hoplib.studies.job.StudyJob` (config slices).
     memo: solves of earlier seeds of the same mission in this process, by (warm-start key, t_f key); a
     candidate whose start another seed already solved reuses that solve (``shared_from_seed`` names the
     seed; ``wall_s`` is then this seed's own cost, its BO only).  The ``reverse`` candidate runs only when

@@ -27,7 +27,7 @@ ABLATION_UNITS = {
 def ablate_mission(setup, ws_bo, tf_h: float, seed: int, job, warmstart_cfg: dict) -> dict:
     """Solve ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`) at ``tf_h`` hours from the straight
     line and from the BO warm start ``ws_bo`` (:class:`hoplib.warmstart.WarmStart`) with the config slices
-    of ``job`` (:class:`hoplib.studies.StudyJob`).  Returns one row (:data:`ABLATION_UNITS`); penetrations
+    of ``job`` (:class:`hoplib.studies.job.StudyJob`).  Returns one row (:data:`ABLATION_UNITS`); penetrations
     are max(0, -min signed clearance) of the reference, km; the audit columns are the dense flown cruise
     clearance on the audit shape, km."""
     from hoplib.mission.solve import compute_warmstart, solve_single
@@ -74,7 +74,7 @@ def summarize_ablation(df) -> dict[str, Any]:
 
 
 def run_files(job, selected_file, warmstart_file, warmstart_cfg: dict, out) -> dict:
-    """Workflow step: ablation of the mission of ``job`` (:class:`hoplib.studies.StudyJob`) at the t_f
+    """Workflow step: ablation of the mission of ``job`` (:class:`hoplib.studies.job.StudyJob`) at the t_f
     selected for the ablation seed (the seed of ``selected_file``), the BO warm start read from
     ``warmstart_file``; writes a one-row table."""
     import pandas as pd

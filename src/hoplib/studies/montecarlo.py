@@ -158,7 +158,7 @@ def aggregate(per_traj, runs, paper: dict | None = None) -> tuple[dict, object]:
 
 def run_files(job, selected_files, mc_cfg: dict, outputs: dict, exact_seeds=(0,), log=None) -> object:
     """Workflow step: Monte Carlo (``montecarlo`` config section ``mc_cfg``) of the selected trajectories in
-    ``selected_files`` (one mission) for ``job`` (:class:`hoplib.studies.StudyJob`), on the gravity grid
+    ``selected_files`` (one mission) for ``job`` (:class:`hoplib.studies.job.StudyJob`), on the gravity grid
     (exact polyhedron when no grid), exact-gravity subset for ``exact_seeds``; writes the per-trajectory
     table ``outputs["summary"]`` and the per-run table ``outputs["runs"]``.  Every run's clearance is
     audited on the plate model ``job.audit_path`` (default: the gravity mesh)."""

@@ -59,7 +59,7 @@ def perturb_solution(traj, setup, job, settings: Mapping[str, Any],
     each target moved in the site's tangent plane, then, in the safe formulation, back onto the
     clearance surface).
 
-    job: :class:`hoplib.studies.StudyJob` (its spacecraft, scp and body slices); settings: the
+    job: :class:`hoplib.studies.job.StudyJob` (its spacecraft, scp and body slices); settings: the
     ``perturbation`` config section (n_targets; offset_km, trust_km in km); basin_km km.
     Returns one dict per target: k, theta_rad, offset_km (realized), converged, status, iterations,
     fuel_kg, dfuel_g (perturbed - nominal), corridor_shift_km (mid-arc distance), corridor_change,
@@ -152,7 +152,7 @@ def summarize_perturbations(df) -> Any:
 def run_file(job, selected_files, pert_cfg: Mapping[str, Any], out) -> object:
     """Workflow step: the perturbation study (``perturbation`` config section ``pert_cfg``) of the selected
     trajectories ``selected_files`` (a path or a list: the seeds of the mission of ``job``, a
-    :class:`hoplib.studies.StudyJob`), in one process on one set-up; writes the per-target table ``out``
+    :class:`hoplib.studies.job.StudyJob`), in one process on one set-up; writes the per-target table ``out``
     (one row per (seed, target))."""
     import pandas as pd
 

@@ -49,7 +49,7 @@ REPROJ_UNITS = {
 def reproject(traj, setup, job, trust_km: float, samples: int = 10) -> tuple[dict, object]:
     """One re-projection pass of ``traj`` (:class:`hoplib.studies.Trajectory`) for ``mission``
     (:class:`hoplib.models.body.Mission`) with the config slices of ``job``
-    (:class:`hoplib.studies.StudyJob`): SCP
+    (:class:`hoplib.studies.job.StudyJob`): SCP
     from the converged trajectory with trust radius ``trust_km`` (km, initial and maximum); clearances on
     ``shape`` and the finer ``audit_shape``.  Returns (row with :data:`REPROJ_UNITS` columns, the new
     HopSolution)."""
@@ -93,7 +93,7 @@ def reproject(traj, setup, job, trust_km: float, samples: int = 10) -> tuple[dic
 
 def run_files(job, selected_files, trust_km: float, out) -> object:
     """Workflow step: re-projection pass (trust radius ``trust_km`` km) of every selected trajectory of the
-    mission of ``job`` (:class:`hoplib.studies.StudyJob`), audited on the shape ``audit_path``; writes
+    mission of ``job`` (:class:`hoplib.studies.job.StudyJob`), audited on the shape ``audit_path``; writes
     ``out``."""
     import pandas as pd
 
