@@ -11,9 +11,11 @@ import pytest
 import yaml
 from conftest import STANDIN
 
+from hoplib.config import WarmStartSettings
 from hoplib.io import copy_file, read_parquet
 from hoplib.mission.solve import compute_warmstart, solve_single
 from hoplib.mission.timegrid import tf_tag
+from hoplib.multistart.settings import PortfolioSettings
 from hoplib.steps.optimize import (
     WARMSTART_UNITS,
     ChainFiles,
@@ -71,6 +73,12 @@ def _same(fa, fb) -> None:
     assert list(da.columns) == list(db.columns), fa
     assert da[keep].equals(db[keep]), fa
     assert {k: ma.get(k) for k in PHYSICS_META} == {k: mb.get(k) for k in PHYSICS_META}, fa
+
+
+
+def _settings(cfg, portfolio) -> tuple:
+    """(warm-start settings, portfolio settings) of the config and a portfolio section."""
+    return WarmStartSettings.from_config(cfg["warmstart"]), PortfolioSettings.from_config(portfolio)
 
 
 def test_run_chain_writes_what_the_three_steps_write(setup, tmp_path):
@@ -184,7 +192,7 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None}
     out = tmp_path / "portfolio.parquet"
     run_files(sjob, seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)]),
-              cfg["warmstart"], pcfg, out)
+              *_settings(cfg, pcfg), out)
     df, md = read_parquet(out)
     assert list(df["seed"]) == [0, 1] and list(df["candidate"]) == ["line", "line"]
     assert list(df["shared_from_seed"]) == [-1, 0] and md["solves"] == 1
@@ -195,7 +203,7 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     other = [f for f in files[1].sweep if read_parquet(f)[1]["tf_h"] != fm["selected_tf_h"]][0]
     copy_file(other, files[1].selected)
     run_files(sjob, seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)]),
-              cfg["warmstart"], pcfg, out)
+              *_settings(cfg, pcfg), out)
     df, md = read_parquet(out)
     assert list(df["shared_from_seed"]) == [-1, -1] and md["solves"] == 2 and df["tf_h"].nunique() == 2
 
@@ -240,7 +248,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
                     audit_path=job.audit_path)
     pcfg = {**cfg["portfolio"], "candidates": ["reverse"], "seeds": None}
     out = tmp_path / "portfolio.parquet"
-    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), cfg["warmstart"], pcfg, out)
+    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), *_settings(cfg, pcfg), out)
     df, md = read_parquet(out)
     assert list(df["candidate"]) == ["reverse"] and md["solves"] == 1
     setup_ = sjob.setup()
@@ -253,7 +261,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     assert df.loc[0, "iterations"] == sol.iterations
     # with sobol on too: the design's best point at the seed's t_f is one more solve, a Bezier in the box
     pcfg2 = {**pcfg, "candidates": ["reverse", "sobol"], "sobol_points": 8, "sobol_minima": 1}
-    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), cfg["warmstart"], pcfg2,
+    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), *_settings(cfg, pcfg2),
               out)
     df2, md2 = read_parquet(out)
     assert list(df2["candidate"]) == ["reverse", "sobol_1"] and md2["solves"] == 2
@@ -262,7 +270,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     assert np.all(np.abs(p1) <= cfg["warmstart"]["control_box_km"])
     assert df2.loc[1, "tf_h"] == df.loc[0, "tf_h"]
     with pytest.raises(ValueError, match="does not end at this mission's origin"):
-        run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [fwd.selected]), cfg["warmstart"], pcfg,
+        run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [fwd.selected]), *_settings(cfg, pcfg),
                   out)
 
 
@@ -292,7 +300,7 @@ def _line_portfolio(cfg, job, tmp_path):
                     audit_path=job.audit_path)
     pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6}
     run = tmp_path / "portfolio.parquet"
-    run_files(sjob, seed_files([files.selected], [files.warmstart]), cfg["warmstart"], pcfg, run)
+    run_files(sjob, seed_files([files.selected], [files.warmstart]), *_settings(cfg, pcfg), run)
     return files, sjob, pcfg, run
 
 
@@ -313,7 +321,7 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     cand, _ = read_parquet(run)
     assert bool(cand.loc[0, "found"]), "the stand-in line hop must be found for this test to mean anything"
     out = tmp_path / "sweep.parquet"
-    df = sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, out, _no_extra())
+    df = sweep_files(sjob, run, _seeds(files), *_settings(cfg, pcfg), TF_GRID, out, _no_extra())
     assert list(df.columns) == list(SWEEP_UNITS) and read_parquet(out)[0].equals(df)
     sel = read_trajectory(files.selected)
     t_star = float(sel.meta["tf_h"])
@@ -342,7 +350,7 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     bad.loc[0, "fuel_kg"] -= 0.01
     write_parquet(bad, tmp_path / "bad.parquet", {}, RUN_UNITS)
     with pytest.raises(ValueError, match="solved again it takes"):
-        sweep_files(sjob, tmp_path / "bad.parquet", _seeds(files), cfg["warmstart"], pcfg, TF_GRID,
+        sweep_files(sjob, tmp_path / "bad.parquet", _seeds(files), *_settings(cfg, pcfg), TF_GRID,
                     tmp_path / "bad_sweep.parquet", _no_extra())
 
 
@@ -360,7 +368,7 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     paper = _files(tmp_path / "paper")
     run_chain(job, paper, TF_GRID, {**{k: cfg[k] for k in ("warmstart", "selection")},
                                              "scp": {**cfg["scp"], "formulation": "paper"}})
-    df = sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "sweep.parquet",
+    df = sweep_files(sjob, run, _seeds(files), *_settings(cfg, pcfg), TF_GRID, tmp_path / "sweep.parquet",
                      SweepSolves(tuple(paper.sweep), 3))
     assert list(df.columns) == list(SWEEP_UNITS)
     ps = df[df["candidate"] == "paper_start"]
@@ -389,10 +397,10 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
             assert row[k] == want[k], k
     # the safe formulation's own sweep is not a paper sweep; one paper hop per grid time
     with pytest.raises(ValueError, match="formulation 'safe'"):
-        sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "bad.parquet",
+        sweep_files(sjob, run, _seeds(files), *_settings(cfg, pcfg), TF_GRID, tmp_path / "bad.parquet",
                     SweepSolves(tuple(files.sweep), 0))
     with pytest.raises(ValueError, match="a second hop at that time"):
-        sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "bad.parquet",
+        sweep_files(sjob, run, _seeds(files), *_settings(cfg, pcfg), TF_GRID, tmp_path / "bad.parquet",
                     SweepSolves((paper.sweep[0], paper.sweep[0]), 0))
 
 

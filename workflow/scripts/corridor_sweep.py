@@ -5,6 +5,8 @@ import os
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
+from hoplib.config import WarmStartSettings  # noqa: E402
+from hoplib.multistart.settings import PortfolioSettings  # noqa: E402
 from hoplib.steps.multistart import SweepSolves, seed_files, sweep_files  # noqa: E402
 from hoplib.steps.session import script_session  # noqa: E402
 from hoplib.studies.job import StudyJob  # noqa: E402
@@ -33,8 +35,8 @@ with script_session(sm.log[0], f"corridor_sweep {sm.wildcards.mission}"):
         run_file=sm.input.runs,
         seeds=seed_files(selected, _files(sm.input.warmstart), _files(sm.input.reverse_hops),
                          [sweeps[i * n_tf:(i + 1) * n_tf] for i in range(len(selected))]),
-        warmstart_cfg=sm.params.warmstart,
-        portfolio_cfg=sm.params.portfolio,
+        warmstart=WarmStartSettings.from_config(sm.params.warmstart),
+        st=PortfolioSettings.from_config(sm.params.portfolio),
         tf_grid_h=sm.params.tf_grid_h,
         out=sm.output[0],
         solves=SweepSolves(tuple(paper), repair_rounds),

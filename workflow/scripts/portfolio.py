@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+from hoplib.multistart.settings import CorridorSweepSettings, PortfolioSettings
 from hoplib.steps.multistart import aggregate_files
 from hoplib.steps.session import script_session
 
@@ -10,11 +11,10 @@ with script_session(sm.log[0], "portfolio"):
     aggregate_files(
         list(sm.input.runs),
         selected_files=list(sm.input.selected),
-        portfolio_cfg=sm.params.portfolio,
-        scp=sm.params.scp,
+        st=PortfolioSettings.from_config(sm.params.portfolio),
         outputs={"best": sm.output.best, "corridors": sm.output.corridors, "runs": sm.output.runs,
                  "envelope": sm.output.get("envelope"), "tables_dir": str(Path(sm.output.csv).parent)},
         sweep_files=list(sm.input.sweeps),
-        corridor_sweep_cfg=sm.params.corridor_sweep,
+        cs=CorridorSweepSettings.from_config(sm.params.corridor_sweep),
         masses_kg=tuple(sm.params.masses_kg),
     )

@@ -6,6 +6,8 @@ import os
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
+from hoplib.config import WarmStartSettings  # noqa: E402
+from hoplib.multistart.settings import PortfolioSettings  # noqa: E402
 from hoplib.steps.multistart import run_files, seed_files  # noqa: E402
 from hoplib.steps.session import script_session  # noqa: E402
 from hoplib.studies.job import StudyJob  # noqa: E402
@@ -21,7 +23,7 @@ with script_session(sm.log[0], f"portfolio {sm.wildcards.mission}"):
         job,
         seeds=seed_files(_files(sm.input.selected), _files(sm.input.warmstart),
                          _files(sm.input.reverse_hops)),
-        warmstart_cfg=sm.params.warmstart,
-        portfolio_cfg=sm.params.portfolio,
+        warmstart=WarmStartSettings.from_config(sm.params.warmstart),
+        st=PortfolioSettings.from_config(sm.params.portfolio),
         out=sm.output[0],
     )

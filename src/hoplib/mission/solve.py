@@ -30,7 +30,7 @@ def compute_warmstart(
     """BO (``init="bo"``, seeded) or straight-line (``"line"``) warm start of ``mission`` at ``tf_h`` h.
 
     ``sections``: the ``warmstart``, ``spacecraft`` and ``body`` config sections by those names (the
-    whole config will do)."""
+    whole config will do; ``warmstart`` may be :class:`hoplib.config.WarmStartSettings`)."""
     if init not in ("bo", "line"):
         raise ValueError(f"init must be 'bo' or 'line', got {init!r}")
     leg = WarmStartLeg(
@@ -39,7 +39,7 @@ def compute_warmstart(
         float(tf_h) * 3600.0,
         float(sections["body"]["omega_rad_s"]),
     )
-    args = (leg, gravity, shape, dict(sections["warmstart"]), dict(sections["spacecraft"]))
+    args = (leg, gravity, shape, sections["warmstart"], dict(sections["spacecraft"]))
     ws = bo_warmstart(*args, seed=int(seed)) if init == "bo" else line_warmstart(*args)
     log.info(
         "%s seed %d: %s warm start J_BO %.4g, max penetration %.3f km, clears %s, %.1f s",

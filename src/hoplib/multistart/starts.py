@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from scipy.stats import qmc
 
+from hoplib.config import WarmStartSettings
 from hoplib.mission.solve import compute_warmstart, solve_single
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.rows import candidate_row
@@ -131,12 +132,12 @@ def sobol_points(cost: Any, box_km: float, seed: int, n_points: int, k: int,
 
 
 def _starts(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSettings,
-            warmstart_cfg: Mapping[str, Any]) -> list[tuple[str, Any]]:
+            warmstart: WarmStartSettings) -> list[tuple[str, Any]]:
     """(candidate name, function making its warm start) of every candidate of ``st``, in order."""
-    box = float(warmstart_cfg["control_box_km"])
+    box = float(warmstart.control_box_km)
     sc, body = dict(job.spacecraft), dict(job.body)
     seed, tf_h, ws = seed_in.seed, seed_in.tf_h, seed_in.ws
-    sections = {"warmstart": dict(warmstart_cfg), "spacecraft": sc, "body": body}
+    sections = {"warmstart": warmstart, "spacecraft": sc, "body": body}
     starts: list[tuple[str, Any]] = []
     if "line" in st.candidates:
         starts.append(("line", lambda: compute_warmstart(
@@ -154,7 +155,7 @@ def _starts(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSettings,
     if "sobol" in st.candidates and st.sobol_minima > 0:
         cm = setup.coarse_mission
         leg = WarmStartLeg(cm.origin.position, cm.target.position, tf_h * 3600.0, float(body["omega_rad_s"]))
-        cost = leg.cost(setup.models.gravity, setup.shape, dict(warmstart_cfg), sc)
+        cost = leg.cost(setup.models.gravity, setup.shape, warmstart, sc)
         for j, p1 in enumerate(sobol_points(cost, box, seed, st.sobol_points, st.sobol_minima,
                                             st.min_separation_km)):
             starts.append((f"sobol_{j + 1}", lambda p1=p1: dataclasses.replace(
@@ -163,12 +164,13 @@ def _starts(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSettings,
 
 
 def run_candidates(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSettings,
-                   warmstart_cfg: Mapping[str, Any], memo: dict | None = None, only: str | None = None,
+                   warmstart: WarmStartSettings, memo: dict | None = None, only: str | None = None,
                    solutions: dict | None = None) -> list[dict]:
     """Rows (:data:`hoplib.multistart.rows.RUN_UNITS`) of every candidate of ``st`` for one (mission,
     seed).
 
-    setup: :class:`hoplib.mission.setup.HopSetup`; job: :class:`hoplib.studies.job.StudyJob` (config slices).
+    setup: :class:`hoplib.mission.setup.HopSetup`; job: :class:`hoplib.studies.job.StudyJob` (config slices);
+    warmstart: the warm-start settings (config ``warmstart``).
     memo: solves of earlier seeds of the same mission in this process, by (warm-start key, t_f key); a
     candidate whose start another seed already solved reuses that solve (``shared_from_seed`` names the
     seed; ``wall_s`` is then this seed's own cost, its BO only).  The ``reverse`` candidate runs only when
@@ -178,7 +180,7 @@ def run_candidates(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSetti
     seed, tf_h, mid = seed_in.seed, seed_in.tf_h, setup.mission.id
     rows: list[dict] = []
     memo = {} if memo is None else memo
-    for name, make in _starts(setup, job, seed_in, st, warmstart_cfg):
+    for name, make in _starts(setup, job, seed_in, st, warmstart):
         if only is not None and name != only:
             continue
         t0 = time.perf_counter()
@@ -200,14 +202,14 @@ def run_candidates(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSetti
 
 
 def rebuild_solution(setup: Any, job: Any, row: Mapping[str, Any], seed_in: SeedStarts, st: PortfolioSettings,
-                     warmstart_cfg: Mapping[str, Any]) -> Any:
+                     warmstart: WarmStartSettings) -> Any:
     """The ``HopSolution`` of one portfolio row (:data:`hoplib.multistart.rows.RUN_UNITS`), solved again
     from the same start (the solves are deterministic).  Arguments as :func:`run_candidates` for the row's
     seed; st: the portfolio settings that produced the row.  ValueError when the candidate is not one of
     them or the solve does not give the row's fuel (to 1e-9 kg): the run file and the config disagree."""
     name = str(row["candidate"])
     sols: dict = {}
-    run_candidates(setup, job, seed_in, st, warmstart_cfg, {}, only=name, solutions=sols)
+    run_candidates(setup, job, seed_in, st, warmstart, {}, only=name, solutions=sols)
     where = f"{row['mission']} seed {int(row['seed'])} candidate {name}"
     if name not in sols:
         raise ValueError(f"{where}: not a candidate of portfolio.candidates {list(st.candidates)}")

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hoplib.config import WarmStartSettings
 from hoplib.io import read_parquet, read_trajectory, write_parquet
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.corridors import corridors, paper_start_rows, sweep_corridor
@@ -95,20 +96,20 @@ def read_seed(files: SeedFiles) -> SeedStarts:
     return SeedStarts(primary, ws, trials, rev)
 
 
-def run_files(job: Any, seeds: Sequence[SeedFiles], warmstart_cfg: Mapping[str, Any],
-              portfolio_cfg: Mapping[str, Any], out: PathLike) -> list[dict]:
+def run_files(job: Any, seeds: Sequence[SeedFiles], warmstart: WarmStartSettings, st: PortfolioSettings,
+              out: PathLike) -> list[dict]:
     """Rule portfolio_run: the candidates of every seed of one mission (``seeds``, :func:`seed_files`) in
     one process, a start already solved for another seed at the same t_f reused
     (:func:`hoplib.multistart.starts.run_candidates`); writes their rows
-    (:data:`hoplib.multistart.rows.RUN_UNITS`)."""
-    st = PortfolioSettings.from_config(portfolio_cfg)
+    (:data:`hoplib.multistart.rows.RUN_UNITS`).  warmstart, st: the settings of config ``warmstart`` and
+    ``portfolio``."""
     setup = job.setup()
     rows: list[dict] = []
     memo: dict = {}
     done = []
     for files in seeds:
         seed_in = read_seed(files)
-        rows += run_candidates(setup, job, seed_in, st, warmstart_cfg, memo)
+        rows += run_candidates(setup, job, seed_in, st, warmstart, memo)
         done.append(seed_in.seed)
     write_parquet(pd.DataFrame(rows, columns=list(RUN_UNITS)), out,
                   {"mission": setup.mission.id, "seeds": done, "solves": len(memo)}, RUN_UNITS)
@@ -152,13 +153,14 @@ def _mission_runs(job: Any, run_file: PathLike, primaries: list, st: PortfolioSe
     return runs, mission
 
 
-def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmstart_cfg: Mapping[str, Any],
-                portfolio_cfg: Mapping[str, Any], tf_grid_h: Sequence[float], out: PathLike,
+def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmstart: WarmStartSettings,
+                st: PortfolioSettings, tf_grid_h: Sequence[float], out: PathLike,
                 solves: SweepSolves) -> Any:
     """Rule corridor_sweep: the fronts of every corridor of one mission; writes their rows
     (:data:`hoplib.multistart.rows.SWEEP_UNITS`) to ``out`` and returns them (DataFrame).
 
-    run_file: the mission's portfolio candidates (rule portfolio_run); seeds: per portfolio seed its files
+    run_file: the mission's portfolio candidates (rule portfolio_run); warmstart, st: the settings of config
+    ``warmstart`` and ``portfolio``; seeds: per portfolio seed its files
     with its catalog sweep (:func:`seed_files`).  The corridors are those of the aggregate (same rows, same
     clustering).  A corridor whose cheapest found hop is a candidate is rebuilt
     (:func:`hoplib.multistart.starts.rebuild_solution`) and swept
@@ -169,7 +171,6 @@ def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmst
     :func:`hoplib.multistart.front.repair_front` over every hop of the mission (the portfolio's candidates
     among them)."""
     paper_files, repair_rounds = list(solves.paper_sweep_files), solves.repair_rounds
-    st = PortfolioSettings.from_config(portfolio_cfg)
     if any(not f.sweeps for f in seeds):
         raise ValueError("rule corridor_sweep needs every seed's catalog sweep files")
     primaries = [read_trajectory(f.selected) for f in seeds]
@@ -192,7 +193,7 @@ def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmst
             rows += more
             extra += pairs
             continue
-        sol = rebuild_solution(setup(), job, best, read_seed(seeds[i]), st, warmstart_cfg)
+        sol = rebuild_solution(setup(), job, best, read_seed(seeds[i]), st, warmstart)
         pool[best.name][1] = sol
         trace: list = []
         rows += sweep_corridor(setup(), job, sol, tf_grid_h, ids[i], int(c), str(best["candidate"]), trace)
@@ -268,17 +269,14 @@ def _write_outputs(outputs: Mapping[str, Any], frames: dict, summ: dict, selecti
 
 
 def aggregate_files(files: Sequence[PathLike], selected_files: Sequence[PathLike],
-                    portfolio_cfg: Mapping[str, Any], scp: Mapping[str, Any], outputs: Mapping[str, Any],
-                    sweep_files: Sequence[PathLike],
-                    corridor_sweep_cfg: Mapping[str, Any], masses_kg: tuple[float, float]) -> dict:
+                    st: PortfolioSettings, outputs: Mapping[str, Any], sweep_files: Sequence[PathLike],
+                    cs: CorridorSweepSettings, masses_kg: tuple[float, float]) -> dict:
     """Rule portfolio: corridors and the best-of-portfolio catalog over the candidate run files and every
     seed's selected hop (``primary``); ``outputs``: best, corridors, runs (Parquet paths) and tables_dir
     (tables portfolio{,_corridors}.{csv,md}); with ``sweep_files`` (rule corridor_sweep, one per
     mission) also envelope (Parquet path; table portfolio_envelope): the corridors' fronts and the
-    mission's multi-start front.  corridor_sweep_cfg: config ``corridor_sweep``; masses_kg: (m_wet, m_dry)
-    for the utopia distances.  Returns the summary (totals, kg)."""
-    st = PortfolioSettings.from_config(portfolio_cfg)
-    cs = CorridorSweepSettings.from_config(corridor_sweep_cfg)
+    mission's multi-start front.  st, cs: the settings of config ``portfolio`` and ``corridor_sweep``;
+    masses_kg: (m_wet, m_dry) for the utopia distances.  Returns the summary (totals, kg)."""
     cand, _ = concat_tables(files) if files else (pd.DataFrame(columns=list(RUN_UNITS)), {})
     prim = pd.DataFrame([primary_row(read_trajectory(f)) for f in selected_files],
                         columns=list(RUN_UNITS))
