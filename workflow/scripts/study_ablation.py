@@ -1,5 +1,6 @@
 """Rule ablation_mission: straight line vs BO warm start at the selected t_f."""
 
+from hoplib.config import WarmStartSettings
 from hoplib.steps.session import script_session
 from hoplib.studies.ablation import run_files
 from hoplib.studies.job import StudyJob
@@ -11,6 +12,6 @@ with script_session(sm.log[0], f"ablation {sm.wildcards.mission}"):
         job,
         selected_file=sm.input.selected,
         warmstart_file=sm.input.warmstart,
-        warmstart_cfg=sm.params.warmstart,
+        warmstart=WarmStartSettings.from_config(sm.params.warmstart),
         out=sm.output[0],
     )

@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.config import WarmStartSettings
+
 __all__ = ["ablate_mission", "summarize_ablation", "ABLATION_UNITS"]
 
 ABLATION_UNITS = {
@@ -24,17 +26,17 @@ ABLATION_UNITS = {
 }
 
 
-def ablate_mission(setup, ws_bo, tf_h: float, seed: int, job, warmstart_cfg: dict) -> dict:
+def ablate_mission(setup, ws_bo, tf_h: float, seed: int, job, warmstart: WarmStartSettings) -> dict:
     """Solve ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`) at ``tf_h`` hours from the straight
     line and from the BO warm start ``ws_bo`` (:class:`hoplib.warmstart.WarmStart`) with the config slices
-    of ``job`` (:class:`hoplib.studies.job.StudyJob`).  Returns one row (:data:`ABLATION_UNITS`); penetrations
-    are max(0, -min signed clearance) of the reference, km; the audit columns are the dense flown cruise
-    clearance on the audit shape, km."""
+    of ``job`` (:class:`hoplib.studies.job.StudyJob`) and the warm-start settings ``warmstart``.  Returns one
+    row (:data:`ABLATION_UNITS`); penetrations are max(0, -min signed clearance) of the reference, km; the
+    audit columns are the dense flown cruise clearance on the audit shape, km."""
     from hoplib.mission.solve import compute_warmstart, solve_single
 
     scp_cfg, spacecraft, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
     mission = setup.mission
-    sections = {"warmstart": warmstart_cfg, "spacecraft": spacecraft, "body": body}
+    sections = {"warmstart": warmstart, "spacecraft": spacecraft, "body": body}
     ws_line = compute_warmstart(setup.shape, setup.models.gravity, setup.coarse_mission, seed, "line", tf_h,
                                 sections)
     line = solve_single(setup, ws_line, tf_h, scp_cfg, spacecraft, body, seed)
@@ -73,7 +75,7 @@ def summarize_ablation(df) -> dict[str, Any]:
     }
 
 
-def run_files(job, selected_file, warmstart_file, warmstart_cfg: dict, out) -> dict:
+def run_files(job, selected_file, warmstart_file, warmstart: WarmStartSettings, out) -> dict:
     """Workflow step: ablation of the mission of ``job`` (:class:`hoplib.studies.job.StudyJob`) at the t_f
     selected for the ablation seed (the seed of ``selected_file``), the BO warm start read from
     ``warmstart_file``; writes a one-row table."""
@@ -87,7 +89,7 @@ def run_files(job, selected_file, warmstart_file, warmstart_cfg: dict, out) -> d
     ms = setup.mission
     tr = read_trajectory(selected_file)
     ws = read_warmstart(warmstart_file)
-    row = ablate_mission(setup, ws, tr.tf_s / 3600.0, tr.seed, job, dict(warmstart_cfg))
+    row = ablate_mission(setup, ws, tr.tf_s / 3600.0, tr.seed, job, warmstart)
     write_parquet(pd.DataFrame([row], columns=list(ABLATION_UNITS)), out, {"mission": ms.id}, ABLATION_UNITS)
     return row
 

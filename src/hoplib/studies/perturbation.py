@@ -14,13 +14,14 @@ Units: km, s, kg; fuel deviations reported in g.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from hoplib.config import PerturbationSettings
 from hoplib.dynamics.tracker import mission_number
 from hoplib.mission.basins import DEFAULT_BASIN_KM, mid_arc
 from hoplib.studies import run_failure
@@ -52,7 +53,7 @@ def tangent_offsets(basis: np.ndarray, theta: np.ndarray, offset_km: float) -> n
     return offset_km * (np.cos(th)[:, None] * B[0] + np.sin(th)[:, None] * B[1])
 
 
-def perturb_solution(traj, setup, job, settings: Mapping[str, Any],
+def perturb_solution(traj, setup, job, settings: PerturbationSettings,
                      basin_km: float = DEFAULT_BASIN_KM) -> list[dict]:
     """Re-optimize ``traj`` (a :class:`hoplib.studies.Trajectory`, its meta giving mission/seed) for
     ``n_targets`` displaced arrival targets of ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`;
@@ -60,7 +61,7 @@ def perturb_solution(traj, setup, job, settings: Mapping[str, Any],
     clearance surface).
 
     job: :class:`hoplib.studies.job.StudyJob` (its spacecraft, scp and body slices); settings: the
-    ``perturbation`` config section (n_targets; offset_km, trust_km in km); basin_km km.
+    ``perturbation`` settings (n_targets; offset_km, trust_km in km); basin_km km.
     Returns one dict per target: k, theta_rad, offset_km (realized), converged, status, iterations,
     fuel_kg, dfuel_g (perturbed - nominal), corridor_shift_km (mid-arc distance), corridor_change,
     min_clearance_m (cruise nodes, exact), error (empty; for a re-optimization that raised: status
@@ -71,11 +72,11 @@ def perturb_solution(traj, setup, job, settings: Mapping[str, Any],
 
     mission = setup.mission
     spacecraft, omega = job.spacecraft, job.omega_rad_s
-    trust_km = float(settings["trust_km"])
+    trust_km = float(settings.trust_km)
     mid = traj.mission_id
     seed = traj.seed
-    theta = perturbation_angles(mid, seed, int(settings["n_targets"]))
-    offs = tangent_offsets(mission.target.basis, theta, float(settings["offset_km"]))
+    theta = perturbation_angles(mid, seed, int(settings.n_targets))
+    offs = tangent_offsets(mission.target.basis, theta, float(settings.offset_km))
     cfg = dict(job.scp)
     cfg["trust_max_km"] = float(trust_km)
     cfg["trust_min_km"] = min(float(cfg["trust_min_km"]), float(trust_km))
@@ -149,8 +150,8 @@ def summarize_perturbations(df) -> Any:
     return pd.DataFrame(out, columns=list(SUMMARY_UNITS))
 
 
-def run_file(job, selected_files, pert_cfg: Mapping[str, Any], out) -> object:
-    """Workflow step: the perturbation study (``perturbation`` config section ``pert_cfg``) of the selected
+def run_file(job, selected_files, settings: PerturbationSettings, out) -> object:
+    """Workflow step: the perturbation study (``settings``, config ``perturbation``) of the selected
     trajectories ``selected_files`` (a path or a list: the seeds of the mission of ``job``, a
     :class:`hoplib.studies.job.StudyJob`), in one process on one set-up; writes the per-target table ``out``
     (one row per (seed, target))."""
@@ -164,10 +165,11 @@ def run_file(job, selected_files, pert_cfg: Mapping[str, Any], out) -> object:
     rows, nominal = [], {}
     for f in files:
         tr = read_trajectory(f)
-        rows += perturb_solution(tr, setup, job, pert_cfg)
+        rows += perturb_solution(tr, setup, job, settings)
         nominal[str(tr.seed)] = tr.fuel_kg
     df = pd.DataFrame(rows, columns=list(PERTURB_UNITS))
-    write_parquet(df, out, {"settings": dict(pert_cfg), "nominal_fuel_kg": nominal}, PERTURB_UNITS)
+    meta = {"settings": dataclasses.asdict(settings), "nominal_fuel_kg": nominal}
+    write_parquet(df, out, meta, PERTURB_UNITS)
     return df
 
 
