@@ -20,6 +20,7 @@ from hoplib.report.tables import (
     table3,
     write_tables,
 )
+from hoplib.steps.catalog import CATALOG_COLUMNS
 
 
 def _catalog() -> pd.DataFrame:
@@ -32,22 +33,7 @@ def _catalog() -> pd.DataFrame:
         rows.append(
             ("M02", "P1->P3", s, 15.2, tf, f, 11.0 + s, 19.5, -40.0 + s, 3 + s, True, "converged", 0.2)
         )
-    cols = [
-        "mission",
-        "pair",
-        "seed",
-        "d_km",
-        "tf_h",
-        "fuel_kg",
-        "dv_scp_ms",
-        "dv_bal_ms",
-        "delta_pct",
-        "iterations",
-        "converged",
-        "status",
-        "min_clearance_km",
-    ]
-    return pd.DataFrame(rows, columns=cols)
+    return pd.DataFrame(rows, columns=CATALOG_COLUMNS)
 
 
 def _points() -> pd.DataFrame:

@@ -34,21 +34,8 @@ CATALOG_UNITS = {
     "status": "",
     "min_clearance_km": "km",
 }
-CATALOG_COLUMNS = [
-    "mission",
-    "pair",
-    "seed",
-    "d_km",
-    "tf_h",
-    "fuel_kg",
-    "dv_scp_ms",
-    "dv_bal_ms",
-    "delta_pct",
-    "iterations",
-    "converged",
-    "status",
-    "min_clearance_km",
-]
+#: the catalog table's columns, in order
+CATALOG_COLUMNS = list(CATALOG_UNITS)
 
 
 def build_catalog(

@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from hoplib.config import config_hash
-from hoplib.io import copy_file, read_parquet, write_parquet
+from hoplib.io import TRAJECTORY_UNITS, copy_file, read_parquet, write_parquet
 from hoplib.mission.inputs import load_gravity, mission_from_sites
 from hoplib.mission.solve import compute_sweep, compute_warmstart
 from hoplib.steps.trajectory import write_trajectory
@@ -45,16 +45,9 @@ log = logging.getLogger("hoplib.campaign")
 
 
 # ---------------------------------------------------------------------------------------- warm start
-WARMSTART_UNITS = {
-    "t": "s",
-    "x": "km",
-    "y": "km",
-    "z": "km",
-    "vx": "km/s",
-    "vy": "km/s",
-    "vz": "km/s",
-    "clearance": "km",
-}
+#: the warm-start reference table: time and state with the trajectory table's units, and its clearance
+WARMSTART_UNITS = {**{k: TRAJECTORY_UNITS[k] for k in ("t", "x", "y", "z", "vx", "vy", "vz")},
+                   "clearance": "km"}
 
 
 @dataclass(frozen=True)
