@@ -11,9 +11,11 @@ import pytest
 import yaml
 from conftest import STANDIN
 
+from hoplib.config import WarmStartSettings
 from hoplib.io import copy_file, read_parquet
 from hoplib.mission.solve import compute_warmstart, solve_single
 from hoplib.mission.timegrid import tf_tag
+from hoplib.multistart.settings import PortfolioSettings
 from hoplib.steps.optimize import (
     WARMSTART_UNITS,
     ChainFiles,
@@ -71,6 +73,12 @@ def _same(fa, fb) -> None:
     assert list(da.columns) == list(db.columns), fa
     assert da[keep].equals(db[keep]), fa
     assert {k: ma.get(k) for k in PHYSICS_META} == {k: mb.get(k) for k in PHYSICS_META}, fa
+
+
+
+def _settings(cfg, portfolio) -> tuple:
+    """(warm-start settings, portfolio settings) of the config and a portfolio section."""
+    return WarmStartSettings.from_config(cfg["warmstart"]), PortfolioSettings.from_config(portfolio)
 
 
 def test_run_chain_writes_what_the_three_steps_write(setup, tmp_path):
@@ -170,7 +178,7 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     import pandas as pd
 
     from hoplib.steps.multistart import run_files, seed_files
-    from hoplib.studies import StudyJob
+    from hoplib.studies.job import StudyJob
 
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
@@ -184,7 +192,7 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None}
     out = tmp_path / "portfolio.parquet"
     run_files(sjob, seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)]),
-              cfg["warmstart"], pcfg, out)
+              *_settings(cfg, pcfg), out)
     df, md = read_parquet(out)
     assert list(df["seed"]) == [0, 1] and list(df["candidate"]) == ["line", "line"]
     assert list(df["shared_from_seed"]) == [-1, 0] and md["solves"] == 1
@@ -195,7 +203,7 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     other = [f for f in files[1].sweep if read_parquet(f)[1]["tf_h"] != fm["selected_tf_h"]][0]
     copy_file(other, files[1].selected)
     run_files(sjob, seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)]),
-              cfg["warmstart"], pcfg, out)
+              *_settings(cfg, pcfg), out)
     df, md = read_parquet(out)
     assert list(df["shared_from_seed"]) == [-1, -1] and md["solves"] == 2 and df["tf_h"].nunique() == 2
 
@@ -226,7 +234,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     from hoplib.mission.solve import solve_single
     from hoplib.multistart.starts import reverse_start
     from hoplib.steps.multistart import run_files, seed_files
-    from hoplib.studies import StudyJob
+    from hoplib.studies.job import StudyJob
 
     cfg, job = setup
     sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
@@ -240,7 +248,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
                     audit_path=job.audit_path)
     pcfg = {**cfg["portfolio"], "candidates": ["reverse"], "seeds": None}
     out = tmp_path / "portfolio.parquet"
-    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), cfg["warmstart"], pcfg, out)
+    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), *_settings(cfg, pcfg), out)
     df, md = read_parquet(out)
     assert list(df["candidate"]) == ["reverse"] and md["solves"] == 1
     setup_ = sjob.setup()
@@ -253,7 +261,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     assert df.loc[0, "iterations"] == sol.iterations
     # with sobol on too: the design's best point at the seed's t_f is one more solve, a Bezier in the box
     pcfg2 = {**pcfg, "candidates": ["reverse", "sobol"], "sobol_points": 8, "sobol_minima": 1}
-    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), cfg["warmstart"], pcfg2,
+    run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), *_settings(cfg, pcfg2),
               out)
     df2, md2 = read_parquet(out)
     assert list(df2["candidate"]) == ["reverse", "sobol_1"] and md2["solves"] == 2
@@ -262,7 +270,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     assert np.all(np.abs(p1) <= cfg["warmstart"]["control_box_km"])
     assert df2.loc[1, "tf_h"] == df.loc[0, "tf_h"]
     with pytest.raises(ValueError, match="does not end at this mission's origin"):
-        run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [fwd.selected]), cfg["warmstart"], pcfg,
+        run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [fwd.selected]), *_settings(cfg, pcfg),
                   out)
 
 
@@ -283,7 +291,7 @@ def _line_portfolio(cfg, job, tmp_path):
     """One seed's chain, then its portfolio with the straight line alone (corridors split at 1e-6 km):
     (chain files, StudyJob, portfolio settings, run file)."""
     from hoplib.steps.multistart import run_files, seed_files
-    from hoplib.studies import StudyJob
+    from hoplib.studies.job import StudyJob
 
     files = _files(tmp_path / "s0")
     run_chain(job, files, TF_GRID, {k: cfg[k] for k in ("warmstart", "scp", "selection")})
@@ -292,7 +300,7 @@ def _line_portfolio(cfg, job, tmp_path):
                     audit_path=job.audit_path)
     pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6}
     run = tmp_path / "portfolio.parquet"
-    run_files(sjob, seed_files([files.selected], [files.warmstart]), cfg["warmstart"], pcfg, run)
+    run_files(sjob, seed_files([files.selected], [files.warmstart]), *_settings(cfg, pcfg), run)
     return files, sjob, pcfg, run
 
 
@@ -313,7 +321,7 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     cand, _ = read_parquet(run)
     assert bool(cand.loc[0, "found"]), "the stand-in line hop must be found for this test to mean anything"
     out = tmp_path / "sweep.parquet"
-    df = sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, out, _no_extra())
+    df = sweep_files(sjob, run, _seeds(files), *_settings(cfg, pcfg), TF_GRID, out, _no_extra())
     assert list(df.columns) == list(SWEEP_UNITS) and read_parquet(out)[0].equals(df)
     sel = read_trajectory(files.selected)
     t_star = float(sel.meta["tf_h"])
@@ -342,7 +350,7 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     bad.loc[0, "fuel_kg"] -= 0.01
     write_parquet(bad, tmp_path / "bad.parquet", {}, RUN_UNITS)
     with pytest.raises(ValueError, match="solved again it takes"):
-        sweep_files(sjob, tmp_path / "bad.parquet", _seeds(files), cfg["warmstart"], pcfg, TF_GRID,
+        sweep_files(sjob, tmp_path / "bad.parquet", _seeds(files), *_settings(cfg, pcfg), TF_GRID,
                     tmp_path / "bad_sweep.parquet", _no_extra())
 
 
@@ -351,7 +359,6 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     formulation's hop at that t_f (its flown path as the reference), equal to that solve done by hand, with
     the same audit as every row; a sweep of another formulation or a time off the grid is refused by name."""
     from hoplib.io import read_trajectory
-    from hoplib.mission.floors import AuditFloors
     from hoplib.multistart.rows import PAPER_START_CORRIDOR, SWEEP_UNITS, candidate_row
     from hoplib.multistart.starts import PathStart
     from hoplib.steps.multistart import SweepSolves, sweep_files
@@ -361,7 +368,7 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     paper = _files(tmp_path / "paper")
     run_chain(job, paper, TF_GRID, {**{k: cfg[k] for k in ("warmstart", "selection")},
                                              "scp": {**cfg["scp"], "formulation": "paper"}})
-    df = sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "sweep.parquet",
+    df = sweep_files(sjob, run, _seeds(files), *_settings(cfg, pcfg), TF_GRID, tmp_path / "sweep.parquet",
                      SweepSolves(tuple(paper.sweep), 3))
     assert list(df.columns) == list(SWEEP_UNITS)
     ps = df[df["candidate"] == "paper_start"]
@@ -378,23 +385,22 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     assert len(rep) >= 1  # the front's long hop at the short time: no chain went downward
     assert not rep.duplicated(["start_candidate", "start_tf_h", "tf_h", "seed"]).any()
     setup_ = sjob.setup()
-    floors = AuditFloors.from_scp(cfg["scp"])
     for f, (_, row) in zip(paper.sweep, ps.iterrows(), strict=True):
         tr = read_trajectory(f)
         assert tr.meta["formulation"] == "paper"
         t = float(tr.meta["tf_h"])
         hand = solve_single(setup_, PathStart(np.asarray(tr.r), t * 3600.0, "paper_start"), t,
                                      cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
-        want = candidate_row(hand, "M01", 0, "paper_start", None, floors, 0.0)
+        want = candidate_row(hand, "M01", 0, "paper_start", None, 0.0)
         assert row["fuel_kg"] == hand.fuel_kg and row["iterations"] == hand.iterations
         for k in ("found", "status", "audit_cruise_km", "replay_miss_km"):
             assert row[k] == want[k], k
     # the safe formulation's own sweep is not a paper sweep; one paper hop per grid time
     with pytest.raises(ValueError, match="formulation 'safe'"):
-        sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "bad.parquet",
+        sweep_files(sjob, run, _seeds(files), *_settings(cfg, pcfg), TF_GRID, tmp_path / "bad.parquet",
                     SweepSolves(tuple(files.sweep), 0))
     with pytest.raises(ValueError, match="a second hop at that time"):
-        sweep_files(sjob, run, _seeds(files), cfg["warmstart"], pcfg, TF_GRID, tmp_path / "bad.parquet",
+        sweep_files(sjob, run, _seeds(files), *_settings(cfg, pcfg), TF_GRID, tmp_path / "bad.parquet",
                     SweepSolves((paper.sweep[0], paper.sweep[0]), 0))
 
 
@@ -403,26 +409,24 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     solved at the neighbouring grid times from its own solution, time-rescaled (a row equal to that chained
     solve done by hand), except where a chain already made that solve; no (hop, t_f) pair is solved twice,
     and a round with nothing new to solve ends the repair."""
-    from hoplib.mission.floors import AuditFloors
     from hoplib.mission.sweep import rescale_reference
     from hoplib.multistart.front import repair_front
     from hoplib.multistart.rows import TIE_KG, candidate_row
     from hoplib.scp import Reference, solve_hop
-    from hoplib.studies import StudyJob
+    from hoplib.studies.job import StudyJob
 
     cfg, job = setup
     sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
                     scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
                     audit_path=job.audit_path)
     setup_ = sjob.setup()
-    floors = AuditFloors.from_scp(cfg["scp"])
     sections = {"warmstart": cfg["warmstart"], "spacecraft": cfg["spacecraft"], "body": cfg["body"]}
     sols = {}
     for t in TF_GRID:
         ws = compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
                                         t, sections)
         sols[t] = solve_single(setup_, ws, t, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
-    rows = {t: {**candidate_row(s, "M01", 0, "line", None, floors, 0.0), "corridor": 0,
+    rows = {t: {**candidate_row(s, "M01", 0, "line", None, 0.0), "corridor": 0,
                 "start_candidate": "line", "start_tf_h": t} for t, s in sols.items()}
     assert all(r["found"] for r in rows.values()), "both stand-in line hops must be found for this test"
     lo, hi = TF_GRID
@@ -436,7 +440,7 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     prob = setup_.problem(lo, N, cfg["spacecraft"], cfg["body"]["omega_rad_s"], 0)
     hand = solve_hop(prob, Reference(r, v, z, "repair+sweep"), setup_.models, cfg["scp"])
     assert first["fuel_kg"] == hand.fuel_kg and first["iterations"] == hand.iterations
-    assert first["found"] == candidate_row(hand, "M01", 0, "x", None, floors, 0.0)["found"]
+    assert first["found"] == candidate_row(hand, "M01", 0, "x", None, 0.0)["found"]
     # on two grid times each round has one new pair: the hop that just improved the front at its time (by
     # more than TIE_KG: solver noise does not count), carried to the other time; a solve that does not
     # improve the front ends the repair

@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hoplib.config import WarmStartSettings
 from hoplib.io import read_parquet, read_trajectory, write_parquet
-from hoplib.mission.floors import AuditFloors
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.corridors import corridors, paper_start_rows, sweep_corridor
 from hoplib.multistart.front import at_selected_times, best_of_portfolio, envelope, repair_front, utopia_best
@@ -96,27 +96,27 @@ def read_seed(files: SeedFiles) -> SeedStarts:
     return SeedStarts(primary, ws, trials, rev)
 
 
-def run_files(job: Any, seeds: Sequence[SeedFiles], warmstart_cfg: Mapping[str, Any],
-              portfolio_cfg: Mapping[str, Any], out: PathLike) -> list[dict]:
+def run_files(job: Any, seeds: Sequence[SeedFiles], warmstart: WarmStartSettings, st: PortfolioSettings,
+              out: PathLike) -> list[dict]:
     """Rule portfolio_run: the candidates of every seed of one mission (``seeds``, :func:`seed_files`) in
     one process, a start already solved for another seed at the same t_f reused
     (:func:`hoplib.multistart.starts.run_candidates`); writes their rows
-    (:data:`hoplib.multistart.rows.RUN_UNITS`)."""
-    st = PortfolioSettings.from_config(portfolio_cfg)
+    (:data:`hoplib.multistart.rows.RUN_UNITS`).  warmstart, st: the settings of config ``warmstart`` and
+    ``portfolio``."""
     setup = job.setup()
     rows: list[dict] = []
     memo: dict = {}
     done = []
     for files in seeds:
         seed_in = read_seed(files)
-        rows += run_candidates(setup, job, seed_in, st, warmstart_cfg, memo)
+        rows += run_candidates(setup, job, seed_in, st, warmstart, memo)
         done.append(seed_in.seed)
     write_parquet(pd.DataFrame(rows, columns=list(RUN_UNITS)), out,
                   {"mission": setup.mission.id, "seeds": done, "solves": len(memo)}, RUN_UNITS)
     return rows
 
 
-def _catalog_sweep_rows(files: SeedFiles, best: Any, corridor: int, floors: AuditFloors, pool_entry: list,
+def _catalog_sweep_rows(files: SeedFiles, best: Any, corridor: int, pool_entry: list,
                         done: set) -> tuple[list[dict], list[tuple[dict, Any]]]:
     """Rows (candidate ``catalog_sweep``) of a corridor whose cheapest hop is the seed's selected one: that
     seed's own sweep, read from its files; ``pool_entry`` gets the selected hop's trajectory and ``done``
@@ -134,7 +134,7 @@ def _catalog_sweep_rows(files: SeedFiles, best: Any, corridor: int, floors: Audi
         if TimeGrid.key(float(tr.meta["tf_h"])) == TimeGrid.key(start_tf):
             pool_entry[1] = tr  # the selected hop itself: already a portfolio row
             continue
-        row = candidate_row(dict(tr.meta, r=tr.r), str(best["mission"]), seed, "catalog_sweep", None, floors,
+        row = candidate_row(dict(tr.meta, r=tr.r), str(best["mission"]), seed, "catalog_sweep", None,
                             0.0)
         rows.append({**row, "corridor": int(corridor), "start_candidate": "primary", "start_tf_h": start_tf})
         extra.append((rows[-1], tr))
@@ -144,8 +144,7 @@ def _catalog_sweep_rows(files: SeedFiles, best: Any, corridor: int, floors: Audi
 def _mission_runs(job: Any, run_file: PathLike, primaries: list, st: PortfolioSettings) -> tuple[Any, str]:
     """The mission's candidate rows with its primaries, clustered into corridors as the aggregate does."""
     cand, _ = read_parquet(run_file)
-    floors = AuditFloors.from_scp(job.scp)
-    prim = pd.DataFrame([primary_row(p, floors) for p in primaries], columns=list(RUN_UNITS))
+    prim = pd.DataFrame([primary_row(p) for p in primaries], columns=list(RUN_UNITS))
     _, runs = corridors(pd.concat([prim, cand], ignore_index=True), st.corridor_km)
     mission = str(primaries[0].meta["mission"])
     if set(runs["mission"]) != {mission}:
@@ -154,13 +153,14 @@ def _mission_runs(job: Any, run_file: PathLike, primaries: list, st: PortfolioSe
     return runs, mission
 
 
-def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmstart_cfg: Mapping[str, Any],
-                portfolio_cfg: Mapping[str, Any], tf_grid_h: Sequence[float], out: PathLike,
+def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmstart: WarmStartSettings,
+                st: PortfolioSettings, tf_grid_h: Sequence[float], out: PathLike,
                 solves: SweepSolves) -> Any:
     """Rule corridor_sweep: the fronts of every corridor of one mission; writes their rows
     (:data:`hoplib.multistart.rows.SWEEP_UNITS`) to ``out`` and returns them (DataFrame).
 
-    run_file: the mission's portfolio candidates (rule portfolio_run); seeds: per portfolio seed its files
+    run_file: the mission's portfolio candidates (rule portfolio_run); warmstart, st: the settings of config
+    ``warmstart`` and ``portfolio``; seeds: per portfolio seed its files
     with its catalog sweep (:func:`seed_files`).  The corridors are those of the aggregate (same rows, same
     clustering).  A corridor whose cheapest found hop is a candidate is rebuilt
     (:func:`hoplib.multistart.starts.rebuild_solution`) and swept
@@ -171,13 +171,11 @@ def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmst
     :func:`hoplib.multistart.front.repair_front` over every hop of the mission (the portfolio's candidates
     among them)."""
     paper_files, repair_rounds = list(solves.paper_sweep_files), solves.repair_rounds
-    st = PortfolioSettings.from_config(portfolio_cfg)
     if any(not f.sweeps for f in seeds):
         raise ValueError("rule corridor_sweep needs every seed's catalog sweep files")
     primaries = [read_trajectory(f.selected) for f in seeds]
     ids = [int(p.meta["seed"]) for p in primaries]
     runs, mission = _mission_runs(job, run_file, primaries, st)
-    floors = AuditFloors.from_scp(job.scp)
     setup = functools.lru_cache(maxsize=1)(job.setup)  # loaded on first use
     rows: list[dict] = []
     # every hop of the mission with its solution where one is in memory (the repair's sources), and the
@@ -191,11 +189,11 @@ def sweep_files(job: Any, run_file: PathLike, seeds: Sequence[SeedFiles], warmst
         best = g.loc[g["fuel_kg"].idxmin()]
         i = ids.index(int(best["seed"]))
         if best["candidate"] == "primary":
-            more, pairs = _catalog_sweep_rows(seeds[i], best, int(c), floors, pool[best.name], done)
+            more, pairs = _catalog_sweep_rows(seeds[i], best, int(c), pool[best.name], done)
             rows += more
             extra += pairs
             continue
-        sol = rebuild_solution(setup(), job, best, read_seed(seeds[i]), st, warmstart_cfg)
+        sol = rebuild_solution(setup(), job, best, read_seed(seeds[i]), st, warmstart)
         pool[best.name][1] = sol
         trace: list = []
         rows += sweep_corridor(setup(), job, sol, tf_grid_h, ids[i], int(c), str(best["candidate"]), trace)
@@ -271,20 +269,16 @@ def _write_outputs(outputs: Mapping[str, Any], frames: dict, summ: dict, selecti
 
 
 def aggregate_files(files: Sequence[PathLike], selected_files: Sequence[PathLike],
-                    portfolio_cfg: Mapping[str, Any], scp: Mapping[str, Any], outputs: Mapping[str, Any],
-                    sweep_files: Sequence[PathLike],
-                    corridor_sweep_cfg: Mapping[str, Any], masses_kg: tuple[float, float]) -> dict:
+                    st: PortfolioSettings, outputs: Mapping[str, Any], sweep_files: Sequence[PathLike],
+                    cs: CorridorSweepSettings, masses_kg: tuple[float, float]) -> dict:
     """Rule portfolio: corridors and the best-of-portfolio catalog over the candidate run files and every
     seed's selected hop (``primary``); ``outputs``: best, corridors, runs (Parquet paths) and tables_dir
     (tables portfolio{,_corridors}.{csv,md}); with ``sweep_files`` (rule corridor_sweep, one per
     mission) also envelope (Parquet path; table portfolio_envelope): the corridors' fronts and the
-    mission's multi-start front.  corridor_sweep_cfg: config ``corridor_sweep``; masses_kg: (m_wet, m_dry)
-    for the utopia distances.  Returns the summary (totals, kg)."""
-    st = PortfolioSettings.from_config(portfolio_cfg)
-    cs = CorridorSweepSettings.from_config(corridor_sweep_cfg)
-    floors = AuditFloors.from_scp(scp)
+    mission's multi-start front.  st, cs: the settings of config ``portfolio`` and ``corridor_sweep``;
+    masses_kg: (m_wet, m_dry) for the utopia distances.  Returns the summary (totals, kg)."""
     cand, _ = concat_tables(files) if files else (pd.DataFrame(columns=list(RUN_UNITS)), {})
-    prim = pd.DataFrame([primary_row(read_trajectory(f), floors) for f in selected_files],
+    prim = pd.DataFrame([primary_row(read_trajectory(f)) for f in selected_files],
                         columns=list(RUN_UNITS))
     runs = pd.concat([prim, cand], ignore_index=True)
     corr, runs = corridors(runs, st.corridor_km)
