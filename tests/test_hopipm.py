@@ -216,3 +216,32 @@ def test_scp_solve_with_hopipm_matches_clarabel(core_shape, config):
     assert abs(b.fuel_kg - a.fuel_kg) <= 1e-3
     assert all(isinstance(r["solver_fallback"], bool) for r in b.log)
     assert not any(r["solver_fallback"] for r in a.log)
+
+
+def test_static_factorization_equals_the_tree_walking_one():
+    """Reference: the up-looking LDL' of Davis (2006, Ch. 4) that walks the elimination tree
+    (:func:`ldl_numeric`).  The factorization on the precomputed pattern of L
+    (:func:`ldl_numeric_static`) makes the same updates in another order: the same L, D to rounding,
+    the same regularized pivots, and L D L' reproduces the quasi-definite matrix."""
+    from hoplib.scp.ipm_ldl import ldl_numeric, ldl_numeric_static, ldl_pattern, ldl_symbolic
+
+    rng = np.random.default_rng(3)
+    n_var, n_row = 40, 25
+    A = sp.random(n_row, n_var, density=0.15, random_state=rng, format="csc")
+    K = sp.bmat([[sp.eye(n_var) * 1e-3, A.T], [A, -sp.diags(rng.uniform(0.1, 2.0, n_row))]]).tocsc()
+    U = sp.triu(K).tocsc()
+    U.sort_indices()
+    N = n_var + n_row
+    Kp, Ki = U.indptr.astype(np.int64), U.indices.astype(np.int64)
+    signs = np.r_[np.ones(n_var), -np.ones(n_row)]
+    parent, Lp = ldl_symbolic(N, Kp, Ki)
+    Li0, Lx0, D0, nr0 = ldl_numeric(N, Kp, Ki, U.data, parent, Lp, signs, 1e-13, 2e-7)
+    Li, Rp, Rc, Rq = ldl_pattern(N, Kp, Ki, parent, Lp)
+    Lx, D, nr = ldl_numeric_static(N, Kp, Ki, U.data, Lp, Li, Rp, Rc, Rq, signs, 1e-13, 2e-7)
+    L0 = sp.csc_matrix((Lx0, Li0, Lp), shape=(N, N)) + sp.eye(N)
+    L = sp.csc_matrix((Lx, Li, Lp), shape=(N, N)) + sp.eye(N)
+    assert nr == nr0
+    np.testing.assert_allclose(D, D0, rtol=1e-12)
+    assert abs(L - L0).max() < 1e-12
+    np.testing.assert_allclose((L @ sp.diags(D) @ L.T).toarray(), K.toarray(), atol=1e-12)
+    assert np.all(np.diff(Li[Lp[0]:Lp[1]]) > 0)  # rows ascending within a column

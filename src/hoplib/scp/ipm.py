@@ -45,7 +45,8 @@ from hoplib.scp.ipm_cones import (
     soc_step,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
-from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_solve_refined_pair, ldl_numeric
+from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_solve_refined_pair, ldl_numeric_static
+from hoplib.scp.ipm_residuals import embedding_residuals
 
 __all__ = ["IPMSettings", "IPMResult", "solve_socp", "equilibrate"]
 
@@ -61,7 +62,10 @@ class IPMSettings:
     system (relative to 1 after equilibration); dyn_eps, dyn_delta: a pivot of the wrong sign or below
     dyn_eps in magnitude becomes sign * dyn_delta; refine_steps: iterative-refinement passes at
     most (refinement stops at a residual of refine_tol (1 + |rhs|_inf), or when a pass gains less than
-    a factor 2);
+    a factor 2; in an iteration of complementarity mu (equilibrated units) the refinement stops
+    already at a residual of min(1e-8, refine_mu mu) (1 + |rhs|_inf), when that is above refine_tol:
+    an inexact Newton step while the point is far from the optimum, the full accuracy near it;
+    refine_mu 0: refine_tol throughout);
     equilibrate_iters: Ruiz passes (0: none); step_fraction: fraction of the largest step to the
     cone boundary; retry_reg_factor: static regularization of the second run after a numerical
     error (1: no second run); verbose: print one line per iteration (gap, residuals, tau, kappa, step)."""
@@ -78,6 +82,7 @@ class IPMSettings:
     dyn_delta: float = 2e-7
     refine_steps: int = 10
     refine_tol: float = 1e-13
+    refine_mu: float = 1e-4
     equilibrate_iters: int = 10
     step_fraction: float = 0.99
     retry_reg_factor: float = 10.0
@@ -128,6 +133,7 @@ class _Newton:
         self.vals[:ks.n] = st.static_reg
         self.vals[ks.n:ks.n + As.nnz] = As.data
         self.vals[ks.n + As.nnz:ks.n + As.nnz + m0] = -st.static_reg
+        self.tol = st.refine_tol
         self.factor_s = 0.0
         self.solve_s = 0.0
         self.n_reg = 0
@@ -143,8 +149,10 @@ class _Newton:
         self.vals[o:o + self.l] = -(w2_l + reg)
         self.vals[o + self.l:] = -(W2[:, _IU, _JU] + reg * (_IU == _JU)).ravel()
         ks = self.ks
-        self.Li, self.Lx, self.D, nr = ldl_numeric(self.N, ks.Kp, ks.Ki, self.vals[ks.src], ks.parent, ks.Lp,
-                                                   ks.signs, self.st.dyn_eps, self.st.dyn_delta)
+        self.Li = ks.Li
+        self.Kx = self.vals[ks.src]
+        self.Lx, self.D, nr = ldl_numeric_static(self.N, ks.Kp, ks.Ki, self.Kx, ks.Lp, ks.Li, ks.Rp,
+                                                 ks.Rc, ks.Rq, ks.signs, self.st.dyn_eps, self.st.dyn_delta)
         self.n_reg += nr
         self.factor_s += time.perf_counter() - t
 
@@ -154,7 +162,7 @@ class _Newton:
         ks, n, A = self.ks, self.ks.n, self.A
         sol, _, passes = kkt_solve_refined(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr, A.indices,
                                            A.data, self.m0, self.l, self.w2_l, self.W2,
-                                           np.concatenate([rx, rz]), self.st.refine_steps, self.st.refine_tol)
+                                           np.concatenate([rx, rz]), self.st.refine_steps, self.tol)
         self.n_solves += 1
         self.n_passes += passes
         self.solve_s += time.perf_counter() - t
@@ -169,7 +177,7 @@ class _Newton:
         v1, v2, passes = kkt_solve_refined_pair(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr,
                                                 A.indices, A.data, self.m0, self.l, self.w2_l, self.W2,
                                                 np.concatenate(r1), np.concatenate(r2), self.st.refine_steps,
-                                                self.st.refine_tol)
+                                                self.tol)
         self.n_solves += 2
         self.n_passes += passes
         self.solve_s += time.perf_counter() - t
@@ -295,7 +303,6 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
     As = sp.csc_matrix(sp.diags(E) @ A @ sp.diags(D))
     As.sort_indices()
     bs, qs = E * b, D * q
-    AsT = As.T.tocsr()
     ks = kkt_structure(As, m0, l, k, lay, m_interior)
     nt = _Newton(As, ks, m0, l, k, st)
     deg = l + k + 1
@@ -316,23 +323,13 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         return D * x / tau, s / E / tau, E * z / tau
 
     for it in range(st.max_iter + 1):
-        atz = AsT @ z
-        rx = atz + qs * tau
-        rz = As @ x + s - bs * tau
-        rt = qs @ x + bs @ z + kappa
-        # stopping tests on the unscaled point
-        xu, su, zu = unscaled(x, s, z, tau)
-        pcost, dcost = q @ xu, -(b @ zu)
+        rx, rz, meas = embedding_residuals(As.indptr, As.indices, As.data, x, s, z, tau, kappa, qs, bs, D, E)
+        rt, pcost, dcost, res_p, res_d, obj_err = meas[0], meas[1], meas[2], meas[3], meas[4], meas[5]
         gap = abs(pcost - dcost)
         gap_rel = gap / max(1.0, min(abs(pcost), abs(dcost)))
-        rp_vec, rd_vec = rz / E / tau, rx / D / tau
-        res_p = np.abs(rp_vec).max(initial=0.0)
-        res_d = np.abs(rd_vec).max(initial=0.0)
-        # what the residuals can move the objective by: q'x - p* <= gap + |r_d'x| + |r_p'z|
-        obj_err = abs(rd_vec @ xu) + abs(rp_vec @ zu)
         obj_rel = obj_err / max(1.0, min(abs(pcost), abs(dcost)))
-        scale_p = max(1.0, nb + np.abs(xu).max(initial=0.0) + np.abs(su).max(initial=0.0))
-        scale_d = max(1.0, nq + np.abs(xu).max(initial=0.0) + np.abs(zu).max(initial=0.0))
+        scale_p = max(1.0, nb + meas[6] + meas[7])
+        scale_d = max(1.0, nq + meas[6] + meas[8])
         feas = max(res_p / scale_p, res_d / scale_d)
         if st.verbose:
             print(f"{it:3d} p {pcost:+.8e} d {dcost:+.8e} gap {gap:.1e} rel {gap_rel:.1e} res_p "
@@ -344,13 +341,11 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
             break
         if feas <= st.reduced_tol and (gap <= st.reduced_tol or gap_rel <= st.reduced_tol) and (
                 obj_err <= st.reduced_tol or obj_rel <= st.reduced_tol):
-            best_inacc = (xu, su, zu)
-        # infeasibility certificate: y = z (unscaled direction) with b'y < 0 and A'y ~ 0
-        yv = E * z
-        by = b @ yv
-        if by < -st.tol_infeas_abs * max(1.0, np.abs(yv).max()):
-            aty = np.abs(atz / D).max(initial=0.0)
-            if aty <= -st.tol_infeas_rel * by:
+            best_inacc = unscaled(x, s, z, tau)
+        # infeasibility certificate: y = E z (unscaled direction) with b'y < 0 and A'y ~ 0
+        by = meas[9]
+        if by < -st.tol_infeas_abs * max(1.0, meas[10]):
+            if meas[11] <= -st.tol_infeas_rel * by:
                 status = "infeasible"
                 break
         if it == st.max_iter:
@@ -361,6 +356,7 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         w_l, W, Wi, lam_l, lam_q = nt_scaling(sl, zl, sq, zq)
         mu = (sl @ zl + float(np.sum(sq * zq)) + tau * kappa) / deg
         W2 = soc_square(W)
+        nt.tol = max(st.refine_tol, min(1e-8, st.refine_mu * mu))
         nt.factor(w_l * w_l, W2)
         # the embedding's first solve and the predictor's (affine scaling) share the passes
         lam_q2 = jordan_product(lam_q, lam_q)

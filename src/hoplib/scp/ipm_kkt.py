@@ -31,7 +31,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from hoplib.scp.families import Layout
-from hoplib.scp.ipm_ldl import ldl_symbolic
+from hoplib.scp.ipm_ldl import ldl_pattern, ldl_symbolic
 
 __all__ = ["KKTStructure", "kkt_structure", "stage_order"]
 
@@ -46,7 +46,8 @@ class KKTStructure:
     perm (n+m,): K index (variables 0..n-1, rows n..n+m-1) of each elimination position; Kp, Ki:
     upper-triangular CSC pattern of the permuted K; src (nnz,): index into the value vector of
     :func:`hoplib.scp.ipm.kkt_values` for each stored entry; signs (n+m,): +1 variable, -1 row,
-    in elimination order; parent, Lp: elimination tree and column pointers of L."""
+    in elimination order; parent, Lp: elimination tree and column pointers of L; Li, Rp, Rc, Rq: the
+    pattern of L by columns and by rows (:func:`hoplib.scp.ipm_ldl.ldl_pattern`)."""
 
     n: int
     m: int
@@ -57,6 +58,10 @@ class KKTStructure:
     signs: np.ndarray
     parent: np.ndarray
     Lp: np.ndarray
+    Li: np.ndarray
+    Rp: np.ndarray
+    Rc: np.ndarray
+    Rq: np.ndarray
 
     @property
     def nnz_l(self) -> int:
@@ -158,7 +163,7 @@ def kkt_structure(A: sp.csc_matrix, m_zero: int, n_nonneg: int, n_soc: int, lay:
     Kp = M.indptr.astype(np.int64)
     Ki = M.indices.astype(np.int64)
     parent, Lp = ldl_symbolic(N, Kp, Ki)
-    out = KKTStructure(n, m, perm, Kp, Ki, src, signs, parent, Lp)
+    out = KKTStructure(n, m, perm, Kp, Ki, src, signs, parent, Lp, *ldl_pattern(N, Kp, Ki, parent, Lp))
     if len(_CACHE) >= _CACHE_MAX:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = out

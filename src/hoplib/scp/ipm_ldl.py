@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["ldl_symbolic", "ldl_numeric", "ldl_solve", "kkt_solve_refined", "kkt_solve_refined_pair"]
+__all__ = ["ldl_symbolic", "ldl_pattern", "ldl_numeric", "ldl_numeric_static", "ldl_solve",
+           "kkt_solve_refined", "kkt_solve_refined_pair"]
 
 
 @njit(cache=True)
@@ -40,6 +41,81 @@ def ldl_symbolic(n, Kp, Ki):
     for j in range(n):
         Lp[j + 1] = Lp[j] + lnz[j]
     return parent, Lp
+
+
+@njit(cache=True)
+def ldl_pattern(n, Kp, Ki, parent, Lp):
+    """The whole pattern of L for the upper-triangular pattern (Kp, Ki) and its elimination tree:
+    returns (Li (nnz,) row indices of L by columns, ascending within each column; Rp (n+1,), Rc, Rq
+    (nnz,) the same entries by rows: for row j, the columns Rc[Rp[j]:Rp[j+1]] of its entries in
+    ascending order and their positions Rq in Li).  With it the numeric factorization
+    (:func:`ldl_numeric_static`) walks no elimination tree."""
+    nnz = Lp[n]
+    Li = np.empty(nnz, np.int32)
+    Rp = np.zeros(n + 1, np.int64)
+    Rc = np.empty(nnz, np.int32)
+    Rq = np.empty(nnz, np.int64)
+    flag = -np.ones(n, np.int64)
+    fill = np.zeros(n, np.int64)
+    cols = np.empty(n, np.int64)
+    t = 0
+    for j in range(n):
+        flag[j] = j
+        nc = 0
+        for p in range(Kp[j], Kp[j + 1]):
+            i = Ki[p]
+            if i >= j:
+                continue
+            while flag[i] != j:
+                cols[nc] = i
+                nc += 1
+                flag[i] = j
+                i = parent[i]
+        row = np.sort(cols[:nc])
+        for c in range(nc):
+            i = row[c]
+            q = Lp[i] + fill[i]
+            Li[q] = j
+            fill[i] += 1
+            Rc[t] = i
+            Rq[t] = q
+            t += 1
+        Rp[j + 1] = t
+    return Li, Rp, Rc, Rq
+
+
+@njit(cache=True)
+def ldl_numeric_static(n, Kp, Ki, Kx, Lp, Li, Rp, Rc, Rq, signs, eps, delta):
+    """L D L^T of K on the pattern of :func:`ldl_pattern` (the same arithmetic as
+    :func:`ldl_numeric`, in another order of the updates: the same factor to rounding); returns
+    (Lx, D, number of regularized pivots)."""
+    Lx = np.empty(Lp[n])
+    D = np.empty(n)
+    y = np.zeros(n)
+    n_reg = 0
+    for j in range(n):
+        dj = 0.0
+        for p in range(Kp[j], Kp[j + 1]):
+            i = Ki[p]
+            if i == j:
+                dj += Kx[p]
+            elif i < j:
+                y[i] += Kx[p]
+        for t in range(Rp[j], Rp[j + 1]):
+            i = Rc[t]
+            q = Rq[t]
+            yi = y[i]
+            y[i] = 0.0
+            for p in range(Lp[i], q):
+                y[Li[p]] -= Lx[p] * yi
+            lji = yi / D[i]
+            dj -= yi * lji
+            Lx[q] = lji
+        if dj * signs[j] <= eps:
+            dj = signs[j] * delta
+            n_reg += 1
+        D[j] = dj
+    return Lx, D, n_reg
 
 
 @njit(cache=True)
@@ -286,3 +362,4 @@ def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2
             on2 = _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs2, norm2, sol2, res2, w2, trial, kv,
                                best2, rel_tol)
     return sol1, sol2, passes
+
