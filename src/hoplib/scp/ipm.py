@@ -17,10 +17,12 @@ columns of A, one factor per cone), and every stopping test is made on the unsca
 that the tolerances mean what Clarabel's mean (:class:`IPMSettings`): relative or absolute gap
 |q'x + b'z| below 1e-8, primal residual ||A x + s - b||_inf below 1e-8 max(1, ||b|| + ||x|| + ||s||),
 dual residual ||A'z + q||_inf below 1e-8 max(1, ||q|| + ||x|| + ||z||); and one test Clarabel does
-not make: the objective error the residuals allow, |r_d'x| + |r_p'z|, below the same gap tolerances
-(with penalty weights of 1e5 in q a dual residual within the relative 1e-8 above still moved the
-objective of a subproblem by 1e-3 relative).  "optimal_inaccurate" at 5e-5 when the iterations end
-(limit, or no progress) before the full tolerances.
+not make: the objective error the residuals allow, |r_d'x| + |r_p'z|, absolute or relative, below
+tol_obj = 1e-7 (with penalty weights of 1e5 in q a dual residual within the relative 1e-8 above
+still moved the objective of a subproblem by 1e-3 relative; at 1e-8, the gap's own tolerance, the
+last iterations chase a bound that the rounding of the Newton step barely lets fall, and 3 of the 75
+captured subproblems of the solver benchmark end "optimal_inaccurate").  "optimal_inaccurate" at
+5e-5 when the iterations end (limit, or no progress) before the full tolerances.
 """
 
 from __future__ import annotations
@@ -34,19 +36,15 @@ import scipy.sparse as sp
 
 from hoplib.scp.families import Layout
 from hoplib.scp.ipm_cones import (
-    jordan_product,
-    jordan_solve,
-    nonneg_step,
     nt_scaling,
     ruiz,
-    soc_apply,
     soc_min_eig,
     soc_square,
-    soc_step,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
 from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_solve_refined_pair, ldl_numeric_static
 from hoplib.scp.ipm_residuals import embedding_residuals
+from hoplib.scp.ipm_step import newton_step
 
 __all__ = ["IPMSettings", "IPMResult", "solve_socp", "equilibrate"]
 
@@ -57,7 +55,7 @@ _IU, _JU = np.triu_indices(4)
 class IPMSettings:
     """Stopping tolerances (Clarabel's names and defaults) and the method's constants.
 
-    max_iter: interior-point iterations; tol_*: see the module doc; reduced_tol: the
+    max_iter: interior-point iterations; tol_* (tol_obj included): see the module doc; reduced_tol: the
     "optimal_inaccurate" level of gap and feasibility; static_reg: delta of the regularized Newton
     system (relative to 1 after equilibration); dyn_eps, dyn_delta: a pivot of the wrong sign or below
     dyn_eps in magnitude becomes sign * dyn_delta; refine_steps: iterative-refinement passes at
@@ -74,6 +72,7 @@ class IPMSettings:
     tol_gap_abs: float = 1e-8
     tol_gap_rel: float = 1e-8
     tol_feas: float = 1e-8
+    tol_obj: float = 1e-7
     tol_infeas_abs: float = 1e-8
     tol_infeas_rel: float = 1e-8
     reduced_tol: float = 5e-5
@@ -130,31 +129,45 @@ class _Newton:
         self.ks, self.m0, self.l, self.k, self.st = ks, m0, l, k, st
         self.N = ks.n + ks.m
         self.vals = np.empty(ks.n + As.nnz + m0 + l + 10 * k)
-        self.vals[:ks.n] = st.static_reg
         self.vals[ks.n:ks.n + As.nnz] = As.data
-        self.vals[ks.n + As.nnz:ks.n + As.nnz + m0] = -st.static_reg
         self.tol = st.refine_tol
         self.factor_s = 0.0
         self.solve_s = 0.0
         self.n_reg = 0
         self.n_solves = 0
         self.n_passes = 0
+        self.n_refactor = 0
 
     def factor(self, w2_l: np.ndarray, W2: np.ndarray) -> None:
-        """Factor K for the scaling W'W: w2_l (l,) nonnegative diagonal, W2 (k,4,4) cone blocks."""
+        """Factor K for the scaling W'W: w2_l (l,) nonnegative diagonal, W2 (k,4,4) cone blocks.
+        A factor that is not finite (pivots cancelling to rounding near the optimum, where W'W
+        spans twenty orders of magnitude) is made again with the static regularization 100 and
+        then 10^4 times larger: the refined solves are against the unregularized K all the same."""
         t = time.perf_counter()
         self.w2_l, self.W2 = w2_l, W2
-        o = self.ks.n + self.A.nnz + self.m0
-        reg = self.st.static_reg
-        self.vals[o:o + self.l] = -(w2_l + reg)
-        self.vals[o + self.l:] = -(W2[:, _IU, _JU] + reg * (_IU == _JU)).ravel()
         ks = self.ks
         self.Li = ks.Li
-        self.Kx = self.vals[ks.src]
-        self.Lx, self.D, nr = ldl_numeric_static(self.N, ks.Kp, ks.Ki, self.Kx, ks.Lp, ks.Li, ks.Rp,
-                                                 ks.Rc, ks.Rq, ks.signs, self.st.dyn_eps, self.st.dyn_delta)
-        self.n_reg += nr
+        for grow in (1.0, 1e2, 1e4):
+            self._values(w2_l, W2, self.st.static_reg * grow)
+            self.Kx = self.vals[ks.src]
+            self.Lx, self.D, nr = ldl_numeric_static(self.N, ks.Kp, ks.Ki, self.Kx, ks.Lp, ks.Li, ks.Rp,
+                                                     ks.Rc, ks.Rq, ks.signs, self.st.dyn_eps,
+                                                     self.st.dyn_delta)
+            self.n_reg += nr
+            if np.isfinite(self.D).all():
+                break
+            self.n_refactor += 1
         self.factor_s += time.perf_counter() - t
+
+    def _values(self, w2_l: np.ndarray, W2: np.ndarray, reg: float) -> None:
+        """The value vector of K (see :func:`hoplib.scp.ipm_kkt.kkt_structure`) at static
+        regularization reg."""
+        n, nnz, m0 = self.ks.n, self.A.nnz, self.m0
+        self.vals[:n] = reg
+        self.vals[n + nnz:n + nnz + m0] = -reg
+        o = n + nnz + m0
+        self.vals[o:o + self.l] = -(w2_l + reg)
+        self.vals[o + self.l:] = -(W2[:, _IU, _JU] + reg * (_IU == _JU)).ravel()
 
     def solve(self, rx: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(dx, dz) with K (dx, dz) = (rx, rz), refined against the unregularized K."""
@@ -183,13 +196,22 @@ class _Newton:
         self.solve_s += time.perf_counter() - t
         return (v1[:n], v1[n:]), (v2[:n], v2[n:])
 
-def _cone_step(s: np.ndarray, ds: np.ndarray, z: np.ndarray, dz: np.ndarray, m0: int, l: int) -> float:
-    """Largest step keeping the inequality parts of s and z in their cones."""
-    a = min(nonneg_step(s[m0:m0 + l], ds[m0:m0 + l]), nonneg_step(z[m0:m0 + l], dz[m0:m0 + l]))
-    a = min(a, soc_step(s[m0 + l:].reshape(-1, 4), ds[m0 + l:].reshape(-1, 4)),
-            soc_step(z[m0 + l:].reshape(-1, 4), dz[m0 + l:].reshape(-1, 4)))
-    return a
-
+    def step(self, w_l: np.ndarray, W: np.ndarray, Wi: np.ndarray, lam_l: np.ndarray, lam_q: np.ndarray,
+             s: np.ndarray, z: np.ndarray, tau: float, kappa: float, res: tuple, qs: np.ndarray,
+             bs: np.ndarray, mu: float) -> tuple:
+        """The predictor–corrector direction for the factored scaling (:func:`ipm_step.newton_step`):
+        (dx, dz, ds, dtau, dkappa, alpha); its three refined solves are counted."""
+        t = time.perf_counter()
+        ks, A = self.ks, self.A
+        rx, rz, rt = res
+        dx, dz, ds, dtau, dk, alpha, passes = newton_step(
+            ks.n, self.m0, self.l, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr, A.indices, A.data,
+            self.w2_l, self.W2, w_l, W, Wi, lam_l, lam_q, s, z, tau, kappa, rx, rz, rt, qs, bs, mu,
+            self.st.refine_steps, self.tol, self.st.step_fraction)
+        self.n_solves += 3
+        self.n_passes += passes
+        self.solve_s += time.perf_counter() - t
+        return dx, dz, ds, dtau, dk, alpha
 
 def _shift_into_cone(v: np.ndarray, m0: int, l: int) -> np.ndarray:
     """v with its inequality part shifted by (1 - a) e into the interior, a its smallest
@@ -201,67 +223,6 @@ def _shift_into_cone(v: np.ndarray, m0: int, l: int) -> np.ndarray:
         v[m0:m0 + l] += a
         v[m0 + l::4] += a
     return v
-
-
-def _jordan_scaled(w_l, W, lam_l, lam_q, d_l, d_q, m0):
-    """W (lam \\ d): the term of the Newton right-hand side from the complementarity target d."""
-    out_l = w_l * (d_l / lam_l)
-    out_q = soc_apply(W, jordan_solve(lam_q, d_q))
-    return np.concatenate([np.zeros(m0), out_l, out_q.ravel()])
-
-
-@dataclasses.dataclass
-class _Scaling:
-    """The NT scaling of one iteration and the embedding's first solve (x1, z1) = K^{-1}(-q, b),
-    den0 = kappa/tau - (q'x1 + b'z1) > 0."""
-
-    w_l: np.ndarray
-    W: np.ndarray
-    lam_l: np.ndarray
-    lam_q: np.ndarray
-    x1: np.ndarray | None
-    z1: np.ndarray | None
-    den0: float
-
-
-def _direction_rhs(nt: _Newton, sc: _Scaling, res: tuple, eta: float, d_l: np.ndarray,
-                   d_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The right-hand side of the Newton system of :func:`_direction`."""
-    rx, rz, _ = res
-    jw = _jordan_scaled(sc.w_l, sc.W, sc.lam_l, sc.lam_q, d_l, d_q, nt.m0)
-    return -eta * rx, -eta * rz + jw
-
-
-def _direction(nt: _Newton, sc: _Scaling, res: tuple, qs: np.ndarray, bs: np.ndarray, tau: float,
-               eta: float, d_l: np.ndarray, d_q: np.ndarray, d_k: float,
-               solved: tuple[np.ndarray, np.ndarray] | None = None) -> tuple:
-    """Newton step of the embedding for residuals res = (rx, rz, rt) reduced by eta and the
-    complementarity targets d (of s o z) and d_k (of tau kappa): (dx, dz, ds, dtau, dkappa,
-    W dz on the nonnegative rows, W dz on the cones).  solved: the solution of the Newton system
-    for :func:`_direction_rhs`, if already made."""
-    m0, l = nt.m0, nt.l
-    rt = res[2]
-    x2, z2 = solved if solved is not None else nt.solve(*_direction_rhs(nt, sc, res, eta, d_l, d_q))
-    dtau = (-d_k / tau + eta * rt + qs @ x2 + bs @ z2) / sc.den0
-    dx, dz = x2 + dtau * sc.x1, z2 + dtau * sc.z1
-    # ds = -W (lam \ d + W dz) on the inequality rows, 0 on the zero rows
-    ds = np.zeros(len(dz))
-    wdz_l = sc.w_l * dz[m0:m0 + l]
-    ds[m0:m0 + l] = -sc.w_l * (d_l / sc.lam_l + wdz_l)
-    wdz_q = soc_apply(sc.W, dz[m0 + l:].reshape(-1, 4))
-    ds[m0 + l:] = -soc_apply(sc.W, jordan_solve(sc.lam_q, d_q) + wdz_q).ravel()
-    dk = -eta * rt - qs @ dx - bs @ dz
-    return dx, dz, ds, dtau, dk, wdz_l, wdz_q
-
-
-def _step_to_boundary(s, z, tau, kappa, ds, dz, dtau, dk, m0: int, l: int) -> float:
-    """Largest step keeping s, z in their cones and tau, kappa positive."""
-    a = _cone_step(s, ds, z, dz, m0, l)
-    if dtau < 0:
-        a = min(a, -tau / dtau)
-    if dk < 0:
-        a = min(a, -kappa / dk)
-    return a
 
 
 _RETRY = ("numerical_error", "insufficient_progress")
@@ -334,9 +295,9 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         if st.verbose:
             print(f"{it:3d} p {pcost:+.8e} d {dcost:+.8e} gap {gap:.1e} rel {gap_rel:.1e} res_p "
                   f"{res_p / scale_p:.1e} res_d {res_d / scale_d:.1e} tau {tau:.1e} kappa {kappa:.1e} "
-                  f"reg {nt.n_reg}")
+                  f"reg {nt.n_reg} objerr {obj_err:.1e}")
         if feas <= st.tol_feas and (gap <= st.tol_gap_abs or gap_rel <= st.tol_gap_rel) and (
-                obj_err <= st.tol_gap_abs or obj_rel <= st.tol_gap_rel):
+                obj_err <= st.tol_obj or obj_rel <= st.tol_obj):
             status = "optimal"
             break
         if feas <= st.reduced_tol and (gap <= st.reduced_tol or gap_rel <= st.reduced_tol) and (
@@ -358,26 +319,8 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         W2 = soc_square(W)
         nt.tol = max(st.refine_tol, min(1e-8, st.refine_mu * mu))
         nt.factor(w_l * w_l, W2)
-        # the embedding's first solve and the predictor's (affine scaling) share the passes
-        lam_q2 = jordan_product(lam_q, lam_q)
-        sc = _Scaling(w_l, W, lam_l, lam_q, None, None, 0.0)
-        res = (rx, rz, rt)
-        (x1, z1), aff = nt.solve_pair((-qs, bs), _direction_rhs(nt, sc, res, 1.0, lam_l * lam_l, lam_q2))
-        den0 = max(kappa / tau - (qs @ x1 + bs @ z1), 1e-300)
-        sc.x1, sc.z1, sc.den0 = x1, z1, den0
-        dxa, dza, dsa, dta, dka, wdz_l, wdz_q = _direction(nt, sc, res, qs, bs, tau, 1.0, lam_l * lam_l,
-                                                           lam_q2, tau * kappa, aff)
-        a_aff = min(1.0, _step_to_boundary(s, z, tau, kappa, dsa, dza, dta, dka, m0, l))
-        sigma = (1.0 - a_aff) ** 3
-        # corrector: Mehrotra's second-order term (W^{-1} ds_a) o (W dz_a)
-        wids_l = dsa[m0:m0 + l] / w_l
-        wids_q = soc_apply(Wi, dsa[m0 + l:].reshape(-1, 4))
-        d_l = lam_l * lam_l + wids_l * wdz_l - sigma * mu
-        d_q = lam_q2 + jordan_product(wids_q, wdz_q)
-        d_q[:, 0] -= sigma * mu
-        d_k = tau * kappa + dta * dka - sigma * mu
-        dx, dz, ds, dtau, dk, _, _ = _direction(nt, sc, res, qs, bs, tau, 1.0 - sigma, d_l, d_q, d_k)
-        alpha = min(1.0, st.step_fraction * _step_to_boundary(s, z, tau, kappa, ds, dz, dtau, dk, m0, l))
+        dx, dz, ds, dtau, dk, alpha = nt.step(w_l, W, Wi, lam_l, lam_q, s, z, tau, kappa, (rx, rz, rt),
+                                              qs, bs, mu)
         if not (np.isfinite(dx).all() and np.isfinite(dz).all() and math.isfinite(dtau + dk)):
             status = "numerical_error"
             break
