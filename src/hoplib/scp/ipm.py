@@ -61,9 +61,10 @@ class IPMSettings:
     dyn_eps in magnitude becomes sign * dyn_delta; refine_steps: iterative-refinement passes at
     most (refinement stops at a residual of refine_tol (1 + |rhs|_inf), or when a pass gains less than
     a factor 2; in an iteration of complementarity mu (equilibrated units) the refinement stops
-    already at a residual of min(1e-8, refine_mu mu) (1 + |rhs|_inf), when that is above refine_tol:
-    an inexact Newton step while the point is far from the optimum, the full accuracy near it;
-    refine_mu 0: refine_tol throughout);
+    already at a residual of min(refine_cap, refine_mu mu) (1 + |rhs|_inf), when that is above
+    refine_tol: an inexact Newton step while the point is far from the optimum, the full accuracy
+    near it; refine_mu 0: refine_tol throughout; a cap of 1e-8 let the first subproblem of M13 at
+    N = 600 take 78 iterations instead of 45);
     equilibrate_iters: Ruiz passes (0: none); step_fraction: fraction of the largest step to the
     cone boundary; retry_reg_factor: static regularization of the second run after a numerical
     error (1: no second run); verbose: print one line per iteration (gap, residuals, tau, kappa, step)."""
@@ -82,6 +83,7 @@ class IPMSettings:
     refine_steps: int = 10
     refine_tol: float = 1e-13
     refine_mu: float = 1e-4
+    refine_cap: float = 1e-9
     equilibrate_iters: int = 10
     step_fraction: float = 0.99
     retry_reg_factor: float = 10.0
@@ -317,7 +319,7 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         w_l, W, Wi, lam_l, lam_q = nt_scaling(sl, zl, sq, zq)
         mu = (sl @ zl + float(np.sum(sq * zq)) + tau * kappa) / deg
         W2 = soc_square(W)
-        nt.tol = max(st.refine_tol, min(1e-8, st.refine_mu * mu))
+        nt.tol = max(st.refine_tol, min(st.refine_cap, st.refine_mu * mu))
         nt.factor(w_l * w_l, W2)
         dx, dz, ds, dtau, dk, alpha = nt.step(w_l, W, Wi, lam_l, lam_q, s, z, tau, kappa, (rx, rz, rt),
                                               qs, bs, mu)
