@@ -10,7 +10,9 @@ certificate (tau -> 0): y = z with A'y = 0, b'y < 0.  Mehrotra predictor–corre
 Nesterov–Todd scaling (:mod:`hoplib.scp.ipm_cones`); each step factors the quasi-definite Newton
 system once (:mod:`hoplib.scp.ipm_kkt`, :mod:`hoplib.scp.ipm_ldl`: stage order of the hop, static
 and dynamic regularization, iterative refinement against the unregularized system) and solves it
-twice (the embedding's two right-hand sides) per predictor and corrector.
+three times: the embedding's constant right-hand side with the predictor's, then the corrector's
+(:func:`hoplib.scp.ipm_step.newton_step`, one compiled call; the residuals and stopping measures are
+one more, :func:`hoplib.scp.ipm_residuals.embedding_residuals`).
 
 Conditioning: the problem is equilibrated inside the solver (modified Ruiz scaling of the rows and
 columns of A, one factor per cone), and every stopping test is made on the unscaled quantities, so
@@ -42,7 +44,7 @@ from hoplib.scp.ipm_cones import (
     soc_square,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
-from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_solve_refined_pair, ldl_numeric_static
+from hoplib.scp.ipm_ldl import kkt_solve_refined, ldl_numeric_static
 from hoplib.scp.ipm_residuals import embedding_residuals
 from hoplib.scp.ipm_step import newton_step
 
@@ -182,21 +184,6 @@ class _Newton:
         self.n_passes += passes
         self.solve_s += time.perf_counter() - t
         return sol[:n], sol[n:]
-
-    def solve_pair(self, r1: tuple[np.ndarray, np.ndarray],
-                   r2: tuple[np.ndarray, np.ndarray]) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
-        """:meth:`solve` of two right-hand sides (rx, rz) (the same answers), their refinement
-        passes sharing each traversal of the factor."""
-        t = time.perf_counter()
-        ks, n, A = self.ks, self.ks.n, self.A
-        v1, v2, passes = kkt_solve_refined_pair(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr,
-                                                A.indices, A.data, self.m0, self.l, self.w2_l, self.W2,
-                                                np.concatenate(r1), np.concatenate(r2), self.st.refine_steps,
-                                                self.tol)
-        self.n_solves += 2
-        self.n_passes += passes
-        self.solve_s += time.perf_counter() - t
-        return (v1[:n], v1[n:]), (v2[:n], v2[n:])
 
     def step(self, w_l: np.ndarray, W: np.ndarray, Wi: np.ndarray, lam_l: np.ndarray, lam_q: np.ndarray,
              s: np.ndarray, z: np.ndarray, tau: float, kappa: float, res: tuple, qs: np.ndarray,
