@@ -125,6 +125,7 @@ scp:                                # paper Sec. III-B
   contraction_factor: 0.5           # ... and the cap then halves every iteration
   polish_passes: 1
   audit_margin_km: 0.001            # converged only if cruise clearance >= d_safe - 1 m on data.audit_shape
+  audit_glide_tol_km: 0.001         # ... and every glide-region node lies within 1 m of its glide cone
   replay_tol_km: 0.02               # ... and the open-loop replay on exact gravity ends within 20 m
   replay_vtol_kms: 2.0e-5           # ... and 20 mm/s of the target
   audit_samples: 8                  # dense audit points per interval

@@ -296,3 +296,37 @@ def test_contraction_cap_engages_on_a_stalled_move_and_then_halves(setup):
     paper = Formulation.from_settings(setup["st"])
     assert paper.contraction_start == 0
     assert contraction_cap(math.inf, 0.055, 0.057, 20, paper) == math.inf
+
+
+def test_audit_flags_a_glide_node_outside_its_cone(m03, setup):
+    """Reference: the audit's glide-cone check (scp.audit.glide_cone_violation) is max over the nodes
+    within the glide radius of cos(alpha) |r - r_s| - n_s . (r - r_s); a node moved sideways out of
+    its cone inside the region fails the audit by that amount and names it, while the same displacement
+    outside the region is not a cone violation."""
+    from hoplib.scp.audit import audit_hop, glide_cone_violation
+
+    m, sol = m03
+    f = Formulation.from_settings(dataclasses.replace(setup["st"], formulation="safe"))
+    p = _problem(setup, m, 1.5, N_TEST)
+    base = glide_cone_violation(sol.r, p, f.glide_radius_km, f.cos_alpha)
+    assert base <= f.audit_glide_tol_km
+    d = sol.r - p.r0
+    near = np.flatnonzero((np.linalg.norm(d, axis=1) <= f.glide_radius_km) & (np.arange(len(d)) > 0))
+    k = int(near[len(near) // 2])
+    dist = float(np.linalg.norm(d[k]))
+    side = np.cross(p.n0, [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    r = sol.r.copy()
+    r[k] = p.r0 + 0.5 * dist * side + 0.1 * dist * p.n0  # 0.5 dist off-axis: far outside a 45-60 deg cone
+    expect = f.cos_alpha * np.linalg.norm(r[k] - p.r0) - (r[k] - p.r0) @ p.n0
+    assert expect > 0.01
+    assert glide_cone_violation(r, p, f.glide_radius_km, f.cos_alpha) == pytest.approx(max(base, expect))
+    aud = audit_hop(dataclasses.replace(sol, r=r), p, setup["models"], f)
+    assert not aud.ok and "outside its cone" in aud.reason
+    assert aud.record()["audit_max_glide_violation_km"] == pytest.approx(max(base, expect))
+    loose = dataclasses.replace(f, audit_glide_tol_km=1.0)
+    assert "cone" not in audit_hop(dataclasses.replace(sol, r=r), p, setup["models"], loose).reason
+    far = sol.r.copy()
+    mid = len(far) // 2
+    far[mid] = far[mid] + 0.01 * side  # a cruise node: no cone
+    assert glide_cone_violation(far, p, f.glide_radius_km, f.cos_alpha) == pytest.approx(base)

@@ -245,6 +245,7 @@ class SCPSettings(_FromConfig):
     keep_active_points: bool
     scvx_stop_rel: float
     glide_membership: str
+    audit_glide_tol_km: float
 
 
 @dataclasses.dataclass(frozen=True)

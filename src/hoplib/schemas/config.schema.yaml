@@ -145,6 +145,7 @@ properties:
       contraction_ratio: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.9, description: "a node move counts as contracting when it is below this fraction of the previous iteration's"}
       polish_passes: {type: integer, minimum: 0, default: 1, description: "re-linearized passes after convergence (safe: kept only if they pass the tests and the audit)"}
       audit_margin_km: {type: number, minimum: 0, default: 0.001, description: "audit tolerance, km: cruise clearance >= d_safe - margin, glide path no deeper than margin"}
+      audit_glide_tol_km: {type: number, minimum: 0, default: 0.001, description: "audit tolerance, km: every node within glide_radius_km of a site lies inside that site's glide cone, cos(alpha) |r - r_s| - n_s . (r - r_s) <= this (the safe formulation's convergence needs it; the node-move test alone can accept a node that entered a glide region outside its cone)"}
       replay_tol_km: {type: number, exclusiveMinimum: 0, default: 0.02, description: "open-loop replay terminal position tolerance, km (safe formulation gate)"}
       replay_vtol_kms: {type: number, exclusiveMinimum: 0, default: 2.0e-5, description: "open-loop replay terminal velocity tolerance, km/s (20 mm/s)"}
       audit_samples: {type: integer, minimum: 1, default: 8, description: "dense audit points per node interval (cubic Hermite of the nominal and of every replay step)"}

@@ -7,7 +7,10 @@ interval.  Flown path: RK4 replay of the FOH thrust acceleration from the depart
 (``replay_substeps`` steps per interval) on the flight gravity, each step densified the same way.
 Points farther than the glide radius from both sites ("cruise") must clear the audit shape by
 d_safe - audit_margin; points inside the glide regions, before touchdown, must not be deeper than
-audit_margin inside it.  Lengths km, velocities km/s.
+audit_margin inside it.  Glide cones: every node within the glide radius of a site (by its own
+position, whatever set of nodes carried the cones in the subproblem) must lie inside that site's cone
+within ``audit_glide_tol_km``: cos(alpha) ||r_k - r_s|| - n_s . (r_k - r_s) <= tol
+(:func:`glide_cone_violation`).  Lengths km, velocities km/s.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from hoplib.scp.discretize import hermite_points
 from hoplib.scp.problem import HopModels, HopProblem
 from hoplib.scp.settings import Formulation
 
-__all__ = ["Audit", "audit_path", "audit_hop"]
+__all__ = ["Audit", "audit_path", "audit_hop", "glide_cone_violation"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,6 +41,7 @@ class Audit:
     replay_vmiss_kms: float
     ok: bool
     reason: str
+    max_glide_violation_km: float = 0.0
 
     def record(self) -> dict[str, Any]:
         """Flat dict for the iteration log and the trajectory metadata."""
@@ -55,6 +59,20 @@ def _minima(shape: Any, P: np.ndarray, problem: HopProblem, glide_km: float) -> 
     cru = float(clr[~near].min()) if (~near).any() else math.nan
     gld = float(clr[near].min()) if near.any() else math.nan
     return cru, gld
+
+
+def glide_cone_violation(r: np.ndarray, problem: HopProblem, glide_km: float, cos_alpha: float) -> float:
+    """Largest glide-cone violation, km, of the nodes r (N+1,3) km within ``glide_km`` of a site: max of
+    cos(alpha) ||r_k - r_s|| - n_s . (r_k - r_s) over them (0 when all are inside their cones; a node
+    within the radius of both sites is judged against both)."""
+    worst = 0.0
+    for rs, ns in ((problem.r0, problem.n0), (problem.rf, problem.nf)):
+        D = np.asarray(r, float) - rs
+        dist = np.linalg.norm(D, axis=1)
+        near = dist <= glide_km
+        if near.any():
+            worst = max(worst, float(np.max(cos_alpha * dist[near] - D[near] @ ns)))
+    return worst
 
 
 def audit_path(shape: Any, r: np.ndarray, v: np.ndarray, dt_s: float, samples: int) -> np.ndarray:
@@ -88,4 +106,7 @@ def audit_hop(sol: Any, problem: HopProblem, models: HopModels, f: Formulation) 
         reasons.append(f"glide path {min(ng, fg) * 1e3:.1f} m inside the surface")
     if miss > f.replay_tol_km or vmiss > f.replay_vtol_kms:
         reasons.append(f"replay miss {miss * 1e3:.1f} m, {vmiss * 1e6:.1f} mm/s")
-    return Audit(nc, ng, fc, fg, miss, vmiss, not reasons, "; ".join(reasons))
+    cone = glide_cone_violation(sol.r, problem, f.glide_radius_km, f.cos_alpha)
+    if cone > f.audit_glide_tol_km:
+        reasons.append(f"glide node {cone * 1e3:.1f} m outside its cone")
+    return Audit(nc, ng, fc, fg, miss, vmiss, not reasons, "; ".join(reasons), cone)

@@ -99,6 +99,7 @@ class Formulation:
     keep_active_points: bool = False
     glide_membership: str = "position"  # "position" | "entered" | "frozen" (scvx): nodes with glide cones
     scvx_stop_rel: float = 0.0  # stationarity test: predicted merit decrease / |merit| (0: off)
+    audit_glide_tol_km: float = 0.001  # audit: largest glide-cone violation of a node in a glide region
 
     @classmethod
     def from_settings(cls, st: Any) -> Formulation:
@@ -136,4 +137,5 @@ class Formulation:
             keep_active_points=False if paper else bool(g("keep_active_points")),
             scvx_stop_rel=float(g("scvx_stop_rel")),
             glide_membership=_membership(g("glide_membership")),
+            audit_glide_tol_km=float(g("audit_glide_tol_km")),
         )
