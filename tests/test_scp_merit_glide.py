@@ -102,3 +102,58 @@ def test_hops_with_a_held_glide_set_converge_at_glide_radius_0_3_km(body, config
     assert sol.audit["audit_min_flown_cruise_km"] >= floor
     assert sol.replay_miss_km <= f.replay_tol_km
     assert 0.0 < sol.fuel_kg < p_fuel_bound(sol)
+
+
+def test_reach_membership_holds_the_nodes_a_step_can_bring_in_and_lets_them_go(body, config, held_settings):
+    """Reference: "reach" puts the cones on the nodes within glide_radius + min(trust radius,
+    glide_reach_km) of a site: a superset of the by-position set that shrinks with the radius to it (at
+    radius 0) and stops growing at glide_reach_km; the clearance constraints stay by position."""
+    from hoplib.scp.loop import reach_masks, with_glide_set
+
+    f = dataclasses.replace(Formulation.from_settings(held_settings), glide_membership="reach",
+                            glide_reach_km=0.5)
+    p, ref = _hop(body, config, *PAIRS[0])
+    st = HopSolver(p, body["models"], f).initial_state(ref)
+    rbar = st.ref["rbar"]
+    dist0 = np.linalg.norm(rbar - p.r0, axis=1)
+    pos = glide_masks(rbar, p, f.glide_radius_km)
+    sizes = []
+    for radius in (0.0, 0.1, 0.3, 0.5, 2.0):
+        g0, gf = reach_masks(rbar, p, f, radius)
+        assert np.array_equal(g0, dist0 <= f.glide_radius_km + min(radius, 0.5))
+        assert np.all(g0 >= pos[0]) and np.all(gf >= pos[1])
+        sizes.append(int(g0.sum() + gf.sum()))
+    assert sizes[0] == int(pos[0].sum() + pos[1].sum()) and sizes[0] < sizes[2] < sizes[3] == sizes[4]
+    plain = build_data(p, f, st.ref, body["shape"], 0.3)
+    held = reach_masks(rbar, p, f, 0.3)
+    d = with_glide_set(plain, held)
+    assert np.array_equal(d.glide0[1:], held[0][1:]) and d.glide0[0] and d.glidef[-1]
+    assert np.array_equal(d.clear_on, plain.clear_on)
+    assert np.array_equal(build_data(p, f, st.ref, body["shape"], 0.3, None, held).clear_on, plain.clear_on)
+
+
+@pytest.mark.parametrize("membership", ["position", "entered", "frozen", "reach"])
+def test_contraction_rule_glide_sets(body, config, held_settings, membership):
+    """Reference: under the contraction rule the glide set is by position (None, the default), the
+    first reference's ("frozen"), the union over the iterates ("entered"), or by reach."""
+    f = dataclasses.replace(Formulation.from_settings(held_settings), trust_rule="contraction",
+                            glide_membership=membership)
+    p, ref = _hop(body, config, *PAIRS[0])
+    solver = HopSolver(p, body["models"], f)
+    st = solver.initial_state(ref)
+    first = solver._held(st, 0.2)
+    if membership == "position":
+        assert first is None
+        return
+    moved = dict(st.ref)
+    moved["rbar"] = st.ref["rbar"].copy()
+    k = int(np.flatnonzero(np.linalg.norm(moved["rbar"] - p.r0, axis=1) > f.glide_radius_km)[0])
+    moved["rbar"][k] = p.r0 + 0.5 * f.glide_radius_km * p.n0  # node k enters the origin's region
+    st.ref = moved
+    second = solver._held(st, 0.2)
+    if membership == "frozen":
+        assert not second[0][k] and np.array_equal(second[0], first[0])
+    elif membership == "entered":
+        assert second[0][k] and np.all(second[0] >= first[0])
+    else:
+        assert np.array_equal(second[0], glide_masks(moved["rbar"], p, f.glide_radius_km + 0.2)[0])

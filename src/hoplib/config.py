@@ -246,6 +246,7 @@ class SCPSettings(_FromConfig):
     scvx_stop_rel: float
     glide_membership: str
     audit_glide_tol_km: float
+    glide_reach_km: float
 
 
 @dataclasses.dataclass(frozen=True)

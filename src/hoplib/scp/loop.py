@@ -40,7 +40,7 @@ _log = logging.getLogger("hoplib.scp")
 __all__ = ["SCPState", "HopSolver", "solve_hop", "dynamics_defect", "node_move", "trust_update",
            "passes_tests", "contraction_cap", "ratio_update", "nonlinear_merit", "dynamics_residuals",
            "clearance_violation", "clearance_violation_at", "active_taus", "linear_merit", "MERIT_EPS",
-           "merit_stationary", "glide_violation"]
+           "merit_stationary", "glide_violation", "reach_masks", "with_glide_set"]
 
 
 @dataclasses.dataclass
@@ -119,6 +119,24 @@ def glide_violation(d: SubproblemData, cos_alpha: float) -> float:
         if len(D):
             worst = max(worst, float(np.max(cos_alpha * np.linalg.norm(D, axis=1) - D @ ns)))
     return worst
+
+
+def reach_masks(rbar: np.ndarray, p: HopProblem, f: Formulation, radius_km: float) -> tuple:
+    """Glide membership "reach": (origin, target) (N+1,) bool masks of the nodes of ``rbar`` (km) that a
+    step of trust radius ``radius_km`` can bring into a glide region, those within glide_radius_km +
+    min(radius_km, ``f.glide_reach_km``) of the site.  The set shrinks with the radius, to the nodes
+    within the region (plus ``tol_position_km``-sized steps) at convergence."""
+    return glide_masks(rbar, p, f.glide_radius_km + min(float(radius_km), f.glide_reach_km))
+
+
+def with_glide_set(d: SubproblemData, held: tuple[np.ndarray, np.ndarray]) -> SubproblemData:
+    """``d`` with the glide cones on the node masks ``held`` (origin, target), end nodes always held.  The
+    clearance constraints are left as they are: valid when ``held`` contains the nodes of ``d.rbar``
+    within the glide radius (a held node outside it keeps its clearance constraint)."""
+    g0, gf = held[0].copy(), held[1].copy()
+    g0[0] = True
+    gf[-1] = True
+    return dataclasses.replace(d, glide0=g0, glidef=gf)
 
 
 def trust_update(delta: float, defect: float, prev_defect: float, f: Formulation) -> float:
@@ -337,7 +355,8 @@ class HopSolver:
         p, f = self.problem, self.f
         state.iteration += 1
         radius = min(state.delta, state.move_cap)
-        d = build_data(p, f, state.ref, self.models.clearance, radius, state.kept_taus)
+        d = build_data(p, f, state.ref, self.models.clearance, radius, state.kept_taus,
+                       self._held(state, radius))
         if self.observer is not None:
             self.observer(d)
         status, solve_s, x = solve_conic(f.conic_solver, self.families, d, f.weights, self.solver_opts)
@@ -397,6 +416,8 @@ class HopSolver:
             state.data = build_data(p, f, state.ref, self.models.clearance, radius, state.kept_taus,
                                     state.glide_held)
         d = dataclasses.replace(state.data, delta=radius)
+        if f.glide_membership == "reach":
+            d = with_glide_set(d, reach_masks(d.rbar, p, f, radius))
         if self.observer is not None:
             self.observer(d)
         status, solve_s, x = solve_conic(f.conic_solver, self.families, d, f.scvx_weights, self.solver_opts)
@@ -442,6 +463,23 @@ class HopSolver:
         rec["glide_violation_km"] = glide_violation(d_new, f.cos_alpha)
         rec["stationary"] = merit_stationary(rec, f)
         return rec, (bool(passes_tests(rec, f) or rec["stationary"]) if accept else False)
+
+    def _held(self, state: SCPState, radius: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """"contraction" rule: the (origin, target) node masks that carry the glide cones in the
+        subproblem about ``state.ref`` of trust radius ``radius`` km (``f.glide_membership``; None: by
+        position, the default).  "entered" accumulates the reference's by-position sets over the
+        iterates (every reference of this rule is an iterate), "frozen" keeps the first one's."""
+        f, p = self.f, self.problem
+        if f.glide_membership == "position":
+            return None
+        if f.glide_membership == "reach":
+            return reach_masks(state.ref["rbar"], p, f, radius)
+        g0, gf = glide_masks(state.ref["rbar"], p, f.glide_radius_km)
+        if state.glide_held is None:
+            state.glide_held = (g0, gf)
+        elif f.glide_membership == "entered":
+            state.glide_held = (state.glide_held[0] | g0, state.glide_held[1] | gf)
+        return state.glide_held
 
     def _failed_radius(self, status: str, radius: float) -> float:
         """"scvx" trust radius after a failed solve, km: grown when the subproblem was infeasible
