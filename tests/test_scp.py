@@ -330,3 +330,15 @@ def test_audit_flags_a_glide_node_outside_its_cone(m03, setup):
     mid = len(far) // 2
     far[mid] = far[mid] + 0.01 * side  # a cruise node: no cone
     assert glide_cone_violation(far, p, f.glide_radius_km, f.cos_alpha) == pytest.approx(base)
+
+
+def test_a_solve_out_of_iterations_names_why(setup):
+    """Reference: a solve stopped at max_iterations (here 2, from the straight line) is not left a bare
+    "max_iterations": its status is one of hoplib.scp.stop's, its reason in the last log record."""
+    from hoplib.scp import STOP_STATUSES
+
+    m = setup["cat"]["M03"]
+    st = dataclasses.replace(setup["st"], max_iterations=2)
+    sol = solve_hop(_problem(setup, m, 1.5, N_TEST), Reference(_line(m, N_TEST), init="line"), setup["models"], st)
+    assert not sol.converged and sol.status in STOP_STATUSES and sol.iterations == 2
+    assert sol.log[-1]["stop_reason"]

@@ -248,7 +248,8 @@ class Hop:
 
     @property
     def status(self) -> str:
-        """"converged", "max_iterations", "solver_failed", "unsafe" (audit failed) or "unflyable"."""
+        """"converged", "solver_failed", "unsafe" (audit failed), "unflyable", or why the iterations ran out
+        ("infeasible", "cycling", "stalled", "residual", "contracting": :mod:`hoplib.scp.stop`)."""
         return str(self.solution.status)
 
     @property

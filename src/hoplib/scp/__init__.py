@@ -15,7 +15,8 @@ Layers, each in its own module:
   (the Newton system in the hop's stage order) and :mod:`~hoplib.scp.ipm_ldl` (its sparse LDL);
 * :mod:`~hoplib.scp.loop` — the SCP state, one ``step`` per iteration, the convergence and trust rules
   (``scp.trust_rule``: the contraction rule, or the SCvx ratio test on an exact-penalty merit);
-* :mod:`~hoplib.scp.audit` — the dense clearance audit and the exact-gravity replay.
+* :mod:`~hoplib.scp.audit` — the dense clearance audit, the glide-cone check and the exact-gravity replay;
+* :mod:`~hoplib.scp.stop` — why a solve that ran out of iterations stopped (its named status).
 
 Convex subproblem (scaled units, see :mod:`~hoplib.scp.problem`): variables r, v, u, sigma, z =
 ln(m/m_wet) per node, virtual control nu per interval, clearance slack s per clearance point;
@@ -43,6 +44,7 @@ from hoplib.scp.loop import (
 from hoplib.scp.problem import HopModels, HopProblem, Reference
 from hoplib.scp.settings import FORMULATIONS, Formulation
 from hoplib.scp.solution import HopSolution
+from hoplib.scp.stop import SOLVE_STATUSES, STOP_STATUSES, stop_status
 from hoplib.scp.subproblem import (
     CONIC_SOLVERS,
     assemble,
@@ -58,4 +60,5 @@ __all__ = [
     "SCPState", "dynamics_defect", "node_move", "passes_tests", "solve_hop", "trust_update",
     "HopModels", "HopProblem", "Reference", "FORMULATIONS", "Formulation", "HopSolution",
     "CONIC_SOLVERS", "assemble", "solve_clarabel", "solve_conic", "solve_cvxpy", "solve_qoco",
+    "SOLVE_STATUSES", "STOP_STATUSES", "stop_status",
 ]

@@ -33,6 +33,7 @@ from hoplib.scp.linearize import SubproblemData, build_data, glide_masks
 from hoplib.scp.problem import HopModels, HopProblem, Reference
 from hoplib.scp.settings import Formulation
 from hoplib.scp.solution import HopSolution
+from hoplib.scp.stop import stop_status
 from hoplib.scp.subproblem import STATUS_OK, solve_conic
 
 _log = logging.getLogger("hoplib.scp")
@@ -589,7 +590,10 @@ def _iterate(solver: HopSolver, state: SCPState, log: list, grow_first: bool) ->
         return "solver_failed", f.max_iterations
     if audit_failed:
         return ("unflyable" if audit_failed.startswith("replay") else "unsafe"), f.max_iterations
-    return "max_iterations", f.max_iterations
+    status, why = stop_status(log, f.tol)
+    if log:
+        log[-1]["stop_reason"] = why
+    return status, f.max_iterations
 
 
 def _polish(solver: HopSolver, state: SCPState, log: list) -> None:

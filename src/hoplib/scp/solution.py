@@ -15,9 +15,11 @@ class HopSolution:
 
     t (N+1,) s; r (N+1,3) km; v (N+1,3) km/s; m (N+1,) kg; T (N+1,3) kN (kg km/s^2);
     u (N+1,3) km/s^2 (= T/m); sigma (N+1,) km/s^2 (thrust-acceleration bound, = |u| when tight);
-    fuel_kg = m_wet - m_N; iterations; converged; status ("converged" | "max_iterations" |
-    "solver_failed" | "unsafe" | "unflyable": the last iterate passed the convergence tests but not
-    the clearance audit / the replay); log: one dict per iteration (cost terms, max_nu, max_s (km),
+    fuel_kg = m_wet - m_N; iterations; converged; status ("converged" | "solver_failed" |
+    "unsafe" | "unflyable": the last iterate passed the convergence tests but not the clearance or
+    glide-cone audit / the replay; out of iterations: "infeasible" | "cycling" | "stalled" | "residual" |
+    "contracting", :mod:`hoplib.scp.stop`, with the reason in the last log record's "stop_reason");
+    log: one dict per iteration (cost terms, max_nu, max_s (km),
     trust_km, dr_max_km, dr_rms_km, dr_mean_km, defect, solver_status, solve_s, total_s); tf_s;
     mission_id; seed; init ("bo" | "line"
     | ...); min_clearance_km: exact signed clearance minimum over all nodes (km; the end nodes sit on
