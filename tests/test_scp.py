@@ -339,6 +339,7 @@ def test_a_solve_out_of_iterations_names_why(setup):
 
     m = setup["cat"]["M03"]
     st = dataclasses.replace(setup["st"], max_iterations=2)
-    sol = solve_hop(_problem(setup, m, 1.5, N_TEST), Reference(_line(m, N_TEST), init="line"), setup["models"], st)
+    ref = Reference(_line(m, N_TEST), init="line")
+    sol = solve_hop(_problem(setup, m, 1.5, N_TEST), ref, setup["models"], st)
     assert not sol.converged and sol.status in STOP_STATUSES and sol.iterations == 2
     assert sol.log[-1]["stop_reason"]

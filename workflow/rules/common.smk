@@ -159,3 +159,20 @@ def paper_start_files(wildcards):
         return []
     return [f"results/paper_formulation/sweep/{wildcards.mission}/seed{ABLATION_SEED}/tf{t}.parquet"
             for t in TF_TAGS]
+
+
+def iteration_inputs(wildcards):
+    """The solves of the iteration table: the t_f sweeps' trajectory files (their metadata keeps the
+    iteration log) and, with the studies, the paper formulation's sweeps, the perturbation re-solves, the
+    portfolio candidates and the corridor sweeps."""
+    files = {"sweeps": expand("results/sweep/{mission}/seed{seed}/tf{t}.parquet", mission=MISSIONS, seed=SEEDS,
+                              t=TF_TAGS)}
+    if exists("workflow/rules/studies.smk"):
+        files["paper_sweeps"] = expand("results/paper_formulation/sweep/{mission}/seed{seed}/tf{t}.parquet",
+                                       mission=MISSIONS, seed=[ABLATION_SEED], t=TF_TAGS)
+        files["perturbation"] = "results/perturbation_runs.parquet"
+        if PORTFOLIO:
+            files["portfolio"] = "results/portfolio_runs.parquet"
+        if CORRIDOR_SWEEP:
+            files["corridor_sweeps"] = expand("results/portfolio_sweep/{mission}.parquet", mission=MISSIONS)
+    return files

@@ -40,6 +40,34 @@ rule tables:
         "../scripts/tables.py"
 
 
+STUDY_TARGETS.append("results/tables/iterations.md")
+
+
+rule iterations_table:
+    """SCP iterations per solve for each study and formulation (histogram, statuses, share of time in
+    rejected steps), beside the paper's figures (Sec. IV-A)."""
+    input:
+        unpack(iteration_inputs),
+        paper_reference=PAPER_FILE,
+    output:
+        md="results/tables/iterations.md",
+    params:
+        paper=PAPER,
+        max_iterations=config["scp"]["max_iterations"],
+    log:
+        "logs/iterations_table.log",
+    benchmark:
+        "benchmarks/iterations_table.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    conda:
+        "../envs/hoplib.yaml"
+    script:
+        "../scripts/iterations_table.py"
+
+
 rule benchmark_report:
     """Where the campaign's time goes: the benchmark files of every other job, per rule; the optimize jobs
     per step (warm start, sweep, select) and their start-up overhead share (benchmark wall time vs the

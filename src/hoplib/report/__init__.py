@@ -1,1 +1,2 @@
-"""Reporting: tables (:mod:`hoplib.report.tables`) and figures (:mod:`hoplib.report.figures`)."""
+"""Reporting: tables (:mod:`hoplib.report.tables`; the SCP iteration table, :mod:`hoplib.report.iterations`)
+and figures (:mod:`hoplib.report.figures`)."""
