@@ -91,6 +91,24 @@ def test_sweep_warm_start_chain_and_fallback(monkeypatch):
     assert res.selected == ok[_utopia(res.tf_h[ok], mf, 250.0, 220.0)]
 
 
+def test_chained_starts_take_the_settings_first_trust_radius(monkeypatch):
+    """Reference: ``first.trust_init_km`` is the first radius of the solves started from ``first`` only
+    (here the first two: 1.0 h does not converge); a time-rescaled start takes the settings' (None)."""
+    seen = []
+
+    def fake_solve(problem, ref, models, settings, solver_opts=None):
+        seen.append((ref.init, ref.trust_init_km))
+        return _fake(len(ref.r) - 1, problem.tf_s, converged=problem.tf_s != 3600.0)
+
+    monkeypatch.setattr(sw, "solve_hop", fake_solve)
+    sc = {"m_wet_kg": 250.0, "m_dry_kg": 220.0, "thrust_max_kN": 0.01, "isp_s": 220.0, "g0_m_s2": 9.80665}
+    sites = (np.zeros(3), np.array([0, 0, 1.0]), np.ones(3), np.array([0, 0, 1.0]))
+    prob = HopProblem.build(sites, 3600.0, 10, sc, 3e-4)
+    first = Reference(np.linspace([0, 0, 0], [1, 1, 1], 11), init="bo", trust_init_km=0.5)
+    sw.chain_solves(prob, [1.0, 1.5, 2.0, 3.0], None, None, "bo", first=first)
+    assert seen == [("bo", 0.5), ("bo", 0.5), ("bo+sweep", None), ("bo+sweep", None)]
+
+
 def test_sweep_end_to_end_small(core_shape, config):
     """Reference: each sweep point equals a direct solve_hop from the documented reference
     (so the chain is reproducible), and the selection equals utopia_select on the converged points.

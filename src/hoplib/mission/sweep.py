@@ -62,7 +62,10 @@ def chain_solves(
     converged solution time-rescaled (:func:`rescale_reference`; reference label ``init+sweep``), or
     from ``first`` (its positions only, label ``init``) while none has converged.  last: a converged
     solution to chain from before the first of ``tf_h`` (None: start from ``first``, which is then
-    required).  ``first.trust_init_km`` is every solve's first trust radius (None: the settings').
+    required).  ``first.trust_init_km`` is the first trust radius of the solves started from ``first``
+    (None: the settings'); a time-rescaled start takes the settings' ``trust_init_km``: the rescaled hop is
+    not near the new optimum, and a small first radius there costs iterations (a small radius belongs to
+    a re-solve from a converged hop of the same t_f, e.g. the perturbation study's).
     Returns the solutions in the order of ``tf_h``."""
     if first is None and last is None:
         raise ValueError("chain_solves needs a first reference or a converged solution to chain from")
@@ -74,7 +77,7 @@ def chain_solves(
             ref = Reference(first.r, None, None, init, trust)
         else:
             r_ref, v_ref, z_ref = rescale_reference(last, tf_s)
-            ref = Reference(r_ref, v_ref, z_ref, f"{init}+sweep", trust)
+            ref = Reference(r_ref, v_ref, z_ref, f"{init}+sweep")
         sol = solve_hop(problem.with_tf(tf_s), ref, models, settings, solver_opts)
         sols.append(sol)
         _log.info("%s seed %s: t_f %.2f h %s after %d iterations, fuel %.4f kg (%d of %d flight times done)",
