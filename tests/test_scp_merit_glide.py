@@ -157,3 +157,13 @@ def test_contraction_rule_glide_sets(body, config, held_settings, membership):
         assert second[0][k] and np.all(second[0] >= first[0])
     else:
         assert np.array_equal(second[0], glide_masks(moved["rbar"], p, f.glide_radius_km + 0.2)[0])
+
+
+def test_contraction_rule_names_why_a_bilobed_hop_does_not_converge(body, config, held_settings):
+    """Reference: under the contraction rule at glide radius 0.3 km, A_end -> B_end runs out of iterations
+    with the capped subproblem turning infeasible and the cap released, again and again: it ends
+    "cycling" (hoplib.scp.stop), not a bare max_iterations, and its last record says so."""
+    st = dataclasses.replace(held_settings, trust_rule="contraction", glide_membership="position")
+    sol = solve_hop(*_hop(body, config, "A_end", "B_end"), body["models"], st)
+    assert sol.status == "cycling" and not sol.converged and sol.iterations == st.max_iterations
+    assert "infeasible" in sol.log[-1]["stop_reason"]

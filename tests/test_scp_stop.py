@@ -34,6 +34,10 @@ def test_failed_and_solved_subproblems_alternating_is_cycling():
     log = [_step(0.5)] + [_failed(), _step(0.304)] * 4
     status, why = stop_status(log, TOL)
     assert status == "cycling" and "alternating" in why
+    # the bilobed body's A_end -> B_end under the contraction rule: cap -> infeasible, released x2 ...
+    log = [_step(0.111), _step(0.053), _failed(), _failed(), _failed(), _step(0.130)]
+    assert stop_status(log, TOL)[0] == "cycling"
+    assert stop_status([_step(0.2)] + [_failed("numerical_error")] * STOP_WINDOW, TOL)[0] == "stalled"
 
 
 @pytest.mark.parametrize("period", [2, 3])

@@ -6,13 +6,15 @@ that ran out of iterations with an iterate (no audit failure to report):
 
 * ``infeasible``: every subproblem of the window failed and the last one was infeasible (the conic
   solver's certificate is its status, named in the reason);
-* ``cycling``: solved and failed subproblems alternate (a trust cap released and re-imposed), or the
-  largest node moves of the solved steps repeat with a period of 2 or 3;
-* ``stalled``: the largest node move stays at one value or does not shrink, or the ratio test rejected
-  every step of the window;
+* ``cycling``: failed subproblems (two or more) and solved ones alternate (a trust cap released and
+  re-imposed), or the largest node moves of the solved steps repeat with a period of 2 or 3;
+* ``stalled``: the largest node move stays at one value or does not shrink (the last is not the
+  smallest of the window), the ratio test rejected every step of the window, or every subproblem failed
+  without an infeasibility certificate;
 * ``residual``: the node moves pass the position test but the virtual control or the clearance slack
   stays above its tolerance (the linear model's defect does not close);
-* ``contracting``: the node moves were still shrinking when the budget ran out.
+* ``contracting``: the node moves were still shrinking when the budget ran out (the last is the
+  smallest of the window, below 0.9 x the first).
 
 The statuses ``converged``, ``solver_failed``, ``unsafe`` and ``unflyable`` are the loop's own; together
 with these they are :data:`SOLVE_STATUSES`.  Lengths km.
@@ -30,7 +32,7 @@ __all__ = ["STOP_STATUSES", "SOLVE_STATUSES", "STOP_WINDOW", "stop_status", "des
 STOP_STATUSES = ("infeasible", "cycling", "stalled", "residual", "contracting")
 SOLVE_STATUSES = ("converged", "solver_failed", "unsafe", "unflyable") + STOP_STATUSES
 #: main iterations judged at the end of a solve that did not converge
-STOP_WINDOW = 6
+STOP_WINDOW = 10
 #: relative agreement of two node moves that count as the same move
 _SAME = 0.05
 
@@ -61,15 +63,18 @@ def stop_status(log: list[dict], tol: tuple[float, float, float]) -> tuple[str, 
     if n_fail == len(window) and last.startswith("infeasible"):
         return "infeasible", f"the last {n_fail} subproblems failed, the last one {last} (solver certificate)"
     switches = sum(a != b for a, b in zip(ok, ok[1:], strict=False))
-    if n_fail >= 2 and switches >= len(window) // 2:
-        return "cycling", (f"{n_fail} of the last {len(window)} subproblems failed ({last or 'failed'}), "
-                           "alternating with solved ones")
+    if n_fail >= 2 and switches >= 2:
+        failed = next(str(r.get("solver_status")) for r, s in zip(window, ok, strict=True) if not s)
+        return "cycling", (f"{n_fail} of the last {len(window)} subproblems failed ({failed}), "
+                           "alternating with solved ones (a trust cap released and re-imposed)")
     steps = [r for r, s in zip(window, ok, strict=True) if s]
     taken = [r for r in steps if r.get("accepted", True)]
     if steps and not taken:
         return "stalled", f"the ratio test rejected the last {len(steps)} steps"
     moves = [float(r["dr_max_km"]) for r in taken]
-    if moves and max(moves[-2:]) < tol[0]:
+    if not moves:
+        return "stalled", f"the last {n_fail} subproblems failed ({last})"
+    if max(moves[-2:]) < tol[0]:
         nu, s = max(r["max_nu"] for r in taken[-2:]), max(r["max_s"] for r in taken[-2:])
         return "residual", (f"node moves {1e3 * moves[-1]:.1f} m pass the position test; virtual control "
                             f"{nu:.2g} (tolerance {tol[1]:.2g}), slack {1e3 * s:.2g} m "
@@ -78,12 +83,11 @@ def stop_status(log: list[dict], tol: tuple[float, float, float]) -> tuple[str, 
         if _repeats(moves, period) and not _repeats(moves, 1):
             return "cycling", (f"largest node moves repeat with period {period}: "
                                + ", ".join(f"{1e3 * m:.0f}" for m in moves[-2 * period:]) + " m")
-    half = len(moves) // 2
-    if _repeats(moves, 1) or (half and min(moves[half:]) >= 0.9 * min(moves[:half])):
-        return "stalled", ("largest node move does not shrink: "
-                           + ", ".join(f"{1e3 * m:.0f}" for m in moves) + " m")
-    return "contracting", ("largest node move still shrinking: "
-                           + ", ".join(f"{1e3 * m:.0f}" for m in moves) + " m")
+    listed = ", ".join(f"{1e3 * m:.0f}" for m in moves) + " m"
+    if len(moves) == 1 or (not _repeats(moves, 1) and moves[-1] <= min(moves[:-1])
+                           and moves[-1] < 0.9 * moves[0]):
+        return "contracting", "largest node move still shrinking: " + listed
+    return "stalled", "largest node move does not shrink: " + listed
 
 
 def describe(status: str) -> str:
