@@ -140,7 +140,7 @@ scp:                                # paper Sec. III-B
   scvx_merit_weights: [0.01, 0.1]   # scvx merit: fuel (ln m) + w_d x dynamics defect + w_c x clearance violation
   keep_active_points: false         # an adaptive clearance point once near binding stays in the set (safe)
   scvx_stop_rel: 0.0               # scvx: also converged when the predicted merit decrease <= this x |merit| (0: off)
-  glide_membership: position        # scvx: nodes carrying the glide cones: position | entered | frozen
+  glide_membership: position        # nodes carrying the glide cones (safe): position | entered | frozen | reach
 
 selection:
   method: utopia                    # d_k = sqrt(t^2 + w_m (1 - m)^2), w_m = m_wet / (m_wet - m_dry)
