@@ -130,6 +130,7 @@ scp:                                # paper Sec. III-B
   keep_active_points: false         # an adaptive clearance point once near binding stays in the set (safe)
   scvx_stop_rel: 0.0               # scvx: also converged when the predicted merit decrease <= this x |merit| (0: off)
   glide_membership: position        # nodes carrying the glide cones (safe): position | entered | frozen | reach
+  glide_reach_km: 0.8               # reach: at most this trust radius (km) is added to glide_radius_km
 
 selection:
   method: utopia                    # d_k = sqrt(t^2 + w_m (1 - m)^2), w_m = m_wet / (m_wet - m_dry)
