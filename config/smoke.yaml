@@ -114,6 +114,7 @@ scp:                                # paper Sec. III-B
   contraction_factor: 0.5           # ... and the cap then halves every iteration
   polish_passes: 1
   audit_margin_km: 0.001            # converged only if cruise clearance >= d_safe - 1 m on data.audit_shape
+  audit_glide_tol_km: 0.001         # ... and every glide-region node lies within 1 m of its glide cone
   replay_tol_km: 0.02               # ... and the open-loop replay on exact gravity ends within 20 m
   replay_vtol_kms: 2.0e-5           # ... and 20 mm/s of the target
   audit_samples: 8                  # dense audit points per interval
@@ -128,7 +129,8 @@ scp:                                # paper Sec. III-B
   scvx_merit_weights: [0.01, 0.1]   # scvx merit: fuel (ln m) + w_d x dynamics defect + w_c x clearance violation
   keep_active_points: false         # an adaptive clearance point once near binding stays in the set (safe)
   scvx_stop_rel: 0.0               # scvx: also converged when the predicted merit decrease <= this x |merit| (0: off)
-  glide_membership: position        # scvx: nodes carrying the glide cones: position | entered | frozen
+  glide_membership: position        # nodes carrying the glide cones (safe): position | entered | frozen | reach
+  glide_reach_km: 0.8               # reach: at most this trust radius (km) is added to glide_radius_km
 
 selection:
   method: utopia                    # d_k = sqrt(t^2 + w_m (1 - m)^2), w_m = m_wet / (m_wet - m_dry)
