@@ -29,8 +29,11 @@ def test_rejected_share_counts_rejected_and_failed_steps_not_polish():
     log = _log([(1.0, True, "optimal", False), (2.0, False, "optimal", False),
                 (0.5, None, "infeasible", False), (4.0, True, "optimal", False),
                 (3.0, None, "infeasible", True)])
-    assert rejected_share(log) == (2.5, 10.5)
-    assert rejected_share([{"total_s": 1.0, "solver_status": "optimal"}]) == (0.0, 1.0)  # contraction rule
+    assert rejected_share(log) == (2.5, 10.5, 0.0, 0.0)
+    assert rejected_share([{"total_s": 1.0, "solver_status": "optimal"}]) == (0.0, 1.0, 0.0, 0.0)
+    # conic seconds and the subproblems handed to the Clarabel fallback, polish passes included
+    log = [dict(r, solve_s=0.25, solver_fallback=i in (1, 4)) for i, r in enumerate(log)]
+    assert rejected_share(log) == (2.5, 10.5, 1.25, 2.0)
 
 
 def test_summary_histogram_and_statuses():
@@ -49,6 +52,7 @@ def test_summary_histogram_and_statuses():
     assert sw["mean"] == pytest.approx(47 / 5) and sw["at_cap_pct"] == pytest.approx(20.0)
     assert sw["converged_pct"] == pytest.approx(80.0) and sw["rejected_time_pct"] == pytest.approx(300 / 8)
     assert math.isnan(s.loc["perturbation", "rejected_time_pct"])
+    assert sw["solver_fallbacks"] == 0 and math.isnan(s.loc["perturbation", "solver_fallbacks"])
     h = iteration_histogram(rows, 25).set_index("study")
     assert list(h.columns[-4:]) == ["11-15", "16-20", "21-24", "cap 25"]
     assert (h.loc["t_f sweeps", "2"], h.loc["t_f sweeps", "4"], h.loc["t_f sweeps", "11-15"],

@@ -26,24 +26,30 @@ __all__ = ["rejected_share", "iteration_rows", "iteration_summary", "iteration_h
 _SOLVED = ("optimal", "optimal_inaccurate")
 
 
-def rejected_share(log: Sequence[Mapping[str, Any]]) -> tuple[float, float]:
-    """(seconds in steps that left the reference where it was, seconds in all steps) of one solve's log:
-    a step counts as rejected when the ratio test rejected it (``accepted`` False) or its subproblem was
-    not solved; polish passes count in the total only."""
-    rej = tot = 0.0
+def rejected_share(log: Sequence[Mapping[str, Any]]) -> tuple[float, float, float, float]:
+    """(seconds in steps that left the reference where it was, seconds in all steps, seconds in the
+    conic solves, subproblems the conic solver handed to its Clarabel fallback) of one solve's log: a
+    step counts as rejected when the ratio test rejected it (``accepted`` False) or its subproblem was
+    not solved; polish passes count in the totals only."""
+    rej = tot = conic = 0.0
+    fallbacks = 0
     for r in log:
+        fallbacks += bool(r.get("solver_fallback", False))
+        c = float(r.get("solve_s", 0.0) or 0.0)
+        conic += c if math.isfinite(c) else 0.0
         t = float(r.get("total_s", 0.0) or 0.0)
         if not math.isfinite(t):
             continue
         tot += t
         if not r.get("polish") and (r.get("accepted") is False or r.get("solver_status") not in _SOLVED):
             rej += t
-    return rej, tot
+    return rej, tot, conic, float(fallbacks)
 
 
 def iteration_rows(study: str, table: pd.DataFrame, logs: Sequence[Sequence[Mapping]] | None = None,
                    formulation: str | None = None) -> pd.DataFrame:
-    """Rows (study, formulation, iterations, status, rejected_s, total_s) of one study's solves: ``table``
+    """Rows (study, formulation, iterations, status, rejected_s, total_s, conic_s, fallbacks; see
+    :func:`rejected_share`) of one study's solves: ``table``
     has one row per solve; ``logs`` (None: not kept) the solves' iteration logs in the same order;
     ``formulation`` fills a table without that column."""
     n = len(table)
@@ -54,21 +60,23 @@ def iteration_rows(study: str, table: pd.DataFrame, logs: Sequence[Sequence[Mapp
     if logs is not None:
         if len(logs) != n:
             raise ValueError(f"{study}: {len(logs)} logs for {n} solves")
-        shares = np.array([rejected_share(lg) for lg in logs], float).reshape(n, 2)
-        out["rejected_s"], out["total_s"] = shares[:, 0], shares[:, 1]
+        shares = np.array([rejected_share(lg) for lg in logs], float).reshape(n, 4)
+        out["rejected_s"], out["total_s"], out["conic_s"], out["fallbacks"] = shares.T
     else:
-        out["rejected_s"], out["total_s"] = math.nan, math.nan
+        out["rejected_s"], out["total_s"], out["conic_s"], out["fallbacks"] = (math.nan,) * 4
     return out
 
 
 def iteration_summary(rows: pd.DataFrame, max_iterations: int, paper: Mapping[str, Any]) -> pd.DataFrame:
     """Per (study, formulation): solves, median / mean / max iterations, share at the iteration cap %,
-    converged %, share of time in rejected steps %; the paper's row first (catalog ``iterations_median``,
+    converged %, share of time in rejected steps %, seconds in conic solves and subproblems handed to
+    the Clarabel fallback (where the logs are kept); the paper's row first (catalog ``iterations_median``,
     ``iterations_mean``, ``iterations_max``, ``at_cap_pct``, ``sweep_solves``)."""
     out = [{"study": "paper (Sec. IV-A)", "formulation": "paper", "solves": paper.get("sweep_solves"),
             "median": paper.get("iterations_median"), "mean": paper.get("iterations_mean"),
             "max": paper.get("iterations_max"), "at_cap_pct": paper.get("at_cap_pct"),
-            "converged_pct": math.nan, "rejected_time_pct": math.nan}]
+            "converged_pct": math.nan, "rejected_time_pct": math.nan, "conic_s": math.nan,
+            "solver_fallbacks": math.nan}]
     for (study, form), g in rows.groupby(["study", "formulation"], sort=False):
         it = g["iterations"]
         tot = g["total_s"].sum(min_count=1)
@@ -77,7 +85,8 @@ def iteration_summary(rows: pd.DataFrame, max_iterations: int, paper: Mapping[st
                     "mean": it.mean(), "max": it.max(),
                     "at_cap_pct": 100.0 * float((it >= max_iterations).mean()),
                     "converged_pct": 100.0 * float((g["status"] == "converged").mean()),
-                    "rejected_time_pct": share})
+                    "rejected_time_pct": share, "conic_s": g["conic_s"].sum(min_count=1),
+                    "solver_fallbacks": g["fallbacks"].sum(min_count=1)})
     return pd.DataFrame(out)
 
 
@@ -121,7 +130,9 @@ def render_iterations(rows: pd.DataFrame, max_iterations: int, paper: Mapping[st
         f"Every SCP solve of the campaign by study and formulation; the iteration cap is {max_iterations}. "
         "Rejected time: the share of solve time in steps that left the reference where it was (steps the "
         "ratio test rejected, and subproblems that were not solved), where the trajectory files keep the "
-        "iteration log. The paper's figures (Sec. IV-A) are over its sweep solves.",
+        "iteration log, as are the conic-solve seconds and the subproblems the conic solver handed to its "
+        "Clarabel fallback (`scp.conic_solver: hopipm`). The paper's figures (Sec. IV-A) are over its "
+        "sweep solves.",
         "",
         "## Summary",
         "",
