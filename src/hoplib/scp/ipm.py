@@ -59,7 +59,9 @@ class IPMSettings:
 
     max_iter: interior-point iterations; tol_* (tol_obj included): see the module doc; reduced_tol: the
     "optimal_inaccurate" level of gap and feasibility; static_reg: delta of the regularized Newton
-    system (relative to 1 after equilibration); dyn_eps, dyn_delta: a pivot of the wrong sign or below
+    system (relative to 1 after equilibration; 1e-9: at Clarabel's 1e-8 the 75 captured subproblems of
+    the solver benchmark took 15 % more iterations and 30 % more refinement passes, with the same
+    statuses); dyn_eps, dyn_delta: a pivot of the wrong sign or below
     dyn_eps in magnitude becomes sign * dyn_delta; refine_steps: iterative-refinement passes at
     most (refinement stops at a residual of refine_tol (1 + |rhs|_inf), or when a pass gains less than
     a factor 2; in an iteration of complementarity mu (equilibrated units) the refinement stops
@@ -79,7 +81,7 @@ class IPMSettings:
     tol_infeas_abs: float = 1e-8
     tol_infeas_rel: float = 1e-8
     reduced_tol: float = 5e-5
-    static_reg: float = 1e-8
+    static_reg: float = 1e-9
     dyn_eps: float = 1e-13
     dyn_delta: float = 2e-7
     refine_steps: int = 10
