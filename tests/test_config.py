@@ -50,6 +50,7 @@ def _settings_classes():
         BodyParams,
         DataSettings,
         GravityGridSettings,
+        MeshSettings,
         PerturbationSettings,
         SCPSettings,
         SelectionSettings,
@@ -61,7 +62,8 @@ def _settings_classes():
     from hoplib.tour.settings import TourOptions
 
     return {
-        "spacecraft": Spacecraft, "body": BodyParams, "scp": SCPSettings, "warmstart": WarmStartSettings,
+        "spacecraft": Spacecraft, "body": BodyParams, "mesh": MeshSettings, "scp": SCPSettings,
+        "warmstart": WarmStartSettings,
         "montecarlo": TrackerSettings, "data": DataSettings, "gravity_grid": GravityGridSettings,
         "selection": SelectionSettings, "ablation": AblationSettings, "perturbation": PerturbationSettings,
         "model_error": ModelErrorSettings, "tour": TourOptions, "portfolio": PortfolioSettings,

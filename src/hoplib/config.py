@@ -30,6 +30,7 @@ __all__ = [
     "config_hash",
     "Spacecraft",
     "BodyParams",
+    "MeshSettings",
     "SCPSettings",
     "WarmStartSettings",
 ]
@@ -196,6 +197,20 @@ class BodyParams(_FromConfig):
     density_kg_m3: float
     mu_km3_s2: float
     mean_radius_km: float
+
+
+@dataclasses.dataclass(frozen=True)
+class MeshSettings(_FromConfig):
+    """Checks of a body read from a mesh file and of the sites asked for on it (config ``mesh``): the mean
+    radius (km) above which a mesh read without ``scale`` is taken as metres, how far off the surface a
+    requested site may lie, in mean edge lengths of the mesh (dimensionless), and by what fraction the volume
+    of a body's clearance or audit mesh may differ from its gravity mesh's (dimensionless)."""
+
+    SECTION = "mesh"
+
+    metre_radius_km: float
+    site_tolerance_edges: float
+    volume_rel_tol: float
 
 
 @dataclasses.dataclass(frozen=True)

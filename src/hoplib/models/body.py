@@ -15,12 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
+from hoplib.config import MeshSettings, schema_defaults
+
 __all__ = [
     "ShapeError",
     "Shape",
     "load_shape",
     "read_mesh",
     "check_units",
+    "mesh_settings",
     "MESH_SUFFIXES",
     "Site",
     "snap_site",
@@ -232,8 +235,10 @@ def load_shape(path: str | Path) -> Shape:
 #: file endings :func:`read_mesh` reads: PDS plate models, ICQ, and the formats trimesh loads
 MESH_SUFFIXES = (".tab", ".icq", ".obj", ".ply", ".stl", ".off")
 
-#: a mean radius above this many km is taken as a mesh in metres (no small body is that large)
-_METRE_MESH_KM = 1000.0
+def mesh_settings() -> MeshSettings:
+    """The mesh checks' settings with the packaged schema's defaults (config ``mesh``: the metre-mesh
+    radius km, the site tolerance in mean edge lengths)."""
+    return MeshSettings.from_config(schema_defaults("mesh"))
 
 
 def _read_pds(path: Path, text: str) -> tuple[np.ndarray, np.ndarray]:
@@ -320,21 +325,23 @@ def _read_trimesh(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return v, f
 
 
-def check_units(shape: Shape, scale: float) -> None:
-    """ShapeError when a mesh read without ``scale`` (1.0) is metre-sized: a mean radius above 1000 km."""
+def check_units(shape: Shape, scale: float, mesh: MeshSettings | None = None) -> None:
+    """ShapeError when a mesh read without ``scale`` (1.0) is metre-sized: a mean radius above
+    ``mesh.metre_radius_km`` km (default: the schema's, 1000 km)."""
     r = (3.0 * abs(shape.volume) / (4.0 * np.pi)) ** (1.0 / 3.0)
-    if scale == 1.0 and r > _METRE_MESH_KM:
+    if scale == 1.0 and r > (mesh or mesh_settings()).metre_radius_km:
         raise ShapeError(f"{shape.source}: mean radius {r:.4g} km: coordinates look like metres; "
                          f"pass scale=1e-3 (the library works in km)")
 
 
-def read_mesh(path: str | Path, scale: float = 1.0) -> Shape:
+def read_mesh(path: str | Path, scale: float = 1.0, mesh: MeshSettings | None = None) -> Shape:
     """Read a closed triangle mesh in km from any supported file: ``.tab`` (PDS plate model, ``v``/``f``
     records, facets 0- or 1-based: detected from their range and checked), ``.icq`` (ICQ), or what trimesh
     loads (``.obj``, ``.ply``, ``.stl``, ``.off``).  Coordinates are multiplied by ``scale`` (1.0: the
     file is in km; 1e-3 for a file in metres).  The mesh is validated as :meth:`Shape.validate` (closed,
     consistently outward, Euler 2, no degenerate face) and refused when it looks metre-sized without
-    ``scale``; every problem is one :class:`ShapeError` naming the file."""
+    ``scale`` (a mean radius above ``mesh.metre_radius_km`` km; default: the schema's ``mesh`` section);
+    every problem is one :class:`ShapeError` naming the file."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"shape file not found: {path}")
@@ -343,17 +350,17 @@ def read_mesh(path: str | Path, scale: float = 1.0) -> Shape:
     suffix = path.suffix.lower()
     raw = path.read_bytes()
     if suffix == ".tab":
-        return _scaled(load_shape(path), scale)
+        return _scaled(load_shape(path), scale, mesh)
     if suffix == ".icq":
-        return _finish(path, raw, *_read_icq(path, raw.decode("ascii", errors="replace")), scale)
+        return _finish(path, raw, *_read_icq(path, raw.decode("ascii", errors="replace")), scale, mesh)
     if suffix in MESH_SUFFIXES:
-        return _finish(path, raw, *_read_trimesh(path), scale)
+        return _finish(path, raw, *_read_trimesh(path), scale, mesh)
     raise ShapeError(f"{path}: unknown mesh format {suffix or '(no suffix)'}; "
                      f"supported: {', '.join(MESH_SUFFIXES)}")
 
 
-def _scaled(shape: Shape, scale: float) -> Shape:
-    check_units(shape, scale)
+def _scaled(shape: Shape, scale: float, mesh: MeshSettings | None) -> Shape:
+    check_units(shape, scale, mesh)
     if scale == 1.0:
         return shape
     out = Shape(shape.vertices * scale, shape.faces, shape.sha256, shape.source)
@@ -361,11 +368,12 @@ def _scaled(shape: Shape, scale: float) -> Shape:
     return out
 
 
-def _finish(path: Path, raw: bytes, v: np.ndarray, f: np.ndarray, scale: float) -> Shape:
+def _finish(path: Path, raw: bytes, v: np.ndarray, f: np.ndarray, scale: float,
+            mesh: MeshSettings | None) -> Shape:
     shape = Shape(np.ascontiguousarray(v * scale), np.ascontiguousarray(f, dtype=np.int64),
                   hashlib.sha256(raw).hexdigest(), str(path))
     shape.validate()
-    check_units(shape, scale)
+    check_units(shape, scale, mesh)
     return shape
 
 

@@ -43,6 +43,15 @@ properties:
       density_kg_m3: {type: number, exclusiveMinimum: 0, default: 2670.0, description: bulk density, kg/m^3}
       mu_km3_s2: {type: number, exclusiveMinimum: 0, default: 4.463e-4, description: "gravitational parameter, km^3/s^2 (ballistic baseline only)"}
       mean_radius_km: {type: number, exclusiveMinimum: 0, default: 8.43, description: "mean radius, km (ballistic baseline only)"}
+  mesh:
+    type: object
+    default: {}
+    additionalProperties: false
+    description: Checks of a body read from a mesh file (hoplib.api.Body.from_file, hoplib hop --body) and of the sites asked for on it.
+    properties:
+      metre_radius_km: {type: number, exclusiveMinimum: 0, default: 1000.0, description: "a mesh read without scale whose mean radius exceeds this many km is refused as a mesh in metres (no small body is that large), km"}
+      site_tolerance_edges: {type: number, exclusiveMinimum: 0, default: 1.0, description: "a requested site farther off the surface than this many mean edge lengths of the mesh is refused (dimensionless)"}
+      volume_rel_tol: {type: number, exclusiveMinimum: 0, default: 0.05, description: "a clearance or audit mesh (hoplib.api.Body.with_shapes) whose volume differs from the gravity mesh's by more than this fraction is refused as another body (dimensionless)"}
   spacecraft:
     type: object
     default: {}
