@@ -7,9 +7,12 @@
 
 Units: km, s, kg throughout (thrust kN = kg km/s^2, accelerations km/s^2); flight times in hours where a
 name says ``_h``.  Every default (spacecraft, SCP, warm start, t_f grid) comes from the packaged config
-schema (``hoplib/schemas/config.schema.yaml``); ``settings`` overrides keys section by section.  The body
-is one mesh: its exact polyhedral gravity (uniform density) linearizes and replays the dynamics, and the
-clearance constraints and the audit are measured on it.
+schema (``hoplib/schemas/config.schema.yaml``); ``settings`` overrides keys section by section.  A body
+read from one file is one mesh: its exact polyhedral gravity (uniform density) linearizes and replays the
+dynamics, and the clearance constraints and the audit are measured on it.  A body may also carry a finer
+clearance mesh and audit mesh (:meth:`Body.with_shapes`) and a gravity grid (:meth:`Body.with_gravity_grid`,
+used when ``scp.gravity_source`` is ``grid``); :meth:`Body.from_config` is the study's Eros as the pipeline
+flies it (gravity on ``eros001708.tab``, clearance and audit on ``eros022540.tab``).
 """
 
 from __future__ import annotations
@@ -24,27 +27,58 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hoplib.config import ConfigError, Spacecraft, load_schema, schema_defaults
+from hoplib.config import (
+    ConfigError,
+    GravityGridSettings,
+    MeshSettings,
+    Spacecraft,
+    load_schema,
+    schema_defaults,
+)
 from hoplib.io import CONTROL_INTERPOLATION, TRAJECTORY_UNITS, Trajectory, trajectory_frame, write_parquet
-from hoplib.models.body import Mission, Shape, ShapeError, Site, ballistic_dv, read_mesh, tangent_basis
+from hoplib.models.body import (
+    Mission,
+    Shape,
+    ShapeError,
+    Site,
+    ballistic_dv,
+    read_mesh,
+    snap_site,
+    tangent_basis,
+)
 
 __all__ = ["Body", "Hop", "HopSweep", "design_hop", "sweep_hop", "SiteLike", "ShapeError",
            "resolve_settings"]
 
-#: a site: a vertex id (int), body-fixed coordinates (x, y, z) km, or {"lat": deg, "lon": deg}
-SiteLike = int | Sequence[float] | Mapping[str, float]
+#: a site: a vertex id (int), body-fixed coordinates (x, y, z) km, or a mapping: {"lat": deg, "lon": deg},
+#: {"vertex": id} or {"xyz": (x, y, z) km}, each with an optional "name"
+SiteLike = int | Sequence[float] | Mapping[str, Any]
 
 
 # ------------------------------------------------------------------------------------------------ body
 @dataclasses.dataclass(frozen=True, eq=False)
 class Body:
     """A small body: a closed triangle mesh in km (body-fixed, spinning about +z), its uniform bulk
-    density (kg/m^3) and spin rate ``omega_rad_s`` (rad/s)."""
+    density (kg/m^3) and spin rate ``omega_rad_s`` (rad/s).
+
+    shape: the gravity mesh (its exact polyhedral gravity linearizes and replays the dynamics).
+    clearance_shape: the mesh the clearance constraints and the sites are built on (safe formulation;
+    None: ``shape``); audit_shape: the mesh every audit measures clearance on (None: the clearance
+    shape), e.g. a finer plate model, as the pipeline audits on ``eros022540.tab``.  gravity_grid: a
+    :class:`hoplib.models.gravity.grid.field.GravityGrid` of ``shape`` used by the linearization when
+    ``scp.gravity_source`` is ``grid`` (None: exact gravity only).  baseline: (mu km^3/s^2, mean radius
+    km) of the flat-body ballistic baseline (None: the polyhedron's).  mesh: the site checks
+    (:class:`hoplib.config.MeshSettings`; None: the schema's ``mesh`` defaults)."""
 
     shape: Shape
     density_kg_m3: float
     omega_rad_s: float
     name: str = ""
+    clearance_shape: Shape | None = None
+    audit_shape: Shape | None = None
+    gravity_grid: Any = None
+    baseline: tuple[float, float] | None = None
+    mesh: MeshSettings | None = None
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.density_kg_m3) and self.density_kg_m3 > 0):
@@ -54,7 +88,8 @@ class Body:
 
     @classmethod
     def from_file(cls, path: str | Path, density_kg_m3: float, spin_period_h: float | None = None,
-                  omega_rad_s: float | None = None, scale: float = 1.0, name: str = "") -> Body:
+                  omega_rad_s: float | None = None, scale: float = 1.0, name: str = "",
+                  mesh: MeshSettings | Mapping[str, Any] | None = None) -> Body:
         """Read a body from a mesh file.
 
         path: ``.tab`` (PDS plate model, ``v``/``f`` records; facets 0- or 1-based, detected and checked),
@@ -62,8 +97,11 @@ class Body:
         (``scale`` multiplies them: 1e-3 for a mesh in metres).  density_kg_m3: bulk density, kg/m^3.
         Spin about +z: ``spin_period_h`` (h) or ``omega_rad_s`` (rad/s), exactly one of them.
         The mesh must be closed, consistently outward-oriented, of positive volume; a mean radius above
-        1000 km without ``scale`` is taken as a metre mesh.  Every problem raises one
-        :class:`hoplib.models.body.ShapeError` (a ``ValueError``) naming it.
+        ``mesh.metre_radius_km`` (km; schema default 1000 km) without ``scale`` is taken as a metre mesh.
+        mesh: :class:`hoplib.config.MeshSettings` or a mapping overriding keys of the schema's ``mesh``
+        section.  Every problem raises one :class:`hoplib.models.body.ShapeError` (a ``ValueError``)
+        naming it.  One mesh serves gravity, clearance and audit; :meth:`with_shapes` and
+        :meth:`with_gravity_grid` add others.
         """
         if (spin_period_h is None) == (omega_rad_s is None):
             raise ValueError("give exactly one of spin_period_h (h) and omega_rad_s (rad/s)")
@@ -71,8 +109,92 @@ class Body:
             if not (np.isfinite(spin_period_h) and spin_period_h > 0):
                 raise ValueError(f"spin_period_h must be a positive number of hours, got {spin_period_h!r}")
             omega_rad_s = 2.0 * math.pi / (float(spin_period_h) * 3600.0)
-        shape = read_mesh(path, scale=scale)
-        return cls(shape, float(density_kg_m3), float(omega_rad_s), name or Path(path).stem)
+        checks = mesh_checks(mesh)
+        shape = read_mesh(path, scale=scale, mesh=checks)
+        return cls(shape, float(density_kg_m3), float(omega_rad_s), name or Path(path).stem, mesh=checks)
+
+    @classmethod
+    def from_config(cls, config: str | Path | Mapping[str, Any] | None = None,
+                    gravity_grid: str | Path | None = None) -> Body:
+        """The study's body from a project config (a YAML path, a config mapping, or None: the default
+        ``config/config.yaml``; validated, the packaged schema filling every default): gravity on
+        ``data.shape`` (the paper's 1708-plate Eros), clearance constraints and sites on
+        ``data.clearance_shape`` and audits on ``data.audit_shape`` (both ``eros022540.tab`` by default),
+        density (kg/m^3), spin (rad/s) and the ballistic baseline's mu (km^3/s^2) and mean radius (km) from
+        ``body``.  The PDS files are found as the pipeline finds them (``resources/``, the folders of
+        ``data.search_path_env``, else downloaded and sha256-checked).  gravity_grid: a grid Parquet file
+        the pipeline built (``resources/gravity_grid.parquet``) for :attr:`gravity_grid` (None: none)."""
+        from hoplib.config import load_config, validate_config
+
+        if isinstance(config, Mapping):
+            cfg = validate_config(json_copy(config))
+        else:
+            cfg = load_config(config)
+        data, bp = cfg["data"], cfg["body"]
+        shapes: dict[str, Shape] = {}
+        for key in ("shape", "clearance_shape", "audit_shape"):
+            if data[key] not in shapes:
+                shapes[data[key]] = read_mesh(data_path(cfg, key))
+        body = cls(shapes[data["shape"]], float(bp["density_kg_m3"]), float(bp["omega_rad_s"]),
+                   Path(data["shape"]).stem, shapes[data["clearance_shape"]], shapes[data["audit_shape"]],
+                   baseline=(float(bp["mu_km3_s2"]), float(bp["mean_radius_km"])))
+        return body if gravity_grid is None else body.with_gravity_grid(gravity_grid)
+
+    def with_shapes(self, clearance: str | Path | Shape | None = None,
+                    audit: str | Path | Shape | None = None) -> Body:
+        """This body with another clearance mesh (constraints and sites, safe formulation) and/or audit
+        mesh: a :class:`hoplib.models.body.Shape` or a mesh file :func:`hoplib.models.body.read_mesh`
+        reads (km).  Both must describe the same body as :attr:`shape`: their volumes (km^3) must agree
+        within ``mesh.volume_rel_tol`` (schema default 0.05)."""
+        tol = float((self.mesh or mesh_checks(None)).volume_rel_tol)
+
+        def read(v: str | Path | Shape | None, current: Shape | None) -> Shape | None:
+            if v is None:
+                return current
+            sh = v if isinstance(v, Shape) else read_mesh(v, mesh=self.mesh)
+            if abs(sh.volume / self.shape.volume - 1.0) > tol:
+                raise ShapeError(f"{sh.source}: volume {sh.volume:.4g} km^3 is not that of "
+                                 f"{self.name or 'the body'} ({self.shape.volume:.4g} km^3): another body?")
+            return sh
+
+        return dataclasses.replace(self, clearance_shape=read(clearance, self.clearance_shape),
+                                   audit_shape=read(audit, self.audit_shape))
+
+    def with_gravity_grid(self, grid: str | Path | GravityGridSettings | Mapping[str, Any] | None = None
+                          ) -> Body:
+        """This body with a gravity grid of :attr:`shape` (used when ``scp.gravity_source`` is ``grid``):
+        a grid Parquet file (built by the pipeline for this mesh and density; a mismatch raises
+        :class:`hoplib.models.gravity.grid.store.GridMismatchError`), or built now from
+        :class:`hoplib.config.GravityGridSettings` / a mapping overriding the schema's ``gravity_grid``
+        section (spacing km, box half extents km; None: the schema's defaults, 0.1 km: minutes)."""
+        if isinstance(grid, (str, Path)):
+            from hoplib.models.gravity.grid.store import load_grid
+
+            return dataclasses.replace(self, gravity_grid=load_grid(grid, self.gravity))
+        from hoplib.models.gravity.grid.field import GravityGrid
+        from hoplib.models.gravity.grid.layout import OuterLevel
+
+        gs = grid if isinstance(grid, GravityGridSettings) else GravityGridSettings.from_config(
+            _section("gravity_grid", grid))
+        outer = None if gs.outer_half_extent_km is None else OuterLevel(gs.outer_half_extent_km,
+                                                                       gs.outer_factor, None)
+        field = GravityGrid.build(self.gravity, float(gs.spacing_km), list(gs.half_extent_km), outer=outer)
+        return dataclasses.replace(self, gravity_grid=field)
+
+    @property
+    def clearance(self) -> Shape:
+        """The mesh the clearance constraints and the sites are built on (safe formulation), km."""
+        return self.clearance_shape if self.clearance_shape is not None else self.shape
+
+    @property
+    def audit(self) -> Shape:
+        """The mesh every audit measures clearance on, km: :attr:`audit_shape`, else :attr:`clearance`."""
+        return self.audit_shape if self.audit_shape is not None else self.clearance
+
+    def constraint_shape(self, formulation: str) -> Shape:
+        """The mesh of the clearance constraints (km): :attr:`clearance` in the ``safe`` formulation, the
+        gravity mesh :attr:`shape` in the ``paper`` one (as the published method)."""
+        return self.shape if formulation == "paper" else self.clearance
 
     @property
     def volume_km3(self) -> float:
@@ -91,9 +213,11 @@ class Body:
 
     @property
     def surface_tol_km(self) -> float:
-        """How far off the surface a requested site may lie: the mesh's mean edge length, km."""
+        """How far off the surface a requested site may lie, km: ``mesh.site_tolerance_edges`` (schema
+        default 1) times the gravity mesh's mean edge length."""
         e, v = self.shape.edges, self.shape.vertices
-        return float(np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1).mean())
+        edge = float(np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1).mean())
+        return float((self.mesh or mesh_checks(None)).site_tolerance_edges) * edge
 
     @property
     def gravity(self) -> Any:
@@ -101,38 +225,56 @@ class Body:
         return _gravity(self)
 
     def site(self, where: SiteLike, name: str = "", normal_radius_km: float | None = None) -> Site:
-        """A surface site: ``where`` is a vertex id (int), body-fixed ``(x, y, z)`` km, or
+        """A surface site: ``where`` is a vertex id (int) of :attr:`shape`, body-fixed ``(x, y, z)`` km,
         ``{"lat": deg, "lon": deg}`` (planetocentric: the outermost surface point along that direction
-        from the origin).  The point is projected onto the surface (the closest surface point) with its
-        local normal, the area-weighted mean normal of the facets within ``normal_radius_km`` (km;
+        from the origin), ``{"vertex": id}`` or ``{"xyz": (x, y, z)}`` (km); a mapping may add ``"name"``.
+        The point is projected onto the clearance surface (the closest point of :attr:`clearance`) with
+        its local normal, the area-weighted mean normal of the facets within ``normal_radius_km`` (km;
         default ``scp.site_normal_radius_km`` of the schema), as the safe formulation does.  A point
         farther than :attr:`surface_tol_km` from the surface is refused (ValueError with the distance)."""
-        from hoplib.models.geometry import project_site, signed_clearance
-
         radius = float(schema_defaults("scp")["site_normal_radius_km"] if normal_radius_km is None
                        else normal_radius_km)
-        label = name or _site_text(where)
+        return self._sites(where, name, radius, "safe")[1]
+
+    def _sites(self, where: SiteLike, name: str, radius: float, formulation: str) -> tuple[Site, Site]:
+        """(the site on the gravity mesh, the site the constraints use): ``paper``: both the nearest
+        vertex of :attr:`shape` with its normal; ``safe``: projected onto :attr:`shape` (a vertex id
+        stays that vertex) and then onto :attr:`clearance` with its local normal."""
+        from hoplib.models.geometry import project_site, signed_clearance
+
+        label = name or _site_name(where) or _site_text(where)
         p = self._point(where, label)
         d = float(signed_clearance(self.shape, p[None])[0])
         if abs(d) > self.surface_tol_km:
             where_ = "outside" if d > 0 else "inside"
             raise ValueError(f"site {label}: {abs(d):.3f} km {where_} the surface of "
                              f"{self.name or 'the body'} "
-                             f"(more than {self.surface_tol_km:.3f} km, its mean edge length)")
+                             f"(more than {self.surface_tol_km:.3f} km: "
+                             f"{(self.mesh or mesh_checks(None)).site_tolerance_edges:g} x its mean edge length)")
+        if formulation == "paper":
+            s = snap_site(self.shape, label, p)
+            return s, s
         n0 = np.array([0.0, 0.0, 1.0])
-        raw = Site(label, -1, p, p.copy(), 0.0, n0, tangent_basis(n0))
-        return project_site(self.shape, raw, radius)
+        on = project_site(self.shape, Site(label, -1, p, p.copy(), 0.0, n0, tangent_basis(n0)), radius)
+        vertex = _vertex_of(where)
+        if vertex is not None:  # exactly the vertex asked for
+            on = dataclasses.replace(on, vertex=vertex, position=p.copy(), snap_km=0.0)
+        return on, (on if self.clearance is self.shape else project_site(self.clearance, on, radius))
 
     def _point(self, where: SiteLike, label: str) -> np.ndarray:
-        if isinstance(where, (int, np.integer)) and not isinstance(where, bool):
-            i = int(where)
-            if not 0 <= i < len(self.shape.vertices):
+        vertex = _vertex_of(where)
+        if vertex is not None:
+            if not 0 <= vertex < len(self.shape.vertices):
                 n = len(self.shape.vertices)
-                raise ValueError(f"site {label}: vertex id {i} out of range 0..{n - 1}")
-            return self.shape.vertices[i].astype(float).copy()
+                raise ValueError(f"site {label}: vertex id {vertex} out of range 0..{n - 1}")
+            return self.shape.vertices[vertex].astype(float).copy()
         if isinstance(where, Mapping):
-            if set(where) != {"lat", "lon"}:
-                raise ValueError(f"site {label}: a mapping site needs exactly the keys 'lat' and 'lon' (deg)")
+            keys = set(where) - {"name"}
+            if keys == {"xyz"}:
+                return self._point(where["xyz"], label)
+            if keys != {"lat", "lon"}:
+                raise ValueError(f"site {label}: a mapping site needs the keys 'lat' and 'lon' (deg), "
+                                 "'vertex' or 'xyz' (km), and may add 'name'")
             return _surface_along(self.shape, float(where["lat"]), float(where["lon"]), label)
         p = np.asarray(where, float).reshape(-1)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
@@ -141,11 +283,55 @@ class Body:
         return p
 
 
+def mesh_checks(mesh: MeshSettings | Mapping[str, Any] | None) -> MeshSettings:
+    """The mesh and site checks (:class:`hoplib.config.MeshSettings`: metre-mesh radius km, site tolerance in
+    mean edge lengths) from settings, a mapping overriding the schema's ``mesh`` section, or None (the
+    schema's defaults); a bad key raises ConfigError naming it."""
+    if isinstance(mesh, MeshSettings):
+        return mesh
+    return MeshSettings.from_config(_section("mesh", mesh))
+
+
+def data_path(cfg: Mapping[str, Any], key: str = "shape") -> Path:
+    """The file of ``data.<key>`` of a validated config (``shape``, ``clearance_shape``, ``audit_shape``):
+    ``resources/<name>`` when its sha256 matches, else found in the folders of ``data.search_path_env``
+    or downloaded (:func:`hoplib.data.locate`)."""
+    from hoplib.data import locate, sha256_file
+
+    name = cfg["data"][key]
+    local = Path("resources") / name
+    if local.is_file() and sha256_file(local) == cfg["data"]["files"][name]["sha256"]:
+        return local
+    return locate(name, cfg["data"]["files"],
+                  search_path_env=cfg["data"].get("search_path_env", "HOPLIB_DATA_DIR"))
+
+
+def json_copy(obj: Any) -> Any:
+    """A deep copy of a config mapping (plain dicts and lists)."""
+    import json
+
+    return json.loads(json.dumps(obj, default=lambda o: list(o) if isinstance(o, tuple) else str(o)))
+
+
+def _vertex_of(where: Any) -> int | None:
+    if isinstance(where, Mapping) and "vertex" in where:
+        return int(where["vertex"])
+    if isinstance(where, (int, np.integer)) and not isinstance(where, bool):
+        return int(where)
+    return None
+
+
+def _site_name(where: Any) -> str:
+    return str(where.get("name", "")) if isinstance(where, Mapping) else ""
+
+
 def _site_text(where: Any) -> str:
+    if _vertex_of(where) is not None:
+        return f"vertex {_vertex_of(where)}"
     if isinstance(where, Mapping):
+        if "xyz" in where:
+            return _site_text(where["xyz"])
         return f"lat {where.get('lat')} lon {where.get('lon')}"
-    if isinstance(where, (int, np.integer)):
-        return f"vertex {int(where)}"
     return "(" + ", ".join(f"{float(x):g}" for x in np.asarray(where, float).reshape(-1)) + ")"
 
 
@@ -218,15 +404,23 @@ def resolve_settings(spacecraft: Spacecraft | Mapping[str, Any] | None,
     out = {"spacecraft": sc}
     for name in ("scp", "warmstart", "selection"):
         out[name] = _section(name, settings.get(name))
-    if out["scp"]["gravity_source"] != "exact":
-        raise ConfigError("settings scp/gravity_source: the API flies on the body's exact polyhedral "
-                          "gravity; the grid is the pipeline's (set 'exact')")
     return out
 
 
 def _body_section(body: Body) -> dict:
+    mu, rbar = body.baseline or (body.mu_km3_s2, body.mean_radius_km)
     return {"omega_rad_s": body.omega_rad_s, "density_kg_m3": body.density_kg_m3,
-            "mu_km3_s2": body.mu_km3_s2, "mean_radius_km": body.mean_radius_km}
+            "mu_km3_s2": float(mu), "mean_radius_km": float(rbar)}
+
+
+def _solve_gravity(body: Body, scp: Mapping[str, Any]) -> tuple[Any, str]:
+    """The gravity of the linearization (``scp.gravity_source``) and one line naming it."""
+    if scp["gravity_source"] == "grid":
+        if body.gravity_grid is None:
+            raise ConfigError("settings scp/gravity_source: 'grid' needs a body with a gravity grid "
+                              "(Body.with_gravity_grid, Body.from_config(gravity_grid=...)); or set 'exact'")
+        return body.gravity_grid, "gravity grid"
+    return body.gravity, "exact polyhedral gravity"
 
 
 # ------------------------------------------------------------------------------------------------- hop
@@ -288,8 +482,8 @@ class Hop:
     @property
     def trajectory(self) -> pd.DataFrame:
         """Per-node table: t s, x y z km, vx vy vz km/s, m kg, Tx Ty Tz kN, ux uy uz km/s^2, sigma km/s^2,
-        clearance km (exact signed distance to the body), cruise (bool); units in :data:`TRAJECTORY_UNITS`.
-        A fresh copy each time."""
+        clearance km (exact signed distance to the constraint mesh, :meth:`Body.constraint_shape`), cruise
+        (bool); units in :data:`TRAJECTORY_UNITS`.  A fresh copy each time."""
         return self._frame.copy()
 
     @functools.cached_property
@@ -297,7 +491,7 @@ class Hop:
         from hoplib.models.geometry import cruise_mask, signed_clearance
 
         r = np.asarray(self.solution.r, float)
-        cl = signed_clearance(self.body.shape, r)
+        cl = signed_clearance(self.body.constraint_shape(str(self.settings["scp"]["formulation"])), r)
         cruise = cruise_mask(r, self.mission.origin.position, self.mission.target.position,
                              float(self.settings["scp"]["glide_radius_km"]))
         return trajectory_frame(self.solution, cl, cruise)
@@ -316,7 +510,8 @@ class Hop:
             "replay_miss_km": float(sol.replay_miss_km), "replay_vmiss_kms": float(sol.replay_vmiss_kms),
             **self.audit,
             "body": {"name": self.body.name, "source": self.body.shape.source,
-                     "sha256": self.body.shape.sha256, **_body_section(self.body)},
+                     "sha256": self.body.shape.sha256, "clearance_source": self.body.clearance.source,
+                     "audit_source": self.body.audit.source, **_body_section(self.body)},
             "control_interpolation": CONTROL_INTERPOLATION,
             "warmstart": self.warmstart, "settings": self.settings,
             "log": [dict(rec) for rec in (sol.log or [])],
@@ -382,25 +577,31 @@ class Hop:
 
 
 def _setup(body: Body, from_site: SiteLike, to_site: SiteLike, sections: dict) -> Any:
+    """The :class:`hoplib.mission.setup.HopSetup` of a hop: the sites on the gravity mesh (warm start,
+    chord, ballistic baseline) and on the constraint mesh (the solve), the models (gravity of the
+    linearization, clearance and audit meshes, exact replay gravity)."""
     from hoplib.mission.setup import HopSetup
     from hoplib.scp import HopModels
 
-    radius = float(sections["scp"]["site_normal_radius_km"])
-    a, b = body.site(from_site, normal_radius_km=radius), body.site(to_site, normal_radius_km=radius)
-    d = float(np.linalg.norm(b.position - a.position))
-    if d == 0.0:
+    scp = sections["scp"]
+    formulation, radius = str(scp["formulation"]), float(scp["site_normal_radius_km"])
+    (ca, fa), (cb, fb) = (body._sites(w, "", radius, formulation) for w in (from_site, to_site))
+    d = float(np.linalg.norm(cb.position - ca.position))
+    if d == 0.0 or np.array_equal(fa.position, fb.position):
         raise ValueError("from_site and to_site are the same surface point")
-    mission = Mission("hop", a, b, d, ballistic_dv(d, body.mu_km3_s2, body.mean_radius_km))
-    g = body.gravity
-    models = HopModels(gravity=g, clearance=body.shape, audit=body.shape, replay_gravity=g)
-    return HopSetup(body.shape, models, mission, mission, "exact polyhedron",
-                    str(sections["scp"]["formulation"]))
+    base = _body_section(body)
+    coarse = Mission("hop", ca, cb, d, ballistic_dv(d, base["mu_km3_s2"], base["mean_radius_km"]))
+    gravity, gdesc = _solve_gravity(body, scp)
+    models = HopModels(gravity=gravity, clearance=body.constraint_shape(formulation), audit=body.audit,
+                       replay_gravity=body.gravity)
+    mission = dataclasses.replace(coarse, origin=fa, target=fb)
+    return HopSetup(body.shape, models, mission, coarse, gdesc, formulation)
 
 
 def _warmstart(body: Body, setup: Any, seed: int, init: str, tf_h: float, sections: dict) -> Any:
     from hoplib.mission.solve import compute_warmstart
 
-    return compute_warmstart(body.shape, body.gravity, setup.mission, seed, init, tf_h,
+    return compute_warmstart(body.shape, setup.models.gravity, setup.coarse_mission, seed, init, tf_h,
                              {"warmstart": sections["warmstart"], "spacecraft": sections["spacecraft"],
                               "body": _body_section(body)})
 
