@@ -240,19 +240,15 @@ def check_on_surface(shape: Any, specs: Sequence[SiteSpec], tol_km: float) -> No
 
 
 def _shape_path(cfg: dict, key: str = "shape") -> Path:
-    from hoplib.data import locate, sha256_file
+    from hoplib.api import data_path
 
-    name = cfg["data"][key]
-    local = Path("resources") / name
-    if local.is_file() and sha256_file(local) == cfg["data"]["files"][name]["sha256"]:
-        return local
-    return locate(
-        name, cfg["data"]["files"], search_path_env=cfg["data"].get("search_path_env", "HOPLIB_DATA_DIR")
-    )
+    return data_path(cfg, key)
 
 
-def _mission(shape: Any, cfg: dict, a: SiteSpec, b: SiteSpec, out) -> Any:
-    from hoplib.models.body import Mission, ballistic_dv, snap_site
+def _snap(shape: Any, cfg: dict, a: SiteSpec, b: SiteSpec, out) -> tuple[str, list[dict]]:
+    """FROM/TO snapped to vertices of the gravity mesh (printed): the config's mission id ("custom" when
+    none) and the two sites as :data:`hoplib.api.SiteLike` (``{"vertex": id, "name": ...}``)."""
+    from hoplib.models.body import snap_site
 
     sa, sb = snap_site(shape, a.name, a.xyz_km), snap_site(shape, b.name, b.xyz_km)
     for spec, site in ((a, sa), (b, sb)):
@@ -267,59 +263,60 @@ def _mission(shape: Any, cfg: dict, a: SiteSpec, b: SiteSpec, out) -> Any:
         (k for k, (o, t) in cfg["missions"].items() if a.named and b.named and (o, t) == (a.name, b.name)),
         "custom",
     )
-    d = float(np.linalg.norm(sb.position - sa.position))
-    body = cfg["body"]
-    return Mission(mid, sa, sb, d, ballistic_dv(d, body["mu_km3_s2"], body["mean_radius_km"]))
+    return mid, [{"vertex": sa.vertex, "name": a.name}, {"vertex": sb.vertex, "name": b.name}]
+
+
+def _paper_body(cfg: dict, grid: Path) -> tuple[Any, str]:
+    """The config's body (:meth:`hoplib.api.Body.from_config`) and its gravity line: with
+    ``scp.gravity_source: grid`` the grid file when present and built for the same mesh and density, else
+    exact gravity (said in the line)."""
+    import dataclasses
+
+    from hoplib.api import Body
+    from hoplib.mission.inputs import load_gravity
+
+    body = Body.from_config(cfg)
+    gravity, gdesc = load_gravity(str(cfg["scp"]["gravity_source"]), body.shape, body.density_kg_m3, grid,
+                                  fallback=True)
+    if not gdesc.startswith("exact"):
+        body = dataclasses.replace(body, gravity_grid=gravity)
+    return body, gdesc
 
 
 class _Setup:
-    """Everything a solve needs, prepared (and every input checked) before the first solve."""
+    """A hop on the config's body (the paper's Eros) through :mod:`hoplib.api`: the body, both sites and
+    the settings, every input checked before the first solve."""
 
     def __init__(self, args: argparse.Namespace, out) -> None:
         from hoplib.config import config_hash, load_config
-        from hoplib.mission.setup import load_models, setup_for
-        from hoplib.models.body import load_shape
 
         check_output(args.output, "file" if args.command == "hop" else "dir")
         cfg = load_config(args.config)
         self.tf_grid = check_tf_tags(cfg["tf_grid_h"]) if args.command == "sweep" else [args.tf]
         a, b = parse_site(args.origin, cfg["sites_km"]), parse_site(args.target, cfg["sites_km"])
-        paths = {"shape": _shape_path(cfg), "grid": args.grid}
-        self.shape = load_shape(paths["shape"])
-        check_on_surface(self.shape, [a, b], args.surface_tol)
-        paths["audit"] = _shape_path(cfg, "audit_shape")
-        if cfg["scp"]["formulation"] == "safe":
-            paths["clearance"] = _shape_path(cfg, "clearance_shape")
-        coarse = _mission(self.shape, cfg, a, b, out)
-        _, self.models, self.gdesc = load_models(paths, cfg["scp"], cfg["body"], fallback=True)
-        self.setup = setup_for(self.shape, self.models, coarse, cfg["scp"], self.gdesc)
-        self.mission, self.gravity = self.setup.mission, self.models.gravity
+        self.body, self.gdesc = _paper_body(cfg, args.grid)
+        check_on_surface(self.body.shape, [a, b], args.surface_tol)
+        self.mid, self.sites = _snap(self.body.shape, cfg, a, b, out)
         print(f"gravity: {self.gdesc}; formulation {cfg['scp']['formulation']}", file=out)
-        self.cfg = cfg
-        self.sc, self.body, self.scp = cfg["spacecraft"], cfg["body"], cfg["scp"]
-        self.chash = config_hash([cfg["warmstart"], self.scp, self.sc, self.body])
+        scp = dict(cfg["scp"])
+        if self.gdesc.startswith("exact"):  # no (matching) grid: the fallback flies exact gravity
+            scp["gravity_source"] = "exact"
+        self.settings = {"scp": scp, "warmstart": cfg["warmstart"], "selection": cfg["selection"]}
+        self.cfg, self.sc = cfg, cfg["spacecraft"]
+        self.chash = config_hash([cfg["warmstart"], cfg["scp"], self.sc, cfg["body"]])
 
-    def warmstart(self, seed: int, init: str, tf_h: float) -> Any:
-        """The warm start of this mission at flight time ``tf_h`` (h)."""
-        from hoplib.mission.solve import compute_warmstart
+    def write(self, hop: Any, path: Path, extra: dict) -> dict:
+        """Write one hop (:class:`hoplib.api.Hop`) as a trajectory Parquet at ``path`` under the config's
+        mission id; returns its metadata."""
+        import dataclasses
 
-        return compute_warmstart(
-            self.shape,
-            self.gravity,
-            self.setup.coarse_mission,
-            seed,
-            init,
-            tf_h,
-            {"warmstart": self.cfg["warmstart"], "spacecraft": self.sc, "body": self.body},
-        )
-
-    def write(self, sol: Any, path: Path, extra: dict) -> dict:
-        """Write one solution as a trajectory Parquet at ``path``; returns its metadata."""
         from hoplib.steps.trajectory import write_trajectory
+
         extra = {"gravity": self.gdesc, "config_hash": self.chash, **extra}
-        glide = float(self.scp["glide_radius_km"])
-        clearance = self.models.clearance
-        return write_trajectory(sol, path, self.mission, self.sc, clearance, glide, extra)
+        glide = float(self.cfg["scp"]["glide_radius_km"])
+        clearance = self.body.constraint_shape(str(self.cfg["scp"]["formulation"]))
+        mission = dataclasses.replace(hop.mission, id=self.mid)
+        return write_trajectory(hop.solution, path, mission, self.sc, clearance, glide, extra)
 
 
 def _body_site(text: str) -> Any:
@@ -432,26 +429,28 @@ def _cmd_body_sweep(args: argparse.Namespace, out) -> int:
 
 
 def _cmd_hop(args: argparse.Namespace, out) -> int:
-    from hoplib.mission.solve import solve_single
+    from hoplib.api import design_hop
 
     if args.body is not None:
         return _cmd_body_hop(args, out)
     _no_body_flags(args)
     s = _Setup(args, out)
-    ws = s.warmstart(args.seed, args.init, args.tf)
-    sol = solve_single(s.setup, ws, args.tf, s.scp, s.sc, s.body, args.seed)
-    meta = s.write(sol, args.output, {"warmstart": {"init": ws.init, "p1_km": ws.p1_km, "clears": ws.clears}})
+    hop = design_hop(s.body, s.sites[0], s.sites[1], args.tf, s.sc, s.settings, seed=args.seed,
+                     init=args.init)
+    ws = hop.warmstart
+    meta = s.write(hop, args.output, {"warmstart": {"init": ws["init"], "p1_km": ws["p1_km"],
+                                                    "clears": ws["clears"]}})
     print(
-        f"{s.mission.pair} t_f {args.tf:g} h: fuel {meta['fuel_kg']:.4f} kg, "
+        f"{hop.mission.pair} t_f {args.tf:g} h: fuel {meta['fuel_kg']:.4f} kg, "
         f"{meta['iterations']} iterations, {meta['status']}, "
         f"min cruise clearance {1000 * meta['min_clearance_km']:.1f} m -> {args.output}",
         file=out,
     )
-    return 0 if sol.converged else 3
+    return 0 if hop.converged else 3
 
 
 def _cmd_sweep(args: argparse.Namespace, out) -> int:
-    from hoplib.mission.solve import compute_sweep
+    from hoplib.api import sweep_hop
     from hoplib.mission.timegrid import tf_tag
     from hoplib.steps.optimize import run_selection
 
@@ -459,12 +458,11 @@ def _cmd_sweep(args: argparse.Namespace, out) -> int:
         return _cmd_body_sweep(args, out)
     _no_body_flags(args)
     s = _Setup(args, out)
-    ws = s.warmstart(args.seed, "bo", s.tf_grid[0])
-    sols = compute_sweep(s.setup, ws, s.tf_grid, s.scp, s.sc, s.body, args.seed)
+    sw = sweep_hop(s.body, s.sites[0], s.sites[1], s.tf_grid, s.sc, s.settings, seed=args.seed)
     files = []
-    for sol, tf in zip(sols, s.tf_grid, strict=True):
+    for hop, tf in zip(sw.hops, s.tf_grid, strict=True):
         f = args.output / f"tf{tf_tag(tf)}.parquet"
-        m = s.write(sol, f, {})
+        m = s.write(hop, f, {})
         print(
             f"t_f {tf:g} h: fuel {m['fuel_kg']:.4f} kg, {m['iterations']} iterations, {m['status']} -> {f}",
             file=out,
