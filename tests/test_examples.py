@@ -1,5 +1,5 @@
 """Every script under examples/ runs and writes what it says: the OBJ-body hop (which must converge), the t_f
-sweep with its Pareto plot, the three-site tour, and the Eros hop with its viewer (that one needs the NEAR
+sweep with its Pareto plot, the three-site tour (by the tour planner), and the Eros hop with its viewer (that one needs the NEAR
 shape file, so it skips without it, as the other tests of NEAR data do)."""
 
 from __future__ import annotations
@@ -56,8 +56,11 @@ def test_sweep_example_writes_its_pareto_plot(tmp_path):
 def test_tour_example_chains_the_masses(tmp_path):
     out = tmp_path / "out"
     _run("tour.py", out)
-    table = pd.read_csv(out / "tour.csv")
-    assert len(table) == 2 and table["fuel_kg"].is_monotonic_increasing
+    table = pd.read_csv(out / "tour.csv")  # one row per order re-flown by the tour planner
+    assert len(table) == 2 and table["fuel_kg"].is_monotonic_increasing and table["converged"].all()
+    assert sorted(table["order"]) == ["A-B-C", "A-C-B"] and (table["catalog_fuel_kg"] > 0).all()
+    per_leg = pd.read_csv(out / "tour_legs.csv")  # hoplib.tour.tables.tour_frame
+    assert len(per_leg) == 4 and set(per_leg["hop_source"]) == {"computed"}
     legs = [read_trajectory(out / f"tour_leg{i}.parquet") for i in (1, 2)]
     assert legs[1].m[0] == pytest.approx(legs[0].m[-1])  # leg 2 starts with the mass leg 1 left
     assert table["fuel_kg"].iloc[0] == pytest.approx(legs[0].m[0] - legs[1].m[-1])

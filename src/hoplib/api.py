@@ -47,8 +47,8 @@ from hoplib.models.body import (
     tangent_basis,
 )
 
-__all__ = ["Body", "Hop", "HopSweep", "design_hop", "sweep_hop", "SiteLike", "ShapeError",
-           "resolve_settings"]
+__all__ = ["Body", "Hop", "HopSweep", "Tour", "design_hop", "sweep_hop", "design_tour", "SiteLike",
+           "ShapeError", "resolve_settings", "mesh_checks", "data_path", "schema_defaults_top"]
 
 #: a site: a vertex id (int), body-fixed coordinates (x, y, z) km, or a mapping: {"lat": deg, "lon": deg},
 #: {"vertex": id} or {"xyz": (x, y, z) km}, each with an optional "name"
@@ -247,10 +247,10 @@ class Body:
         d = float(signed_clearance(self.shape, p[None])[0])
         if abs(d) > self.surface_tol_km:
             where_ = "outside" if d > 0 else "inside"
+            edges = (self.mesh or mesh_checks(None)).site_tolerance_edges
             raise ValueError(f"site {label}: {abs(d):.3f} km {where_} the surface of "
                              f"{self.name or 'the body'} "
-                             f"(more than {self.surface_tol_km:.3f} km: "
-                             f"{(self.mesh or mesh_checks(None)).site_tolerance_edges:g} x its mean edge length)")
+                             f"(more than {self.surface_tol_km:.3f} km: {edges:g} x its mean edge length)")
         if formulation == "paper":
             s = snap_site(self.shape, label, p)
             return s, s
@@ -581,7 +581,6 @@ def _setup(body: Body, from_site: SiteLike, to_site: SiteLike, sections: dict) -
     chord, ballistic baseline) and on the constraint mesh (the solve), the models (gravity of the
     linearization, clearance and audit meshes, exact replay gravity)."""
     from hoplib.mission.setup import HopSetup
-    from hoplib.scp import HopModels
 
     scp = sections["scp"]
     formulation, radius = str(scp["formulation"]), float(scp["site_normal_radius_km"])
@@ -592,10 +591,16 @@ def _setup(body: Body, from_site: SiteLike, to_site: SiteLike, sections: dict) -
     base = _body_section(body)
     coarse = Mission("hop", ca, cb, d, ballistic_dv(d, base["mu_km3_s2"], base["mean_radius_km"]))
     gravity, gdesc = _solve_gravity(body, scp)
-    models = HopModels(gravity=gravity, clearance=body.constraint_shape(formulation), audit=body.audit,
-                       replay_gravity=body.gravity)
+    models = _models(body, gravity, formulation)
     mission = dataclasses.replace(coarse, origin=fa, target=fb)
     return HopSetup(body.shape, models, mission, coarse, gdesc, formulation)
+
+
+def _models(body: Body, gravity: Any, formulation: str) -> Any:
+    from hoplib.scp import HopModels
+
+    return HopModels(gravity=gravity, clearance=body.constraint_shape(formulation), audit=body.audit,
+                     replay_gravity=body.gravity)
 
 
 def _warmstart(body: Body, setup: Any, seed: int, init: str, tf_h: float, sections: dict) -> Any:
@@ -735,3 +740,118 @@ def schema_defaults_top(key: str) -> Any:
         raise ConfigError(f"the config schema has no default for {key!r}")
     return prop["default"]
 
+
+
+# ------------------------------------------------------------------------------------------------ tour
+@dataclasses.dataclass(eq=False)
+class Tour:
+    """A multi-site tour planned by :mod:`hoplib.tour`: every hop between the sites solved at the wet mass
+    (the cost matrix, kg), the cheapest visiting orders found on it, and each of them re-flown leg by leg
+    with the mass the previous leg left (chained).  ``plan``: the :class:`hoplib.tour.chain.TourPlan`
+    (``cost`` kg, ``search``, ``chains``); ``legs``: the :class:`hoplib.tour.legs.HopLegs` that solved the
+    hops (``entries``: the wet-mass hops); ``settings``: the config sections used."""
+
+    body: Body
+    plan: Any
+    legs: Any
+    settings: dict
+
+    @property
+    def best(self) -> Any:
+        """The re-flown order with the least chained fuel (converged first): a
+        :class:`hoplib.tour.chain.ChainResult` (order, legs with t_f h and masses kg, fuel_kg kg)."""
+        return self.plan.best()[2]
+
+    @property
+    def order(self) -> tuple[str, ...]:
+        """The best order's site names, from the start site."""
+        return tuple(self.best.order)
+
+    @property
+    def fuel_kg(self) -> float:
+        """The best order's chained fuel, kg (m_wet - the last leg's final mass)."""
+        return float(self.best.fuel_kg)
+
+    @property
+    def tf_h(self) -> float:
+        """The best order's total flight time, h."""
+        return float(self.best.tf_total_h)
+
+    @property
+    def converged(self) -> bool:
+        """True when every leg of the best order converged (and passed its audit)."""
+        return bool(self.best.converged)
+
+    @property
+    def table(self) -> pd.DataFrame:
+        """One row per leg of every re-flown order (:func:`hoplib.tour.tables.tour_frame`; tf_h h, masses
+        and fuel kg, min_clearance_km km; units in :data:`hoplib.tour.tables.TOUR_UNITS`)."""
+        from hoplib.tour.tables import tour_frame
+
+        return tour_frame(self.plan, self.legs.entries)
+
+    def hops(self, order: Sequence[str] | None = None) -> list[Hop]:
+        """The legs of ``order`` (site names; default the best order) as :class:`Hop` objects, each with
+        the spacecraft's wet mass set to the leg's start mass (kg), so ``.to_parquet()`` and ``.show()``
+        work as for one hop."""
+        want = tuple(order) if order is not None else self.order
+        chain = next((c for _, _, c in self.plan.chains if tuple(c.order) == want), None)
+        if chain is None:
+            flown = [tuple(c.order) for _, _, c in self.plan.chains]
+            raise ValueError(f"order {want} was not re-flown; the re-flown orders are {flown}")
+        out = []
+        for leg in chain.legs:
+            sec = {**self.settings, "spacecraft": {**self.settings["spacecraft"], "m_wet_kg": leg.m_start_kg}}
+            mission = self.legs.setup(leg.origin, leg.target).mission
+            out.append(Hop(self.body, mission, leg.solution, sec, {"init": str(leg.solution.init)}))
+        return out
+
+
+def design_tour(body: Body, sites: Mapping[str, SiteLike], start: str | None = None,
+                tf_grid_h: Sequence[float] | None = None,
+                spacecraft: Spacecraft | Mapping[str, Any] | None = None,
+                settings: Mapping[str, Mapping[str, Any]] | None = None, seed: int = 0,
+                init: str = "bo") -> Tour:
+    """Plan a tour of ``sites`` (name -> :data:`SiteLike`; at least two) from ``start`` (a name; default the
+    first) with :mod:`hoplib.tour`: every hop between two sites is solved over the flight-time grid
+    ``tf_grid_h`` (h, ascending; default the schema's ``tf_grid_h``) at the wet mass and the utopia point
+    taken (the cost matrix, kg); the ``tour.k`` cheapest visiting orders (an open path from ``start``) are
+    found by branch and bound and each re-flown with chained masses (every leg a t_f sweep from the mass
+    the previous leg left, its own utopia choice; or, with ``tour.time_budget_h`` h, the cheapest t_f per
+    leg within the budget).  settings: as :func:`design_hop`, plus a ``tour`` section (``k``,
+    ``time_budget_h``, ``warm_start``, ``bound``, ``reference_orders``; defaults from the schema).
+    Returns a :class:`Tour`."""
+    from hoplib.tour.chain import plan_tour
+    from hoplib.tour.legs import HopLegs, TourSettings
+    from hoplib.tour.settings import TourOptions
+
+    names = list(sites)
+    start = names[0] if start is None and names else start
+    grid = [float(t) for t in (schema_defaults_top("tf_grid_h") if tf_grid_h is None else tf_grid_h)]
+    if len(names) < 2 or start not in names:
+        raise ValueError(f"a tour needs at least two named sites and a start among them, got {names}, "
+                         f"start {start!r}")
+    if not grid or grid != sorted(grid) or len(set(grid)) != len(grid):
+        raise ValueError(f"tf_grid_h must be distinct ascending hours, got {grid}")
+    for t in grid:
+        _check_run(t, seed, init)
+    sections = resolve_settings(spacecraft, {k: v for k, v in (settings or {}).items() if k != "tour"})
+    options = TourOptions.from_config({**_section("tour", (settings or {}).get("tour")), "start": start,
+                                       "sites": names, "seed": int(seed), "init": init, "tf_grid_h": grid})
+    scp = sections["scp"]
+    formulation, radius = str(scp["formulation"]), float(scp["site_normal_radius_km"])
+    on_gravity = {n: body._sites(w, n, radius, formulation)[0] for n, w in sites.items()}
+    seen: dict[tuple, str] = {}
+    for n, s in on_gravity.items():
+        key = tuple(np.round(s.position, 9))
+        if key in seen:
+            raise ValueError(f"sites {seen[key]} and {n} are the same surface point")
+        seen[key] = n
+    gravity, gdesc = _solve_gravity(body, scp)
+    models = _models(body, gravity, formulation)
+    ts = TourSettings(sections["spacecraft"], _body_section(body), scp, sections["warmstart"], tuple(grid),
+                      int(seed), init, {}, str(options.warm_start))
+    legs = HopLegs(body.shape, models, gdesc, on_gravity, ts)
+    plan = plan_tour(names, start, legs.cost_matrix(names), legs, float(sections["spacecraft"]["m_wet_kg"]),
+                     options)
+    return Tour(body, plan, legs, {**sections, "tour": dataclasses.asdict(options)})
