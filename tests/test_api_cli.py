@@ -84,3 +84,34 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, case, what):
     err = capsys.readouterr().err
     assert what in err and err.count("\n") == 1, err
     assert not out.exists() and not out.parent.exists()
+
+
+@pytest.mark.parametrize("command", ["hop", "sweep"])
+def test_the_paper_config_path_goes_through_the_api(tmp_path, monkeypatch, command):
+    """Without --body the config's Eros is a :meth:`hoplib.api.Body.from_config` body (gravity on the 1708-plate
+    mesh, clearance and audit on the 22540-plate one) and the solve is the API's design_hop / sweep_hop,
+    the sites the snapped vertices (needs the PDS files)."""
+    from conftest import find_data
+
+    import hoplib.api as api
+
+    monkeypatch.setenv("HOPLIB_DATA_DIR", str(find_data("eros022540.tab").parent))
+    find_data("eros001708.tab")
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def fake(body, a, b, *args, **kw):
+        seen.update(body=body, sites=(a, b), args=args, kw=kw)
+        raise Stop
+
+    monkeypatch.setattr(api, "design_hop" if command == "hop" else "sweep_hop", fake)
+    argv = ["hop", "P1", "P3", "--tf", "1.5"] if command == "hop" else ["sweep", "P1", "P3"]
+    with pytest.raises(Stop):
+        main([*argv, "-o", str(tmp_path / "out"), "--config", str(REPO / "config" / "config.yaml")])
+    body = seen["body"]
+    assert isinstance(body, api.Body) and len(body.shape.faces) == 1708 and len(body.audit.faces) == 22540
+    assert body.clearance is body.audit and body.baseline == (4.463e-4, 8.43)
+    assert [s["name"] for s in seen["sites"]] == ["P1", "P3"] and all("vertex" in s for s in seen["sites"])
+    assert seen["args"][2]["scp"]["formulation"] == "safe"  # settings: the config's sections
