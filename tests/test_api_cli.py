@@ -88,9 +88,9 @@ def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, case, what):
 
 @pytest.mark.parametrize("command", ["hop", "sweep"])
 def test_the_paper_config_path_goes_through_the_api(tmp_path, monkeypatch, command):
-    """Without --body the config's Eros is a :meth:`hoplib.api.Body.from_config` body (gravity on the 1708-plate
-    mesh, clearance and audit on the 22540-plate one) and the solve is the API's design_hop / sweep_hop,
-    the sites the snapped vertices (needs the PDS files)."""
+    """Without --body the config's Eros is a :meth:`hoplib.api.Body.from_config` body (gravity on the
+    1708-plate mesh, clearance and audit on the 22540-plate one) and the solve is the API's design_hop /
+    sweep_hop, the sites the snapped vertices (needs the PDS files)."""
     from conftest import find_data
 
     import hoplib.api as api

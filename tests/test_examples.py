@@ -1,6 +1,6 @@
 """Every script under examples/ runs and writes what it says: the OBJ-body hop (which must converge), the t_f
-sweep with its Pareto plot, the three-site tour (by the tour planner), and the Eros hop with its viewer (that one needs the NEAR
-shape file, so it skips without it, as the other tests of NEAR data do)."""
+sweep with its Pareto plot, the three-site tour (by the tour planner), and the Eros hop with its viewer (that
+one needs the NEAR shape file, so it skips without it, as the other tests of NEAR data do)."""
 
 from __future__ import annotations
 

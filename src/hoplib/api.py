@@ -293,9 +293,9 @@ def mesh_checks(mesh: MeshSettings | Mapping[str, Any] | None) -> MeshSettings:
 
 
 def data_path(cfg: Mapping[str, Any], key: str = "shape") -> Path:
-    """The file of ``data.<key>`` of a validated config (``shape``, ``clearance_shape``, ``audit_shape``: plate
-    models, vertices in km): ``resources/<name>`` when its sha256 matches, else found in the folders of
-    ``data.search_path_env`` or downloaded (:func:`hoplib.data.locate`)."""
+    """The file of ``data.<key>`` of a validated config (``shape``, ``clearance_shape``, ``audit_shape``:
+    plate models, vertices in km): ``resources/<name>`` when its sha256 matches, else found in the folders
+    of ``data.search_path_env`` or downloaded (:func:`hoplib.data.locate`)."""
     from hoplib.data import locate, sha256_file
 
     name = cfg["data"][key]
