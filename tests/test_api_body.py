@@ -1,7 +1,7 @@
 """A body of the public API beyond one mesh: a finer clearance / audit mesh (as the pipeline's safe
 formulation audits on eros022540.tab), a gravity grid for the linearization, the mesh checks read from the
-schema's ``mesh`` section, and the study's Eros from the project config (that one needs the PDS files and skips
-without them, as the other tests of NEAR data do)."""
+schema's ``mesh`` section, and the study's Eros from the project config (that one needs the PDS files and
+skips without them, as the other tests of NEAR data do)."""
 
 from __future__ import annotations
 
