@@ -98,7 +98,8 @@ def test_a_gravity_grid_is_built_saved_reloaded_and_flown(body, tmp_path):
 
 def test_mesh_checks_come_from_the_schema_and_can_be_overridden(body, tmp_path):
     d = schema_defaults("mesh")
-    assert d == {"metre_radius_km": 1000.0, "site_tolerance_edges": 1.0, "volume_rel_tol": 0.05}
+    assert d == {"metre_radius_km": 1000.0, "site_tolerance_edges": 1.0, "cli_surface_tol_km": 0.5,
+                 "volume_rel_tol": 0.05}
     strict = Body.from_file(OBJ, density_kg_m3=2000.0, spin_period_h=4.0, mesh={"site_tolerance_edges": 0.25})
     assert strict.surface_tol_km == pytest.approx(0.25 * body.surface_tol_km)
     v7 = body.shape.vertices[7]
@@ -113,7 +114,7 @@ def test_mesh_checks_come_from_the_schema_and_can_be_overridden(body, tmp_path):
     with pytest.raises(ShapeError, match="scale=1e-3") as exc:
         read_mesh(metres)
     assert "\n" not in str(exc.value)
-    assert read_mesh(metres, mesh=MeshSettings(1e4, 1.0, 0.05)).volume > 1e9  # km^3: a 1500 km body
+    assert read_mesh(metres, mesh=MeshSettings(1e4, 1.0, 0.5, 0.05)).volume > 1e9  # km^3: a 1500 km body
     with pytest.raises(ConfigError, match="mesh"):
         Body.from_file(OBJ, density_kg_m3=2000.0, spin_period_h=4.0, mesh={"no_such_key": 1})
 

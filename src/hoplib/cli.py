@@ -13,8 +13,11 @@ settings are the packaged schema's defaults, or the sections of ``--config`` whe
 
 FROM / TO: a site name of the config (``P3``) or body-fixed coordinates in km (``15.032,-3.657,0.466``),
 snapped to the nearest mesh vertex (the snap distance is reported); a point farther than ``--surface-tol``
-(km, default 0.5) from the surface is refused.  Every input (output path, config, t_f file tags, sites) is
-checked before the first solve; a bad one exits 2 with a one-line message and nothing written.
+(km, default the schema's ``mesh.cli_surface_tol_km``, 0.5) from the surface is refused.  Every input
+(output path, config, t_f file tags, sites) is checked before the first solve; a bad one exits 2 with a
+one-line message and nothing written.  Both paths run on :mod:`hoplib.api`: without ``--body`` on
+:meth:`hoplib.api.Body.from_config` (gravity on ``data.shape``, clearance and audit on
+``data.clearance_shape`` / ``data.audit_shape``), the snapped vertices as sites.
 
 The trajectory Parquet holds per node t (s), x, y, z (km), vx, vy, vz (km/s), m (kg),
 Tx, Ty, Tz (kN = kg km/s^2), ux, uy, uz, sigma (km/s^2),
@@ -40,6 +43,8 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.config import schema_defaults
+
 __all__ = [
     "main",
     "build_parser",
@@ -54,7 +59,8 @@ __all__ = [
 ]
 
 BENCH_TOPICS = ("gravity", "geometry", "scp", "solvers", "warmstart", "scaling", "montecarlo", "tour")
-SURFACE_TOL_KM = 0.5  # default --surface-tol, km (plate edges of the 1708-plate model: 1.25 km mean)
+#: default --surface-tol, km: the schema's ``mesh.cli_surface_tol_km``
+SURFACE_TOL_KM = float(schema_defaults("mesh")["cli_surface_tol_km"])
 
 
 class CLIError(ValueError):

@@ -203,13 +203,15 @@ class BodyParams(_FromConfig):
 class MeshSettings(_FromConfig):
     """Checks of a body read from a mesh file and of the sites asked for on it (config ``mesh``): the mean
     radius (km) above which a mesh read without ``scale`` is taken as metres, how far off the surface a
-    requested site may lie, in mean edge lengths of the mesh (dimensionless), and by what fraction the volume
-    of a body's clearance or audit mesh may differ from its gravity mesh's (dimensionless)."""
+    requested site may lie, in mean edge lengths of the mesh (dimensionless), the command line's default
+    ``--surface-tol`` on the config's body (km), and by what fraction the volume of a body's clearance or
+    audit mesh may differ from its gravity mesh's (dimensionless)."""
 
     SECTION = "mesh"
 
     metre_radius_km: float
     site_tolerance_edges: float
+    cli_surface_tol_km: float
     volume_rel_tol: float
 
 

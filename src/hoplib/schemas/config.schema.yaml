@@ -51,6 +51,7 @@ properties:
     properties:
       metre_radius_km: {type: number, exclusiveMinimum: 0, default: 1000.0, description: "a mesh read without scale whose mean radius exceeds this many km is refused as a mesh in metres (no small body is that large), km"}
       site_tolerance_edges: {type: number, exclusiveMinimum: 0, default: 1.0, description: "a requested site farther off the surface than this many mean edge lengths of the mesh is refused (dimensionless)"}
+      cli_surface_tol_km: {type: number, minimum: 0, default: 0.5, description: "default of hoplib hop / sweep --surface-tol on the config's body: a FROM / TO farther than this from the surface is refused before it is snapped to a vertex, km (the 1708-plate model's plate edges: 1.25 km mean)"}
       volume_rel_tol: {type: number, exclusiveMinimum: 0, default: 0.05, description: "a clearance or audit mesh (hoplib.api.Body.with_shapes) whose volume differs from the gravity mesh's by more than this fraction is refused as another body (dimensionless)"}
   spacecraft:
     type: object
