@@ -632,7 +632,12 @@ def design_hop(body: Body, from_site: SiteLike, to_site: SiteLike, tf_h: float,
     """Design one fuel-optimal, collision-free hop of flight time ``tf_h`` (h) between two surface sites.
 
     from_site, to_site: vertex ids, body-fixed (x, y, z) km or {"lat": deg, "lon": deg} (see
-    :meth:`Body.site`; projected onto the surface with their local normals).  spacecraft: a
+    :meth:`Body.site`): in the safe formulation projected onto the clearance mesh with their local normals
+    (the warm start flies between their points on the gravity mesh, as the pipeline does); in the paper
+    formulation snapped to the nearest vertex of the gravity mesh with its vertex normal.  The
+    linearization uses the body's gravity grid when ``scp.gravity_source`` is ``grid`` (else its exact
+    polyhedron); clearance constraints and audit use :meth:`Body.constraint_shape` and :attr:`Body.audit`,
+    and the audit replay flies the exact polyhedron.  spacecraft: a
     :class:`hoplib.config.Spacecraft` or a mapping of its keys (masses kg, thrust_max_kN kN, isp_s s,
     g0_m_s2 m/s^2) overriding the schema's defaults.  settings: overrides per config section
     (``{"scp": {...}, "warmstart": {...}}``; keys and defaults as in the packaged schema).  seed: of the
