@@ -252,8 +252,8 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
     A = sp.csc_matrix(A)
     A.sort_indices()
     D, E = equilibrate(A, m0, l, k, st.equilibrate_iters)
-    As = sp.csc_matrix(sp.diags(E) @ A @ sp.diags(D))
-    As.sort_indices()
+    As = A.copy()  # E A D, entry by entry (the same pattern, indices sorted)
+    As.data *= E[A.indices] * np.repeat(D, np.diff(A.indptr))
     bs, qs = E * b, D * q
     ks = kkt_structure(As, m0, l, k, lay, m_interior)
     nt = _Newton(As, ks, m0, l, k, st)

@@ -49,38 +49,37 @@ def ldl_pattern(n, Kp, Ki, parent, Lp):
     returns (Li (nnz,) row indices of L by columns, ascending within each column; Rp (n+1,), Rc, Rq
     (nnz,) the same entries by rows: for row j, the columns Rc[Rp[j]:Rp[j+1]] of its entries in
     ascending order and their positions Rq in Li).  With it the numeric factorization
-    (:func:`ldl_numeric_static`) walks no elimination tree."""
+    (:func:`ldl_numeric_static`) walks no elimination tree.  Rows are visited in order, so each
+    column's rows come out ascending; the row form is the transpose of the column form (a counting
+    sort), so each row's columns do too."""
     nnz = Lp[n]
     Li = np.empty(nnz, np.int32)
-    Rp = np.zeros(n + 1, np.int64)
-    Rc = np.empty(nnz, np.int32)
-    Rq = np.empty(nnz, np.int64)
     flag = -np.ones(n, np.int64)
     fill = np.zeros(n, np.int64)
-    cols = np.empty(n, np.int64)
-    t = 0
+    rowcount = np.zeros(n + 1, np.int64)
     for j in range(n):
         flag[j] = j
-        nc = 0
         for p in range(Kp[j], Kp[j + 1]):
             i = Ki[p]
             if i >= j:
                 continue
             while flag[i] != j:
-                cols[nc] = i
-                nc += 1
+                Li[Lp[i] + fill[i]] = j
+                fill[i] += 1
+                rowcount[j + 1] += 1
                 flag[i] = j
                 i = parent[i]
-        row = np.sort(cols[:nc])
-        for c in range(nc):
-            i = row[c]
-            q = Lp[i] + fill[i]
-            Li[q] = j
-            fill[i] += 1
+    Rp = np.cumsum(rowcount)
+    Rc = np.empty(nnz, np.int32)
+    Rq = np.empty(nnz, np.int64)
+    nxt = Rp[:n].copy()
+    for i in range(n):
+        for q in range(Lp[i], Lp[i + 1]):
+            j = Li[q]
+            t = nxt[j]
             Rc[t] = i
             Rq[t] = q
-            t += 1
-        Rp[j + 1] = t
+            nxt[j] = t + 1
     return Li, Rp, Rc, Rq
 
 
