@@ -11,14 +11,22 @@ import pytest
 import yaml
 from conftest import STANDIN
 
-from hoplib.config import WarmStartSettings
+from hoplib.config import (
+    BodyParams,
+    SCPSettings,
+    SelectionSettings,
+    Spacecraft,
+    WarmStartSettings,
+    validate_config,
+)
 from hoplib.io import copy_file, read_parquet
-from hoplib.mission.solve import compute_warmstart, solve_single
+from hoplib.mission.solve import WarmStartInputs, compute_warmstart, solve_single
 from hoplib.mission.timegrid import tf_tag
 from hoplib.multistart.settings import PortfolioSettings
 from hoplib.steps.optimize import (
     WARMSTART_UNITS,
     ChainFiles,
+    ChainSettings,
     MissionJob,
     SolveShare,
     run_chain,
@@ -44,13 +52,15 @@ def setup():
     cfg = yaml.safe_load(DEFAULT_CONFIG.read_text())
     cfg["scp"].update(n_intervals=N, gravity_source="exact")
     cfg["warmstart"].update(n_nodes=N, n_trials=4, n_startup_trials=2)
+    cfg = validate_config(cfg)
     shape = load_shape(STANDIN)
     a = int(np.argmax(shape.vertices[:, 2]))
     b = int(np.argmin(np.abs(np.linalg.norm(shape.vertices - shape.vertices[a], axis=1) - 8.0)))
     sites = {"A": shape.vertices[a].tolist(), "B": shape.vertices[b].tolist()}
     job = MissionJob(shape_path=STANDIN, grid_path=None,
                               mission={"id": "M01", "origin": "A", "target": "B", "sites_km": sites}, seed=0,
-                              spacecraft=cfg["spacecraft"], body=cfg["body"], clearance_path=STANDIN,
+                              spacecraft=Spacecraft.from_config(cfg["spacecraft"]),
+                              body=BodyParams.from_config(cfg["body"]), clearance_path=STANDIN,
                               audit_path=STANDIN)
     return cfg, job
 
@@ -76,6 +86,32 @@ def _same(fa, fb) -> None:
 
 
 
+def _scp(cfg) -> SCPSettings:
+    return SCPSettings.from_config(cfg["scp"])
+
+
+def _ws(cfg) -> WarmStartSettings:
+    return WarmStartSettings.from_config(cfg["warmstart"])
+
+
+def _chain(cfg) -> ChainSettings:
+    """The chain's settings (warm start, SCP, selection) of the config."""
+    return ChainSettings(_ws(cfg), _scp(cfg), SelectionSettings.from_config(cfg["selection"]))
+
+
+def _ws_inputs(cfg, job) -> WarmStartInputs:
+    return WarmStartInputs(_ws(cfg), job.spacecraft, job.body)
+
+
+def _study_job(cfg, job):
+    """The StudyJob of the chain job ``job`` (its files, settings and mission)."""
+    from hoplib.studies.job import StudyJob
+
+    return StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=job.spacecraft, body=job.body,
+                    scp=_scp(cfg), mission=job.mission, clearance_path=job.clearance_path,
+                    audit_path=job.audit_path)
+
+
 def _settings(cfg, portfolio) -> tuple:
     """(warm-start settings, portfolio settings) of the config and a portfolio section."""
     return WarmStartSettings.from_config(cfg["warmstart"]), PortfolioSettings.from_config(portfolio)
@@ -85,13 +121,13 @@ def test_run_chain_writes_what_the_three_steps_write(setup, tmp_path):
     """run_chain against run_warmstart, run_sweep and run_selection called in turn (as the three former jobs
     did): every file equal; the front's job timing holds each step, the library's parts within them."""
     cfg, job = setup
-    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
+    sections = _chain(cfg)
     one, three = _files(tmp_path / "one"), _files(tmp_path / "three")
     jt = run_chain(job, one, TF_GRID, sections, {"startup_s": 1.5})
 
-    run_warmstart(job, TF_GRID[0], cfg["warmstart"], cfg["scp"]["gravity_source"], three.warmstart)
-    run_sweep(job, three.warmstart, TF_GRID, cfg["scp"], three.sweep)
-    run_selection(three.sweep, cfg["spacecraft"], "utopia", three.front, three.selected)
+    run_warmstart(job, TF_GRID[0], _ws(cfg), cfg["scp"]["gravity_source"], three.warmstart)
+    run_sweep(job, three.warmstart, TF_GRID, _scp(cfg), three.sweep)
+    run_selection(three.sweep, job.spacecraft, "utopia", three.front, three.selected)
     for fa, fb in zip(_all(one), _all(three), strict=True):
         _same(fa, fb)
 
@@ -109,13 +145,13 @@ def test_run_chain_from_a_given_warm_start_reads_it(setup, tmp_path):
     """warm_start=False (rule paper_optimize): the warm start file is read, not rewritten, and the sweep
     from it equals the one of the chain that wrote it; no warm-start step in the timing."""
     cfg, job = setup
-    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
+    sections = _chain(cfg)
     first = _files(tmp_path / "first")
     run_chain(job, first, TF_GRID, sections)
     before = first.warmstart.read_bytes()
     again = _files(tmp_path / "again")
     again = ChainFiles(first.warmstart, again.sweep, again.front, again.selected)
-    jt = run_chain(job, again, TF_GRID, {**sections, "warmstart": None}, warm_start=False)
+    jt = run_chain(job, again, TF_GRID, dataclasses.replace(sections, warmstart=None), warm_start=False)
     assert first.warmstart.read_bytes() == before
     for fa, fb in zip(_all(first)[1:], _all(again)[1:], strict=True):
         _same(fa, fb)
@@ -138,7 +174,7 @@ def test_run_mission_shares_the_sweep_of_seeds_with_the_same_warm_start(setup, t
     and they equal the sweep that seed gets alone (its own chain, as a seeds_only rerun would run it).  A
     control point 1 m away is solved anew."""
     cfg, job = setup
-    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
+    sections = _chain(cfg)
     s0 = _files(tmp_path / "s0")
     run_chain(job, s0, TF_GRID, sections)
     files = {0: s0}
@@ -178,17 +214,14 @@ def test_portfolio_over_a_missions_seeds_solves_a_shared_start_once(setup, tmp_p
     import pandas as pd
 
     from hoplib.steps.multistart import run_files, seed_files
-    from hoplib.studies.job import StudyJob
 
     cfg, job = setup
-    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
+    sections = _chain(cfg)
     files = {s: _files(tmp_path / f"s{s}") for s in (0, 1)}
     run_chain(job, files[0], TF_GRID, sections)
     _nudged_warmstart(files[0].warmstart, files[1].warmstart, 1, 0.0)  # seed 1's BO found seed 0's point
     run_mission(job, {1: files[1]}, TF_GRID, sections, warm_start=False)
-    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
-                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
-                    audit_path=job.audit_path)
+    sjob = _study_job(cfg, job)
     pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None}
     out = tmp_path / "portfolio.parquet"
     run_files(sjob, seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)]),
@@ -215,10 +248,10 @@ def test_warm_starts_of_a_mission_load_shape_and_gravity_once(setup, tmp_path):
     share = SolveShare()
     src = cfg["scp"]["gravity_source"]
     for seed in (0, 1):
-        run_warmstart(dataclasses.replace(job, seed=seed), TF_GRID[0], cfg["warmstart"], src,
+        run_warmstart(dataclasses.replace(job, seed=seed), TF_GRID[0], _ws(cfg), src,
                                tmp_path / f"shared{seed}.parquet", share=share)
     assert len(share.warm_inputs) == 1
-    run_warmstart(dataclasses.replace(job, seed=1), TF_GRID[0], cfg["warmstart"], src,
+    run_warmstart(dataclasses.replace(job, seed=1), TF_GRID[0], _ws(cfg), src,
                            tmp_path / "fresh1.parquet")
     d_shared, m_shared = read_parquet(tmp_path / "shared1.parquet")
     d_fresh, m_fresh = read_parquet(tmp_path / "fresh1.parquet")
@@ -234,18 +267,15 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     from hoplib.mission.solve import solve_single
     from hoplib.multistart.starts import reverse_start
     from hoplib.steps.multistart import run_files, seed_files
-    from hoplib.studies.job import StudyJob
 
     cfg, job = setup
-    sections = {k: cfg[k] for k in ("warmstart", "scp", "selection")}
+    sections = _chain(cfg)
     fwd, back = _files(tmp_path / "fwd"), _files(tmp_path / "back")
     run_chain(job, fwd, TF_GRID, sections)
     m = job.mission
     rjob = dataclasses.replace(job, mission={**m, "id": "M02", "origin": m["target"], "target": m["origin"]})
     run_chain(rjob, back, TF_GRID, sections)
-    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
-                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
-                    audit_path=job.audit_path)
+    sjob = _study_job(cfg, job)
     pcfg = {**cfg["portfolio"], "candidates": ["reverse"], "seeds": None}
     out = tmp_path / "portfolio.parquet"
     run_files(sjob, seed_files([fwd.selected], [fwd.warmstart], [back.selected]), *_settings(cfg, pcfg), out)
@@ -255,7 +285,7 @@ def test_portfolio_reverse_candidate_flies_the_reverse_missions_hop_backwards(se
     tf_h = read_trajectory(fwd.selected).meta["tf_h"]
     st = reverse_start(read_trajectory(back.selected), setup_.mission.origin.position,
                        setup_.mission.target.position, tf_h)
-    sol = solve_single(setup_, st, tf_h, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+    sol = solve_single(setup_, st, tf_h, _scp(cfg), job.spacecraft, job.body, 0)
     assert df.loc[0, "tf_h"] == pytest.approx(tf_h, abs=1e-12)
     assert df.loc[0, "fuel_kg"] == sol.fuel_kg and df.loc[0, "converged"] == sol.converged
     assert df.loc[0, "iterations"] == sol.iterations
@@ -291,13 +321,10 @@ def _line_portfolio(cfg, job, tmp_path):
     """One seed's chain, then its portfolio with the straight line alone (corridors split at 1e-6 km):
     (chain files, StudyJob, portfolio settings, run file)."""
     from hoplib.steps.multistart import run_files, seed_files
-    from hoplib.studies.job import StudyJob
 
     files = _files(tmp_path / "s0")
-    run_chain(job, files, TF_GRID, {k: cfg[k] for k in ("warmstart", "scp", "selection")})
-    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
-                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
-                    audit_path=job.audit_path)
+    run_chain(job, files, TF_GRID, _chain(cfg))
+    sjob = _study_job(cfg, job)
     pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6}
     run = tmp_path / "portfolio.parquet"
     run_files(sjob, seed_files([files.selected], [files.warmstart]), *_settings(cfg, pcfg), run)
@@ -332,13 +359,12 @@ def test_corridor_sweep_flies_each_corridor_over_the_grid(setup, tmp_path):
     # by hand: the line start at t*, then one chained solve to the other time
     setup_ = sjob.setup()
     ws = compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
-                                    t_star, {"warmstart": cfg["warmstart"], "spacecraft": cfg["spacecraft"],
-                                     "body": cfg["body"]})
-    sol = solve_single(setup_, ws, t_star, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+                                    t_star, _ws_inputs(cfg, job))
+    sol = solve_single(setup_, ws, t_star, _scp(cfg), job.spacecraft, job.body, 0)
     assert sol.fuel_kg == cand.loc[0, "fuel_kg"]
     r, v, z = rescale_reference(sol, other[0] * 3600.0)
-    prob = setup_.problem(other[0], N, cfg["spacecraft"], cfg["body"]["omega_rad_s"], 0)
-    hand = solve_hop(prob, Reference(r, v, z, "corridor+sweep"), setup_.models, cfg["scp"])
+    prob = setup_.problem(other[0], N, job.spacecraft, job.body.omega_rad_s, 0)
+    hand = solve_hop(prob, Reference(r, v, z, "corridor+sweep"), setup_.models, _scp(cfg))
     assert line["fuel_kg"].iloc[0] == hand.fuel_kg and line["iterations"].iloc[0] == hand.iterations
     # the selected hop's corridor: the seed's own sweep at the other times, as written by the chain
     prim = df[df["start_candidate"] == "primary"]
@@ -366,8 +392,8 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
     cfg, job = setup
     files, sjob, pcfg, run = _line_portfolio(cfg, job, tmp_path)
     paper = _files(tmp_path / "paper")
-    run_chain(job, paper, TF_GRID, {**{k: cfg[k] for k in ("warmstart", "selection")},
-                                             "scp": {**cfg["scp"], "formulation": "paper"}})
+    run_chain(job, paper, TF_GRID,
+              dataclasses.replace(_chain(cfg), scp=dataclasses.replace(_scp(cfg), formulation="paper")))
     df = sweep_files(sjob, run, _seeds(files), *_settings(cfg, pcfg), TF_GRID, tmp_path / "sweep.parquet",
                      SweepSolves(tuple(paper.sweep), 3))
     assert list(df.columns) == list(SWEEP_UNITS)
@@ -390,7 +416,7 @@ def test_paper_starts_solve_from_the_paper_formulations_sweep(setup, tmp_path):
         assert tr.meta["formulation"] == "paper"
         t = float(tr.meta["tf_h"])
         hand = solve_single(setup_, PathStart(np.asarray(tr.r), t * 3600.0, "paper_start"), t,
-                                     cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+                                     _scp(cfg), job.spacecraft, job.body, 0)
         want = candidate_row(hand, "M01", 0, "paper_start", None, 0.0)
         assert row["fuel_kg"] == hand.fuel_kg and row["iterations"] == hand.iterations
         for k in ("found", "status", "audit_cruise_km", "replay_miss_km"):
@@ -413,19 +439,16 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     from hoplib.multistart.front import repair_front
     from hoplib.multistart.rows import TIE_KG, candidate_row
     from hoplib.scp import Reference, solve_hop
-    from hoplib.studies.job import StudyJob
 
     cfg, job = setup
-    sjob = StudyJob(shape_path=job.shape_path, grid_path=None, spacecraft=cfg["spacecraft"], body=cfg["body"],
-                    scp=cfg["scp"], mission=job.mission, clearance_path=job.clearance_path,
-                    audit_path=job.audit_path)
+    sjob = _study_job(cfg, job)
     setup_ = sjob.setup()
-    sections = {"warmstart": cfg["warmstart"], "spacecraft": cfg["spacecraft"], "body": cfg["body"]}
+    sections = _ws_inputs(cfg, job)
     sols = {}
     for t in TF_GRID:
         ws = compute_warmstart(setup_.shape, setup_.models.gravity, setup_.coarse_mission, 0, "line",
                                         t, sections)
-        sols[t] = solve_single(setup_, ws, t, cfg["scp"], cfg["spacecraft"], cfg["body"], 0)
+        sols[t] = solve_single(setup_, ws, t, _scp(cfg), job.spacecraft, job.body, 0)
     rows = {t: {**candidate_row(s, "M01", 0, "line", None, 0.0), "corridor": 0,
                 "start_candidate": "line", "start_tf_h": t} for t, s in sols.items()}
     assert all(r["found"] for r in rows.values()), "both stand-in line hops must be found for this test"
@@ -437,8 +460,8 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     first = mended[0]
     assert (first["tf_h"], first["start_tf_h"], first["candidate"]) == (lo, hi, "front_repair")
     r, v, z = rescale_reference(sols[hi], lo * 3600.0)
-    prob = setup_.problem(lo, N, cfg["spacecraft"], cfg["body"]["omega_rad_s"], 0)
-    hand = solve_hop(prob, Reference(r, v, z, "repair+sweep"), setup_.models, cfg["scp"])
+    prob = setup_.problem(lo, N, job.spacecraft, job.body.omega_rad_s, 0)
+    hand = solve_hop(prob, Reference(r, v, z, "repair+sweep"), setup_.models, _scp(cfg))
     assert first["fuel_kg"] == hand.fuel_kg and first["iterations"] == hand.iterations
     assert first["found"] == candidate_row(hand, "M01", 0, "x", None, 0.0)["found"]
     # on two grid times each round has one new pair: the hop that just improved the front at its time (by

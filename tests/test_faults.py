@@ -20,6 +20,7 @@ without them) and take up to half an hour on two busy cores (three smoke runs, o
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 import signal
@@ -35,8 +36,9 @@ import pytest
 import yaml
 from conftest import REPO, STANDIN, find_data
 
+from hoplib.config import BodyParams, SCPSettings, Spacecraft, WarmStartSettings, validate_config
 from hoplib.mission.inputs import mission_from_sites
-from hoplib.mission.solve import compute_sweep, compute_warmstart
+from hoplib.mission.solve import WarmStartInputs, compute_sweep, compute_warmstart
 from hoplib.mission.timegrid import tf_tag
 
 pytestmark = pytest.mark.faults
@@ -63,16 +65,18 @@ def chain(tmp_path_factory):
     cfg = yaml.safe_load(DEFAULT_CONFIG.read_text())
     cfg["scp"]["n_intervals"] = N
     cfg["warmstart"]["n_nodes"] = N
+    cfg = validate_config(cfg)
     shape = load_shape(STANDIN)
     gravity = PolyhedralGravity(shape, cfg["body"]["density_kg_m3"])
     a = int(np.argmax(shape.vertices[:, 2]))
     b = int(np.argmin(np.abs(np.linalg.norm(shape.vertices - shape.vertices[a], axis=1) - 8.0)))
     sites = {"A": shape.vertices[a].tolist(), "B": shape.vertices[b].tolist()}
-    ms = mission_from_sites(shape, {"id": "M01", "origin": "A", "target": "B", "sites_km": sites},
-                                     cfg["body"])
+    sc, body = Spacecraft.from_config(cfg["spacecraft"]), BodyParams.from_config(cfg["body"])
+    ms = mission_from_sites(shape, {"id": "M01", "origin": "A", "target": "B", "sites_km": sites}, body)
     # the paper formulation: this test is about how a failure travels, not about the safety audit
-    sc, body, scp = cfg["spacecraft"], cfg["body"], {**cfg["scp"], "formulation": "paper"}
-    ws = compute_warmstart(shape, gravity, ms, 0, "line", TF_GRID[0], cfg)
+    scp = dataclasses.replace(SCPSettings.from_config(cfg["scp"]), formulation="paper")
+    ws = compute_warmstart(shape, gravity, ms, 0, "line", TF_GRID[0],
+                           WarmStartInputs(WarmStartSettings.from_config(cfg["warmstart"]), sc, body))
 
     real = hsweep.solve_hop
     injected = []
@@ -97,13 +101,13 @@ def chain(tmp_path_factory):
     files = []
     for sol, tf in zip(sols, TF_GRID, strict=True):
         files.append(out / "sweep" / f"tf{tf_tag(tf)}.parquet")
-        write_trajectory(sol, files[-1], ms, sc, shape, float(scp["glide_radius_km"]), {})
+        write_trajectory(sol, files[-1], ms, sc, shape, float(scp.glide_radius_km), {})
     sel = run_selection(files, sc, "utopia", out / "pareto.parquet", out / "selected.parquet")
     build_catalog([out / "pareto.parquet"], out / "catalog.parquet", out / "points.parquet")
     tables = {k: str(out / "tables" / f) for k, f in [("csv", "table3.csv"), ("md", "table3.md"),
               ("tex", "table3.tex"), ("summary", "summary.csv"), ("summary_md", "summary.md")]}
-    write_tables(out / "catalog.parquet", out / "points.parquet", {}, sc, scp["d_safe_km"],
-                 scp["max_iterations"], tables)
+    write_tables(out / "catalog.parquet", out / "points.parquet", {}, sc, scp.d_safe_km,
+                 scp.max_iterations, tables)
     return {"out": out, "files": files, "sols": sols, "sel": sel, "injected": injected, "tables": tables}
 
 
@@ -145,8 +149,9 @@ def test_corrupt_sweep_file_read_downstream_names_it(chain, tmp_path, damage):
     else:
         raw[8:2008] = b"\xff" * 2000
     bad.write_bytes(bytes(raw))
+    sc = Spacecraft(m_wet_kg=250.0, m_dry_kg=220.0, thrust_max_kN=0.0, isp_s=0.0, g0_m_s2=0.0)
     with pytest.raises(IOSchemaError, match=f"{bad}: not a readable Parquet table"):
-        run_selection(files, {"m_wet_kg": 250.0, "m_dry_kg": 220.0}, "utopia", tmp_path / "front.parquet",
+        run_selection(files, sc, "utopia", tmp_path / "front.parquet",
                       tmp_path / "sel.parquet")
     assert not (tmp_path / "front.parquet").exists() and not (tmp_path / "sel.parquet").exists()
 

@@ -9,6 +9,7 @@ import math
 import pandas as pd
 import pytest
 
+from hoplib.config import Spacecraft, schema_defaults
 from hoplib.io import write_parquet
 from hoplib.report.tables import (
     benchmark_table,
@@ -21,6 +22,9 @@ from hoplib.report.tables import (
     write_tables,
 )
 from hoplib.steps.catalog import CATALOG_COLUMNS
+
+#: the spacecraft of these tables: the schema's, with a 30 kg fuel budget
+_SC = Spacecraft.from_config({**schema_defaults("spacecraft"), "m_wet_kg": 250.0, "m_dry_kg": 220.0})
 
 
 def _catalog() -> pd.DataFrame:
@@ -81,9 +85,7 @@ def test_summary_figures():
     paper = {"catalog": {"mean_fuel_per_hop_kg": 1.50, "total_fuel_kg": 29.98, "iterations_max": 19,
                          "tour_missions": ["M01", "M05", "M08", "M10"], "missions_cheaper_than_ballistic": 3},
              "table3": {f"M{i:02d}": {} for i in range(1, 5)}}
-    sm = summary(_catalog(), _points(), paper, {"m_wet_kg": 250.0, "m_dry_kg": 220.0}, 0.05, 25).set_index(
-        "figure"
-    )
+    sm = summary(_catalog(), _points(), paper, _SC, 0.05, 25).set_index("figure")
     totals = [1.434 + 1.3, 1.4342 + 1.3, 1.4338 + 2.08]
     m, s = sum(totals) / 3, pd.Series(totals).std(ddof=1)
     assert sm.loc["total_fuel_kg", "value"] == pytest.approx(m)
@@ -102,7 +104,7 @@ def test_summary_figures():
     # the paper's share is over its own Table III (3 of its 4 missions here), ours over this catalog's 2
     assert sm.loc["share_cheaper_pct", "paper"] == pytest.approx(75.0)
     assert sm.loc["share_cheaper_pct", "value"] == pytest.approx(100.0)
-    bare = summary(_catalog(), _points(), {}, {"m_wet_kg": 250.0, "m_dry_kg": 220.0}, 0.05, 25)
+    bare = summary(_catalog(), _points(), {}, _SC, 0.05, 25)
     assert "tour_fuel_kg" not in set(bare["figure"])  # no tour named by the paper: no tour figures
     assert pd.isna(bare.set_index("figure").loc["share_cheaper_pct", "paper"])
 
@@ -126,7 +128,7 @@ def test_write_tables_and_benchmarks(tmp_path):
         tmp_path / "catalog.parquet",
         tmp_path / "points.parquet",
         {"table3": {"M01": {"fuel_kg": 1.434, "tf_h": 4.0}}},
-        {"m_wet_kg": 250.0, "m_dry_kg": 220.0},
+        _SC,
         0.05,
         25,
         out,
@@ -223,7 +225,7 @@ def test_selection_and_catalog(tmp_path):
         _sweep_file(files[-1], tf, m, ok)
     sel = run_selection(
         files,
-        {"m_wet_kg": 250.0, "m_dry_kg": 220.0},
+        _SC,
         "utopia",
         tmp_path / "front.parquet",
         tmp_path / "selected.parquet",
@@ -239,7 +241,7 @@ def test_selection_and_catalog(tmp_path):
     with pytest.raises(ValueError, match="not supported"):
         run_selection(
             files,
-            {"m_wet_kg": 250.0, "m_dry_kg": 220.0},
+            _SC,
             "knee",
             tmp_path / "f.parquet",
             tmp_path / "s.parquet",

@@ -24,7 +24,15 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hoplib.config import ConfigError, Spacecraft, load_schema, schema_defaults
+from hoplib.config import (
+    BodyParams,
+    ConfigError,
+    SCPSettings,
+    Spacecraft,
+    WarmStartSettings,
+    load_schema,
+    schema_defaults,
+)
 from hoplib.io import CONTROL_INTERPOLATION, TRAJECTORY_UNITS, Trajectory, trajectory_frame, write_parquet
 from hoplib.models.body import Mission, Shape, ShapeError, Site, ballistic_dv, read_mesh, tangent_basis
 
@@ -229,6 +237,11 @@ def _body_section(body: Body) -> dict:
             "mu_km3_s2": body.mu_km3_s2, "mean_radius_km": body.mean_radius_km}
 
 
+def _body_params(body: Body) -> BodyParams:
+    """The body's settings (rotation rad/s, density kg/m^3, mu km^3/s^2, mean radius km)."""
+    return BodyParams.from_config(_body_section(body))
+
+
 # ------------------------------------------------------------------------------------------------- hop
 @dataclasses.dataclass(eq=False)
 class Hop:
@@ -398,11 +411,11 @@ def _setup(body: Body, from_site: SiteLike, to_site: SiteLike, sections: dict) -
 
 
 def _warmstart(body: Body, setup: Any, seed: int, init: str, tf_h: float, sections: dict) -> Any:
-    from hoplib.mission.solve import compute_warmstart
+    from hoplib.mission.solve import WarmStartInputs, compute_warmstart
 
-    return compute_warmstart(body.shape, body.gravity, setup.mission, seed, init, tf_h,
-                             {"warmstart": sections["warmstart"], "spacecraft": sections["spacecraft"],
-                              "body": _body_section(body)})
+    inputs = WarmStartInputs(WarmStartSettings.from_config(sections["warmstart"]),
+                             Spacecraft.from_config(sections["spacecraft"]), _body_params(body))
+    return compute_warmstart(body.shape, body.gravity, setup.mission, seed, init, tf_h, inputs)
 
 
 def _ws_info(ws: Any) -> dict:
@@ -440,7 +453,8 @@ def design_hop(body: Body, from_site: SiteLike, to_site: SiteLike, tf_h: float,
     sections = resolve_settings(spacecraft, settings)
     setup = _setup(body, from_site, to_site, sections)
     ws = _warmstart(body, setup, int(seed), init, float(tf_h), sections)
-    sol = solve_single(setup, ws, float(tf_h), sections["scp"], sections["spacecraft"], _body_section(body),
+    sol = solve_single(setup, ws, float(tf_h), SCPSettings.from_config(sections["scp"]),
+                       Spacecraft.from_config(sections["spacecraft"]), _body_params(body),
                        int(seed))
     return Hop(body, setup.mission, sol, sections, _ws_info(ws))
 
@@ -518,7 +532,8 @@ def sweep_hop(body: Body, from_site: SiteLike, to_site: SiteLike, tf_grid_h: Seq
     sections = resolve_settings(spacecraft, settings)
     setup = _setup(body, from_site, to_site, sections)
     ws = _warmstart(body, setup, int(seed), init, grid[0], sections)
-    sols = compute_sweep(setup, ws, grid, sections["scp"], sections["spacecraft"], _body_section(body),
+    sols = compute_sweep(setup, ws, grid, SCPSettings.from_config(sections["scp"]),
+                         Spacecraft.from_config(sections["spacecraft"]), _body_params(body),
                          int(seed))
     hops = [Hop(body, setup.mission, s, sections, _ws_info(ws)) for s in sols]
     sc = sections["spacecraft"]

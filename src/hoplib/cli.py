@@ -276,7 +276,14 @@ class _Setup:
     """Everything a solve needs, prepared (and every input checked) before the first solve."""
 
     def __init__(self, args: argparse.Namespace, out) -> None:
-        from hoplib.config import config_hash, load_config
+        from hoplib.config import (
+            BodyParams,
+            SCPSettings,
+            Spacecraft,
+            WarmStartSettings,
+            config_hash,
+            load_config,
+        )
         from hoplib.mission.setup import load_models, setup_for
         from hoplib.models.body import load_shape
 
@@ -291,33 +298,28 @@ class _Setup:
         if cfg["scp"]["formulation"] == "safe":
             paths["clearance"] = _shape_path(cfg, "clearance_shape")
         coarse = _mission(self.shape, cfg, a, b, out)
-        _, self.models, self.gdesc = load_models(paths, cfg["scp"], cfg["body"], fallback=True)
-        self.setup = setup_for(self.shape, self.models, coarse, cfg["scp"], self.gdesc)
+        self.sc, self.body = Spacecraft.from_config(cfg["spacecraft"]), BodyParams.from_config(cfg["body"])
+        self.scp = SCPSettings.from_config(cfg["scp"])
+        self.ws = WarmStartSettings.from_config(cfg["warmstart"])
+        _, self.models, self.gdesc = load_models(paths, self.scp, self.body, fallback=True)
+        self.setup = setup_for(self.shape, self.models, coarse, self.scp, self.gdesc)
         self.mission, self.gravity = self.setup.mission, self.models.gravity
         print(f"gravity: {self.gdesc}; formulation {cfg['scp']['formulation']}", file=out)
         self.cfg = cfg
-        self.sc, self.body, self.scp = cfg["spacecraft"], cfg["body"], cfg["scp"]
-        self.chash = config_hash([cfg["warmstart"], self.scp, self.sc, self.body])
+        self.chash = config_hash([cfg[k] for k in ("warmstart", "scp", "spacecraft", "body")])
 
     def warmstart(self, seed: int, init: str, tf_h: float) -> Any:
         """The warm start of this mission at flight time ``tf_h`` (h)."""
-        from hoplib.mission.solve import compute_warmstart
+        from hoplib.mission.solve import WarmStartInputs, compute_warmstart
 
-        return compute_warmstart(
-            self.shape,
-            self.gravity,
-            self.setup.coarse_mission,
-            seed,
-            init,
-            tf_h,
-            {"warmstart": self.cfg["warmstart"], "spacecraft": self.sc, "body": self.body},
-        )
+        return compute_warmstart(self.shape, self.gravity, self.setup.coarse_mission, seed, init, tf_h,
+                                 WarmStartInputs(self.ws, self.sc, self.body))
 
     def write(self, sol: Any, path: Path, extra: dict) -> dict:
         """Write one solution as a trajectory Parquet at ``path``; returns its metadata."""
         from hoplib.steps.trajectory import write_trajectory
         extra = {"gravity": self.gdesc, "config_hash": self.chash, **extra}
-        glide = float(self.scp["glide_radius_km"])
+        glide = float(self.scp.glide_radius_km)
         clearance = self.models.clearance
         return write_trajectory(sol, path, self.mission, self.sc, clearance, glide, extra)
 
@@ -609,7 +611,8 @@ def _cmd_tour(args: argparse.Namespace, out) -> int:
     for key, val in (("k", args.k), ("time_budget_h", args.budget), ("seed", args.seed), ("init", args.init)):
         if val is not None:
             tcfg[key] = val
-    settings = settings_from_config(cfg, TourOptions.from_config(tcfg))
+    options = TourOptions.from_config(tcfg)
+    settings = settings_from_config(cfg, options)
     o = args.output
     outputs = {"tour": o / "tour.parquet", "legs": o / "legs.parquet", "hops": o / "hops.parquet"}
     try:
@@ -617,7 +620,7 @@ def _cmd_tour(args: argparse.Namespace, out) -> int:
         paths = {"shape": _shape_path(cfg), "grid": args.grid, "audit": _shape_path(cfg, "audit_shape")}
         if cfg["scp"]["formulation"] == "safe":
             paths["clearance"] = _shape_path(cfg, "clearance_shape")
-        plan = run_tour(paths, settings, sites_km, tcfg, catalog, outputs, gravity_fallback=True)
+        plan = run_tour(paths, settings, sites_km, options, catalog, outputs, gravity_fallback=True)
     except TourError as exc:
         raise CLIError(str(exc)) from exc
     paper = paper_tour_reference(cfg["missions"], load_paper_reference().get("catalog", {}))

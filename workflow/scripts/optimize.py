@@ -9,7 +9,14 @@ import re
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 os.environ.setdefault("NUMBA_NUM_THREADS", str(sm.threads))
 
-from hoplib.steps.optimize import ChainFiles, MissionJob, run_mission  # noqa: E402
+from hoplib.config import (  # noqa: E402
+    BodyParams,
+    SCPSettings,
+    SelectionSettings,
+    Spacecraft,
+    WarmStartSettings,
+)
+from hoplib.steps.optimize import ChainFiles, ChainSettings, MissionJob, run_mission  # noqa: E402
 from hoplib.steps.session import script_session  # noqa: E402
 
 
@@ -31,12 +38,17 @@ with script_session(sm.log[0], label) as timing:
         grid_path=next((f for f in sm.input if str(f).endswith("gravity_grid.parquet")), None),
         mission=sm.params.mission,
         seed=seeds[0],
-        spacecraft=sm.params.spacecraft,
-        body=sm.params.body,
+        spacecraft=Spacecraft.from_config(sm.params.spacecraft),
+        body=BodyParams.from_config(sm.params.body),
         clearance_path=sm.input.clearance,
         audit_path=sm.input.audit,
     )
     files = {s: ChainFiles(warmstart=ws_files[i], sweep=sweep[i * n_tf:(i + 1) * n_tf], front=fronts[i],
                            selected=selected[i]) for i, s in enumerate(seeds)}
-    sections = {k: sm.params.get(k) for k in ("warmstart", "scp", "selection")}
-    run_mission(job, files, sm.params.tf_grid_h, sections, timing, warm_start=compute)
+    ws_params = sm.params.get("warmstart")  # absent when the rule reads its warm starts
+    settings = ChainSettings(
+        warmstart=None if ws_params is None else WarmStartSettings.from_config(ws_params),
+        scp=SCPSettings.from_config(sm.params.scp),
+        selection=SelectionSettings.from_config(sm.params.selection),
+    )
+    run_mission(job, files, sm.params.tf_grid_h, settings, timing, warm_start=compute)

@@ -1,5 +1,6 @@
 """Rule safety: the audit of every solve, the sites on the clearance shape, the price of safety."""
 
+from hoplib.config import SCPSettings
 from hoplib.steps.session import script_session
 from hoplib.studies.safety import run_files
 
@@ -9,7 +10,7 @@ with script_session(sm.log[0], "safety"):
         inputs={k: sm.input[k] for k in ("sweeps", "selected", "paper_selected")},
         tables={k: sm.input[k] for k in ("ablation", "perturbation", "montecarlo")},
         shapes={"shape": sm.input.shape, "clearance": sm.input.clearance},
-        scp_cfg=sm.params.scp,
+        scp=SCPSettings.from_config(sm.params.scp),
         sites_km=sm.params.sites_km,
         outputs=dict(sm.output.items()),
     )

@@ -1,15 +1,19 @@
 """Rule tour: rank the visiting orders on catalog costs and re-fly the best ones with chained masses."""
 
+from hoplib.config import BodyParams, SCPSettings, Spacecraft, WarmStartSettings
 from hoplib.steps.session import script_session
 from hoplib.steps.tour import run_tour
 from hoplib.tour.legs import TourSettings
+from hoplib.tour.settings import TourOptions
 
 sm = snakemake  # noqa: F821  (injected by Snakemake)
 with script_session(sm.log[0], "tour"):
     p = sm.params
+    options = TourOptions.from_config(p.tour)
     settings = TourSettings(
-        p.spacecraft, p.body, p.scp, p.warmstart, tuple(p.tour["tf_grid_h"] or p.tf_grid_h),
-        int(p.tour["seed"]), str(p.tour["init"]), p.missions, str(p.tour["warm_start"]),
+        Spacecraft.from_config(p.spacecraft), BodyParams.from_config(p.body), SCPSettings.from_config(p.scp),
+        WarmStartSettings.from_config(p.warmstart), tuple(options.tf_grid_h or p.tf_grid_h),
+        int(options.seed), str(options.init), p.missions, str(options.warm_start),
     )
     points, n = list(sm.input.points), int(p.n_tf)
     catalog = {
@@ -23,4 +27,4 @@ with script_session(sm.log[0], "tour"):
         "audit": sm.input.audit,
         "grid": list(sm.input.grid)[0] if len(sm.input.grid) else None,
     }
-    run_tour(paths, settings, p.sites_km, p.tour, catalog, dict(sm.output))
+    run_tour(paths, settings, p.sites_km, options, catalog, dict(sm.output))

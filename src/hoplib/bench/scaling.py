@@ -41,6 +41,8 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.config import BodyParams, SCPSettings, Spacecraft, WarmStartSettings
+
 __all__ = ["N_SIZES", "N_BASE", "MESHES", "MESH_BASE", "Plan", "DEFAULT", "QUICK", "growth_exponent",
            "scaling_table", "extend_sites", "interleave", "ordered_missions", "Stratum", "mean_se",
            "stratified_mean", "campaign_job_time", "campaign_table", "main"]
@@ -255,9 +257,21 @@ class _Ctx:
     load_s: float
     files: dict
 
-    def scp(self, form: str) -> dict:
-        """The config's ``scp`` section with ``formulation`` = form."""
-        return dict(self.cfg["scp"], formulation=form)
+    def scp(self, form: str) -> SCPSettings:
+        """The config's SCP settings with ``formulation`` = form."""
+        return dataclasses.replace(SCPSettings.from_config(self.cfg["scp"]), formulation=form)
+
+    def body(self) -> BodyParams:
+        """The config's body settings."""
+        return BodyParams.from_config(self.cfg["body"])
+
+    def warmstart_inputs(self, **overrides: Any) -> Any:
+        """The warm start's settings (:class:`hoplib.mission.solve.WarmStartInputs`), the config's
+        ``warmstart`` section with ``overrides``."""
+        from hoplib.mission.solve import WarmStartInputs
+
+        ws = WarmStartSettings.from_config({**self.cfg["warmstart"], **overrides})
+        return WarmStartInputs(ws, self.sc, self.body())
 
     def setup(self, mid: str, pair: Sequence[str], sites_km: Mapping[str, Any], form: str,
               models: Any = None) -> Any:
@@ -268,13 +282,13 @@ class _Ctx:
 
         a, b = pair
         sl = {"id": mid, "origin": a, "target": b, "sites_km": {a: sites_km[a], b: sites_km[b]}}
-        coarse = mission_from_sites(self.shape, sl, self.cfg["body"])
+        coarse = mission_from_sites(self.shape, sl, self.body())
         models = models or (self.paper_models if form == "paper" else self.models)
         return setup_for(self.shape, models, coarse, self.scp(form), self.gdesc)
 
     def problem(self, setup: Any, n: int, tf_h: float) -> Any:
         """The hop of ``setup`` with N = n intervals at ``tf_h`` h (seed 0)."""
-        return setup.problem(tf_h, n, self.sc, float(self.cfg["body"]["omega_rad_s"]), 0)
+        return setup.problem(tf_h, n, self.sc, float(self.body().omega_rad_s), 0)
 
 
 def _log(msg: str) -> None:
@@ -282,7 +296,7 @@ def _log(msg: str) -> None:
 
 
 def _context(a: argparse.Namespace) -> _Ctx:
-    from hoplib.config import Spacecraft, load_config
+    from hoplib.config import load_config
     from hoplib.data import locate
     from hoplib.mission.setup import load_models
     from hoplib.models.geometry import surface_index
@@ -294,7 +308,8 @@ def _context(a: argparse.Namespace) -> _Ctx:
     paths = {"shape": files[d["shape"]], "clearance": files[d["clearance_shape"]],
              "audit": files[d["audit_shape"]], "grid": a.grid}
     t = time.perf_counter()
-    shape, models, gdesc = load_models(paths, cfg["scp"], cfg["body"], fallback=True)
+    shape, models, gdesc = load_models(paths, SCPSettings.from_config(cfg["scp"]),
+                                       BodyParams.from_config(cfg["body"]), fallback=True)
     surface_index(models.clearance)
     surface_index(shape)
     load_s = time.perf_counter() - t
@@ -448,7 +463,8 @@ def _measure_mission(ctx: _Ctx, mid: str, pair: Sequence[str], sites_km: Mapping
            "solve_s": wall, "iterations": sol.iterations, "status": sol.status, "warmstart_s": math.nan}
     if warmstart:
         t = time.perf_counter()
-        compute_warmstart(ctx.shape, ctx.models.gravity, setup.coarse_mission, 0, "bo", float(tf[0]), ctx.cfg)
+        compute_warmstart(ctx.shape, ctx.models.gravity, setup.coarse_mission, 0, "bo", float(tf[0]),
+                          ctx.warmstart_inputs())
         row["warmstart_s"] = time.perf_counter() - t
     _log(f"part 3: {mid} {row['pair']}: {sol.status} after {sol.iterations} it, {wall:.1f} s"
          + (f", warm start {row['warmstart_s']:.1f} s" if warmstart else ""))
@@ -466,7 +482,7 @@ def _warm_up(ctx: _Ctx, plan: Plan) -> float:
         _timed_solve(ctx, ctx.setup(m0, pair, ctx.cfg["sites_km"], form), form, N_SIZES[0], 2.0)
     setup = ctx.setup(m0, pair, ctx.cfg["sites_km"], "safe")
     compute_warmstart(ctx.shape, ctx.models.gravity, setup.coarse_mission, 0, "bo", 2.0,
-                      dict(ctx.cfg, warmstart=dict(ctx.cfg["warmstart"], n_trials=3)))
+                      ctx.warmstart_inputs(n_trials=3))
     return time.perf_counter() - t
 
 

@@ -1,2 +1,2 @@
-"""One mission's solve: its set-up from config slices, the chained solves along a t_f grid, the grid
+"""One mission's solve: its set-up from settings, the chained solves along a t_f grid, the grid
 itself and the utopia selection over it."""

@@ -8,6 +8,8 @@ import dataclasses
 from collections.abc import Mapping
 from typing import Any
 
+from hoplib.config import SCPSettings
+
 __all__ = ["AuditFloors", "found"]
 
 
@@ -20,9 +22,9 @@ class AuditFloors:
     replay_tol_km: float
 
     @classmethod
-    def from_scp(cls, scp: Mapping[str, Any]) -> AuditFloors:
-        """The floors of a validated config ``scp`` section."""
-        return cls(float(scp["d_safe_km"]) - float(scp["audit_margin_km"]), float(scp["replay_tol_km"]))
+    def from_scp(cls, scp: SCPSettings) -> AuditFloors:
+        """The floors of the SCP settings (config ``scp``)."""
+        return cls(float(scp.d_safe_km) - float(scp.audit_margin_km), float(scp.replay_tol_km))
 
 
 

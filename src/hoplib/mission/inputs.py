@@ -1,4 +1,4 @@
-"""A job's inputs from config slices: the gravity field (grid or exact polyhedron), a
+"""A job's inputs from settings: the gravity field (grid or exact polyhedron), a
 :class:`hoplib.models.body.Mission` from a workflow mission slice, and the (shape, gravity, exact gravity)
 triple
 of a study job.  Shared by :mod:`hoplib.steps`, :mod:`hoplib.mission.solve` and :mod:`hoplib.studies`
@@ -11,6 +11,8 @@ import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
+
+from hoplib.config import BodyParams
 
 __all__ = ["load_gravity", "mission_from_sites", "load_inputs"]
 
@@ -45,9 +47,10 @@ def load_gravity(
         raise
 
 
-def mission_from_sites(shape: Any, mission: Mapping[str, Any], body: Mapping[str, Any]):
-    """:class:`hoplib.models.body.Mission` from a mission slice ``{id, origin, target, sites_km: {name:
-    xyz}}``."""
+def mission_from_sites(shape: Any, mission: Mapping[str, Any], body: BodyParams):
+    """:class:`hoplib.models.body.Mission` from a workflow mission slice ``{id, origin, target, sites_km:
+    {name: xyz km}}`` (a record of the mission, not a config section) and the body's settings (its mu
+    km^3/s^2 and mean radius km give the ballistic baseline)."""
     from hoplib.models.body import mission_catalog
 
     mid = mission["id"]
@@ -55,8 +58,8 @@ def mission_from_sites(shape: Any, mission: Mapping[str, Any], body: Mapping[str
         shape,
         dict(mission["sites_km"]),
         {mid: [mission["origin"], mission["target"]]},
-        float(body["mu_km3_s2"]),
-        float(body["mean_radius_km"]),
+        float(body.mu_km3_s2),
+        float(body.mean_radius_km),
     )
     return cat[mid]
 

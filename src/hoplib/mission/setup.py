@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.config import BodyParams, SCPSettings
 from hoplib.models.body import Mission, Shape
 from hoplib.scp import HopModels, HopProblem, Reference
 
@@ -67,22 +68,23 @@ def site_moves(coarse: Mission, fine: Mission) -> list[dict]:
     return out
 
 
-def load_models(paths: Mapping[str, PathLike | None], scp_cfg: Mapping[str, Any], body: Mapping[str, Any],
+def load_models(paths: Mapping[str, PathLike | None], scp: SCPSettings, body: BodyParams,
                 fallback: bool = False) -> tuple[Shape, HopModels, str]:
     """(gravity mesh, models, gravity description) from ``paths``: ``shape`` (gravity mesh),
     ``clearance`` and ``audit`` (plate models; default: ``shape``), ``grid`` (gravity grid Parquet or
-    None; with ``fallback`` a missing grid falls back to exact gravity).  The clearance shape is the
-    gravity mesh itself in the paper formulation."""
+    None; with ``fallback`` a missing grid falls back to exact gravity).  scp: its gravity source and
+    formulation; body: its density kg/m^3.  The clearance shape is the gravity mesh itself in the paper
+    formulation."""
     from hoplib.mission.inputs import load_gravity
     from hoplib.models.body import load_shape
     from hoplib.models.gravity.polyhedron import PolyhedralGravity
 
     shape = load_shape(paths["shape"])
-    density = float(body["density_kg_m3"])
-    gravity, gdesc = load_gravity(str(scp_cfg["gravity_source"]), shape, density, paths.get("grid"), fallback)
+    density = float(body.density_kg_m3)
+    gravity, gdesc = load_gravity(str(scp.gravity_source), shape, density, paths.get("grid"), fallback)
     exact = gravity if gdesc.startswith("exact") else PolyhedralGravity(shape, density)
     audit = load_shape(paths["audit"]) if paths.get("audit") else shape
-    if str(scp_cfg["formulation"]) == "paper" or not paths.get("clearance"):
+    if str(scp.formulation) == "paper" or not paths.get("clearance"):
         clearance = shape
     elif paths.get("audit") and os.path.samefile(paths["clearance"], paths["audit"]):
         clearance = audit
@@ -91,24 +93,24 @@ def load_models(paths: Mapping[str, PathLike | None], scp_cfg: Mapping[str, Any]
     return shape, HopModels(gravity=gravity, clearance=clearance, audit=audit, replay_gravity=exact), gdesc
 
 
-def setup_for(shape: Shape, models: HopModels, coarse: Mission, scp_cfg: Mapping[str, Any],
+def setup_for(shape: Shape, models: HopModels, coarse: Mission, scp: SCPSettings,
               gravity_desc: str) -> HopSetup:
     """The :class:`HopSetup` of a mission whose sites lie on the gravity mesh ``shape``: projected onto
-    the clearance shape in the safe formulation."""
-    formulation = str(scp_cfg["formulation"])
+    the clearance shape in the safe formulation (local normals over ``scp.site_normal_radius_km``, km)."""
+    formulation = str(scp.formulation)
     ms = coarse if models.clearance is shape else project_mission(
-        coarse, models.clearance, float(scp_cfg["site_normal_radius_km"]))
+        coarse, models.clearance, float(scp.site_normal_radius_km))
     return HopSetup(shape, models, ms, coarse, gravity_desc, formulation)
 
 
-def load_setup(paths: Mapping[str, PathLike | None], mission: Mapping[str, Any], scp_cfg: Mapping[str, Any],
-               body: Mapping[str, Any]) -> HopSetup:
+def load_setup(paths: Mapping[str, PathLike | None], mission: Mapping[str, Any], scp: SCPSettings,
+               body: BodyParams) -> HopSetup:
     """Everything for one mission of the workflow: ``paths`` as :func:`load_models`; mission: the
-    workflow's mission slice (id, origin, target, sites_km); scp_cfg, body: the validated sections."""
+    workflow's mission slice (id, origin, target, sites_km km); scp, body: the SCP and body settings."""
     from hoplib.mission.inputs import mission_from_sites
 
-    shape, models, gdesc = load_models(paths, scp_cfg, body)
-    return setup_for(shape, models, mission_from_sites(shape, mission, body), scp_cfg, gdesc)
+    shape, models, gdesc = load_models(paths, scp, body)
+    return setup_for(shape, models, mission_from_sites(shape, mission, body), scp, gdesc)
 
 
 def reference_from(ws_r: np.ndarray, init: str, v: np.ndarray | None = None) -> Reference:

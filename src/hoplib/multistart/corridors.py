@@ -61,16 +61,16 @@ def sweep_corridor(setup: Any, job: Any, sol: Any, tf_grid_h: Sequence[float], s
     ``sol`` (a converged ``HopSolution`` at a grid flight time) at every other t_f of ``tf_grid_h`` (h):
     chained upward from sol's t_f, then downward from it, each solve from the last converged one (rescaled
     in time, :func:`hoplib.mission.sweep.chain_solves`), each audited.  job:
-    :class:`hoplib.studies.job.StudyJob` (config slices); setup: its ``setup()``.  trace: filled with
+    :class:`hoplib.studies.job.StudyJob` (its settings); setup: its ``setup()``.  trace: filled with
     (solution, the solution it was chained from) per row when given."""
-    scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
+    scp, sc, body = job.scp, job.spacecraft, job.body
     grid = TimeGrid.of(tf_grid_h)
     t0_h = float(sol.tf_s) / 3600.0
     if grid.match(t0_h) is None:
         raise ValueError(f"the corridor's hop flies {t0_h} h, not a time of tf_grid_h {list(grid)}")
     i0 = grid.index(t0_h)
     times = list(grid)
-    problem = setup.problem(t0_h, int(scp["n_intervals"]), sc, float(body["omega_rad_s"]), int(seed))
+    problem = setup.problem(t0_h, int(scp.n_intervals), sc, float(body.omega_rad_s), int(seed))
     rows: list[dict] = []
     for leg in (times[i0 + 1:], times[i0 - 1::-1] if i0 > 0 else []):
         last = sol

@@ -80,7 +80,7 @@ def repair_front(setup: Any, job: Any, pool: list, done: set, tf_grid_h: Sequenc
     not in memory: not a source); it gains the new rows.  done: (id of a solution, t_f key
     :meth:`hoplib.mission.timegrid.TimeGrid.key`) pairs already solved (by a chain or an earlier round): not
     solved again.  A round with nothing left to solve ends the repair.  Returns (rows, rounds run)."""
-    scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
+    scp, sc, body = job.scp, job.spacecraft, job.body
     grid = TimeGrid.of(tf_grid_h)
     g = list(grid)
     rows: list[dict] = []
@@ -97,7 +97,7 @@ def repair_front(setup: Any, job: Any, pool: list, done: set, tf_grid_h: Sequenc
             done.add((id(src), TimeGrid.key(t)))
             t0 = time.perf_counter()
             seed = int(src_row["seed"])
-            problem = setup.problem(t, int(scp["n_intervals"]), sc, float(body["omega_rad_s"]), seed)
+            problem = setup.problem(t, int(scp.n_intervals), sc, float(body.omega_rad_s), seed)
             (s,) = chain_solves(problem, [t], setup.models, scp, "repair", last=src)
             row = candidate_row(s, setup.mission.id, seed, "front_repair", None,
                                 time.perf_counter() - t0)

@@ -31,7 +31,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from hoplib.config import WarmStartSettings
-from hoplib.mission.solve import compute_warmstart, solve_single
+from hoplib.mission.solve import WarmStartInputs, compute_warmstart, solve_single
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.rows import candidate_row
 from hoplib.multistart.settings import PortfolioSettings
@@ -135,9 +135,9 @@ def _starts(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSettings,
             warmstart: WarmStartSettings) -> list[tuple[str, Any]]:
     """(candidate name, function making its warm start) of every candidate of ``st``, in order."""
     box = float(warmstart.control_box_km)
-    sc, body = dict(job.spacecraft), dict(job.body)
+    sc, body = job.spacecraft, job.body
     seed, tf_h, ws = seed_in.seed, seed_in.tf_h, seed_in.ws
-    sections = {"warmstart": warmstart, "spacecraft": sc, "body": body}
+    sections = WarmStartInputs(warmstart, sc, body)
     starts: list[tuple[str, Any]] = []
     if "line" in st.candidates:
         starts.append(("line", lambda: compute_warmstart(
@@ -154,7 +154,7 @@ def _starts(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSettings,
                                                         setup.mission.target.position, tf_h)))
     if "sobol" in st.candidates and st.sobol_minima > 0:
         cm = setup.coarse_mission
-        leg = WarmStartLeg(cm.origin.position, cm.target.position, tf_h * 3600.0, float(body["omega_rad_s"]))
+        leg = WarmStartLeg(cm.origin.position, cm.target.position, tf_h * 3600.0, float(body.omega_rad_s))
         cost = leg.cost(setup.models.gravity, setup.shape, warmstart, sc)
         for j, p1 in enumerate(sobol_points(cost, box, seed, st.sobol_points, st.sobol_minima,
                                             st.min_separation_km)):
@@ -169,14 +169,14 @@ def run_candidates(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSetti
     """Rows (:data:`hoplib.multistart.rows.RUN_UNITS`) of every candidate of ``st`` for one (mission,
     seed).
 
-    setup: :class:`hoplib.mission.setup.HopSetup`; job: :class:`hoplib.studies.job.StudyJob` (config slices);
+    setup: :class:`hoplib.mission.setup.HopSetup`; job: :class:`hoplib.studies.job.StudyJob` (its settings);
     warmstart: the warm-start settings (config ``warmstart``).
     memo: solves of earlier seeds of the same mission in this process, by (warm-start key, t_f key); a
     candidate whose start another seed already solved reuses that solve (``shared_from_seed`` names the
     seed; ``wall_s`` is then this seed's own cost, its BO only).  The ``reverse`` candidate runs only when
     ``seed_in.reverse_hop`` is given.  only: solve just the candidate of that name (e.g. ``sobol_2``; the
     others are not started); solutions: filled with candidate name -> its ``HopSolution`` when given."""
-    scp, sc, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
+    scp, sc, body = job.scp, job.spacecraft, job.body
     seed, tf_h, mid = seed_in.seed, seed_in.tf_h, setup.mission.id
     rows: list[dict] = []
     memo = {} if memo is None else memo

@@ -22,6 +22,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from hoplib.config import SCPSettings  # noqa: E402
+
 __all__ = ["render_all", "render_report_figures", "write_results_readme"]
 
 
@@ -199,8 +201,9 @@ def ablation_figure(path, shape, warmstarts, mission="M02") -> None:
 
 
 def render_all(selected_files, front_files, warmstart_files, shape_path, outputs: dict, seed: int,
-               scp_cfg: dict) -> None:
-    """Render every figure; ``outputs`` maps catalog, p2, basins, pareto, clearance, ablation to PNG paths."""
+               scp: SCPSettings) -> None:
+    """Render every figure; ``outputs`` maps catalog, p2, basins, pareto, clearance, ablation to PNG paths;
+    scp: the SCP settings (the clearance figure marks ``d_safe_km``, km)."""
     from hoplib.io import read_parquet
     from hoplib.models.body import load_shape
     from hoplib.studies import read_trajectory
@@ -216,7 +219,7 @@ def render_all(selected_files, front_files, warmstart_files, shape_path, outputs
     p2_figure(outputs["p2"], shape, seed_trajs)
     basins_figure(outputs["basins"], shape, trajs)
     pareto_figure(outputs["pareto"], fronts, trajs)
-    clearance_figure(outputs["clearance"], shape, trajs, seed, float(scp_cfg["d_safe_km"]))
+    clearance_figure(outputs["clearance"], shape, trajs, seed, float(scp.d_safe_km))
     ablation_figure(outputs["ablation"], shape, wss)
 
 

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hoplib.config import Spacecraft
 from hoplib.io import markdown_table, read_parquet, write_text
 
 __all__ = [
@@ -354,7 +355,7 @@ def summary(
     catalog: pd.DataFrame,
     points: pd.DataFrame,
     paper: Mapping[str, Any],
-    spacecraft: Mapping[str, Any],
+    spacecraft: Spacecraft,
     d_safe_km: float,
     max_iterations: int,
     active_tol_km: float = 1.0e-3,
@@ -363,7 +364,7 @@ def summary(
 
     catalog: one row per (mission, seed) at the selected t_f; points: every sweep solve; paper: the
     config's ``paper`` section (its ``catalog`` and ``seeds`` figures; shares of missions are over the
-    missions of its ``table3``); spacecraft masses kg; d_safe_km km.  A mission's clearance constraint
+    missions of its ``table3``); spacecraft: its masses kg; d_safe_km km.  A mission's clearance constraint
     counts as active when the median over seeds of its minimum cruise clearance is within ``active_tol_km``
     (km) of ``d_safe_km`` (or below it).
     """
@@ -373,7 +374,7 @@ def summary(
         pc=dict(paper.get("catalog", {})),
         ps=dict(paper.get("seeds", {})),
         paper_missions=len(paper.get("table3", {})),
-        budget_kg=float(spacecraft["m_wet_kg"]) - float(spacecraft["m_dry_kg"]),
+        budget_kg=float(spacecraft.m_wet_kg) - float(spacecraft.m_dry_kg),
         d_safe_km=float(d_safe_km),
         max_iterations=int(max_iterations),
         active_tol_km=float(active_tol_km),
@@ -398,7 +399,7 @@ def write_tables(
     catalog_path: str | os.PathLike,
     points_path: str | os.PathLike,
     paper: Mapping[str, Any],
-    spacecraft: Mapping[str, Any],
+    spacecraft: Spacecraft,
     d_safe_km: float,
     max_iterations: int,
     outputs: Mapping[str, str],

@@ -20,6 +20,7 @@ File layout (see ``workflow/rules``)::
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 import time
@@ -31,15 +32,23 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hoplib.config import config_hash
+from hoplib.config import (
+    BodyParams,
+    SCPSettings,
+    SelectionSettings,
+    Spacecraft,
+    WarmStartSettings,
+    config_hash,
+)
 from hoplib.io import TRAJECTORY_UNITS, copy_file, read_parquet, write_parquet
 from hoplib.mission.inputs import load_gravity, mission_from_sites
-from hoplib.mission.solve import compute_sweep, compute_warmstart
+from hoplib.mission.solve import WarmStartInputs, compute_sweep, compute_warmstart
 from hoplib.steps.trajectory import write_trajectory
 from hoplib.warmstart import read_warmstart
 
 __all__ = ["WARMSTART_UNITS", "MissionJob", "warmstart_frame", "run_warmstart", "SolveShare", "run_sweep",
-           "FRONT_UNITS", "front_table", "run_selection", "ChainFiles", "run_chain", "run_mission"]
+           "FRONT_UNITS", "front_table", "run_selection", "ChainFiles", "ChainSettings", "run_chain",
+           "run_mission"]
 
 log = logging.getLogger("hoplib.campaign")
 
@@ -53,15 +62,16 @@ WARMSTART_UNITS = {**{k: TRAJECTORY_UNITS[k] for k in ("t", "x", "y", "z", "vx",
 @dataclass(frozen=True)
 class MissionJob:
     """The inputs every per-(mission, seed) step shares: the shape model file, the gravity grid file (None:
-    no grid; exact gravity), the workflow mission slice ``{id, origin, target, sites_km}``, the seed and the
-    ``spacecraft`` / ``body`` config slices (kg, kN, s; rad/s, kg/m^3, km^3/s^2, km)."""
+    no grid; exact gravity), the workflow mission slice ``{id, origin, target, sites_km}`` (a record of the
+    mission), the seed and the spacecraft and body settings (config ``spacecraft`` / ``body``: kg, kN, s;
+    rad/s, kg/m^3, km^3/s^2, km)."""
 
     shape_path: str | os.PathLike
     grid_path: str | os.PathLike | None
     mission: Mapping[str, Any]
     seed: int
-    spacecraft: Mapping[str, Any]
-    body: Mapping[str, Any]
+    spacecraft: Spacecraft
+    body: BodyParams
     clearance_path: str | os.PathLike | None = None
     audit_path: str | os.PathLike | None = None
 
@@ -85,7 +95,7 @@ def warmstart_frame(ws: Any, tf_s: float, clearance_km: np.ndarray) -> pd.DataFr
 def run_warmstart(
     job: MissionJob,
     tf_h: float,
-    warmstart_cfg: Mapping[str, Any],
+    warmstart: WarmStartSettings,
     gravity_source: str,
     out: str | os.PathLike,
     init: str = "bo",
@@ -99,11 +109,11 @@ def run_warmstart(
     from hoplib.models.geometry import signed_clearance
 
     mission, seed, spacecraft, body = job.mission, job.seed, job.spacecraft, job.body
-    key = (str(job.shape_path), str(job.grid_path), gravity_source, float(body["density_kg_m3"]),
-           config_hash([dict(mission), dict(body)]))
+    key = (str(job.shape_path), str(job.grid_path), gravity_source, float(body.density_kg_m3),
+           config_hash([dict(mission), dataclasses.asdict(body)]))
     if share is None or key not in share.warm_inputs:
         shape = load_shape(job.shape_path)
-        gravity, gdesc = load_gravity(gravity_source, shape, float(body["density_kg_m3"]), job.grid_path)
+        gravity, gdesc = load_gravity(gravity_source, shape, float(body.density_kg_m3), job.grid_path)
         loaded = (shape, gravity, gdesc, mission_from_sites(shape, mission, body))
         if share is not None:
             share.warm_inputs[key] = loaded
@@ -111,8 +121,7 @@ def run_warmstart(
         loaded = share.warm_inputs[key]
     shape, gravity, gdesc, ms = loaded
     log.info("gravity: %s", gdesc)
-    sections = {"warmstart": warmstart_cfg, "spacecraft": spacecraft, "body": body}
-    ws = compute_warmstart(shape, gravity, ms, seed, init, tf_h, sections)
+    ws = compute_warmstart(shape, gravity, ms, seed, init, tf_h, WarmStartInputs(warmstart, spacecraft, body))
     tf_s = float(tf_h) * 3600.0
     df = warmstart_frame(ws, tf_s, signed_clearance(shape, ws.r))
     meta = {
@@ -134,7 +143,8 @@ def run_warmstart(
         "trials": ws.trials,
         "gravity": gdesc,
         "config_hash": config_hash(
-            [dict(mission), dict(warmstart_cfg), dict(spacecraft), dict(body), tf_h, gravity_source, init]
+            [dict(mission), *map(dataclasses.asdict, (warmstart, spacecraft, body)), tf_h, gravity_source,
+             init]
         ),
     }
     write_parquet(df, out, meta, WARMSTART_UNITS)
@@ -180,13 +190,13 @@ def _job_timing(sols: list, timing: Mapping[str, float] | None, **measured: floa
     }
 
 
-def _write_sweep(sols: list, job: MissionJob, ms: Any, shape: Any, outputs: Sequence, extra: Mapping) -> list:
-    """One trajectory file per sweep solve (``outputs`` in t_f order) with ``extra`` metadata; the metas."""
-    glide = float(extra["scp"]["glide_radius_km"])
+def _write_sweep(sols: list, job: MissionJob, ms: Any, shape: Any, outputs: Sequence, glide_radius_km: float,
+                 extra: Mapping) -> list:
+    """One trajectory file per sweep solve (``outputs`` in t_f order; cruise nodes outside the glide radius,
+    km) with ``extra`` metadata; the metas."""
     metas = []
     for sol, out in zip(sols, outputs, strict=True):
-        meta = write_trajectory(sol, out, ms, job.spacecraft, shape, glide,
-                                {k: v for k, v in extra.items() if k != "scp"})
+        meta = write_trajectory(sol, out, ms, job.spacecraft, shape, glide_radius_km, extra)
         log.info(
             "%s seed %d tf %.2f h: fuel %.4f kg, %d iterations, %s, min cruise clearance %.1f m",
             ms.id, job.seed, meta["tf_h"], meta["fuel_kg"], meta["iterations"], meta["status"],
@@ -200,7 +210,7 @@ def run_sweep(
     job: MissionJob,
     warmstart_path: str | os.PathLike,
     tf_grid_h: Sequence[float],
-    scp_cfg: Mapping[str, Any],
+    scp: SCPSettings,
     outputs: Sequence[str | os.PathLike],
     timing: Mapping[str, float] | None = None,
     share: SolveShare | None = None,
@@ -228,16 +238,16 @@ def run_sweep(
     share = share if share is not None else SolveShare()
     t_load = time.perf_counter()
     setup_key = (tuple(sorted((k, str(v)) for k, v in job.paths.items())),
-                 config_hash([dict(mission), dict(scp_cfg), dict(body)]))
+                 config_hash([dict(mission), dataclasses.asdict(scp), dataclasses.asdict(body)]))
     if setup_key not in share.setups:
-        share.setups[setup_key] = load_setup(job.paths, mission, scp_cfg, body)
+        share.setups[setup_key] = load_setup(job.paths, mission, scp, body)
     setup = share.setups[setup_key]
     ms, gdesc = setup.mission, setup.gravity_desc
     ws = read_warmstart(warmstart_path)
     load_s = time.perf_counter() - t_load
     log.info("%s seed %d: loaded shape, %s, warm start (%s) in %.2f s", ms.id, seed, gdesc, ws.init, load_s)
 
-    chash = config_hash([dict(mission), list(tf_grid_h), dict(scp_cfg), dict(spacecraft), dict(body)])
+    chash = config_hash([dict(mission), list(tf_grid_h), *map(dataclasses.asdict, (scp, spacecraft, body))])
     sweep_key = (setup_key, chash, ws.start_key())
     t_sweep = time.perf_counter()
     shared_from = None
@@ -247,7 +257,7 @@ def run_sweep(
         log.info("%s seed %d: warm start %s equals seed %d's: its sweep is reused", ms.id, seed,
                  ws.start_key()[1:], shared_from)
     else:
-        sols = compute_sweep(setup, ws, tf_grid_h, scp_cfg, spacecraft, body, seed)
+        sols = compute_sweep(setup, ws, tf_grid_h, scp, spacecraft, body, seed)
         share.sweeps[sweep_key] = (int(seed), sols)
     sweep_s = time.perf_counter() - t_sweep
     jt = _job_timing([] if shared_from is not None else sols, timing, import_s=import_s, load_s=load_s,
@@ -261,9 +271,8 @@ def run_sweep(
         "clearance_shape": Path(job.clearance_path or job.shape_path).name
         if setup.formulation == "safe" else Path(job.shape_path).name,
         "audit_shape": Path(job.audit_path or job.shape_path).name,
-        "scp": scp_cfg,
     }
-    metas = _write_sweep(sols, job, ms, setup.models.clearance, outputs, extra)
+    metas = _write_sweep(sols, job, ms, setup.models.clearance, outputs, float(scp.glide_radius_km), extra)
     log.info(
         "%s seed %d: sweep %.1f s (solver %.1f s), job start-up %.1f s, load %.1f s",
         ms.id, seed, sweep_s, jt["solver_s"], jt["startup_s"], load_s,
@@ -318,7 +327,7 @@ def front_table(sweep_files: Sequence[str | os.PathLike]) -> tuple[pd.DataFrame,
 
 def run_selection(
     sweep_files: Sequence[str | os.PathLike],
-    spacecraft: Mapping[str, Any],
+    spacecraft: Spacecraft,
     method: str,
     front_out: str | os.PathLike,
     selected_out: str | os.PathLike,
@@ -337,8 +346,8 @@ def run_selection(
         raise ValueError(f"selection.method {method!r} is not supported (only 'utopia')")
     front, metas = front_table(sweep_files)
     pick = select_utopia(front["tf_h"].to_numpy(), front["m_final_kg"].to_numpy(),
-                         front["converged"].to_numpy(bool), float(spacecraft["m_wet_kg"]),
-                         float(spacecraft["m_dry_kg"]))
+                         front["converged"].to_numpy(bool), float(spacecraft.m_wet_kg),
+                         float(spacecraft.m_dry_kg))
     if pick.none_converged:
         log.warning("no converged sweep point: selecting among all points (flagged converged=False)")
     front["utopia_d"] = pick.distances
@@ -379,6 +388,16 @@ class ChainFiles:
     selected: str | os.PathLike
 
 
+@dataclass(frozen=True)
+class ChainSettings:
+    """The settings of one chain: ``warmstart`` (config ``warmstart``; None when the chain reads its warm
+    start), ``scp`` (config ``scp``) and ``selection`` (config ``selection``)."""
+
+    warmstart: WarmStartSettings | None
+    scp: SCPSettings
+    selection: SelectionSettings
+
+
 _SWEEP_TIMING = ("import_s", "load_s", "sweep_s", "first_iteration_extra_s", "iter_s", "solver_s", "n_solves")
 
 
@@ -386,7 +405,7 @@ def run_chain(
     job: MissionJob,
     files: ChainFiles,
     tf_grid_h: Sequence[float],
-    sections: Mapping[str, Mapping[str, Any]],
+    settings: ChainSettings,
     timing: Mapping[str, float] | None = None,
     warm_start: bool = True,
     share: SolveShare | None = None,
@@ -394,7 +413,7 @@ def run_chain(
     """Warm start, t_f sweep and utopia selection of one (mission, seed) in one process, to the same files
     (and numbers) as :func:`run_warmstart`, :func:`run_sweep` and :func:`run_selection` one after the other.
 
-    sections: the ``warmstart``, ``scp`` and ``selection`` config slices by those names.  warm_start: True
+    settings: the warm-start, SCP and selection settings (:class:`ChainSettings`).  warm_start: True
     computes the BO warm start at ``tf_grid_h[0]`` h on ``scp.gravity_source`` gravity into
     ``files.warmstart``; False reads the one there (a sweep in another formulation from the same warm start).
     share: what earlier chains of the same mission in this process solved (:class:`SolveShare`).
@@ -407,14 +426,16 @@ def run_chain(
                             "warmstart_s": float("nan"), "bo_s": float("nan")}
     t0 = time.perf_counter()
     if warm_start:
-        ws_meta = run_warmstart(job, tf_grid_h[0], sections["warmstart"], sections["scp"]["gravity_source"],
+        if settings.warmstart is None:
+            raise ValueError("a chain that computes its warm start needs the warm-start settings")
+        ws_meta = run_warmstart(job, tf_grid_h[0], settings.warmstart, settings.scp.gravity_source,
                                 files.warmstart, init="bo", share=share)
         jt.update(warmstart_s=time.perf_counter() - t0, bo_s=float(ws_meta["wall_s"]))
     t1 = time.perf_counter()
-    metas = run_sweep(job, files.warmstart, tf_grid_h, sections["scp"], list(files.sweep), timing, share)
+    metas = run_sweep(job, files.warmstart, tf_grid_h, settings.scp, list(files.sweep), timing, share)
     jt["sweep_step_s"] = time.perf_counter() - t1
     jt.update({k: float(metas[0]["job_timing"][k]) for k in _SWEEP_TIMING})
-    run_selection(list(files.sweep), job.spacecraft, sections["selection"]["method"], files.front,
+    run_selection(list(files.sweep), job.spacecraft, settings.selection.method, files.front,
                   files.selected, jt)
     ws = (f"warm start {jt['warmstart_s']:.2f} s (BO {jt['bo_s']:.2f} s)" if warm_start
           else f"warm start read from {files.warmstart}")
@@ -428,7 +449,7 @@ def run_mission(
     job: MissionJob,
     files: Mapping[int, ChainFiles],
     tf_grid_h: Sequence[float],
-    sections: Mapping[str, Mapping[str, Any]],
+    settings: ChainSettings,
     timing: Mapping[str, float] | None = None,
     warm_start: bool = True,
 ) -> dict[int, dict[str, float]]:
@@ -440,7 +461,7 @@ def run_mission(
     out: dict[int, dict[str, float]] = {}
     for i, seed in enumerate(sorted(files)):
         t = timing if i == 0 else {"startup_s": 0.0}
-        out[seed] = run_chain(replace(job, seed=int(seed)), files[seed], tf_grid_h, sections, t, warm_start,
+        out[seed] = run_chain(replace(job, seed=int(seed)), files[seed], tf_grid_h, settings, t, warm_start,
                               share)
     n_solved = len(share.sweeps)
     log.info("%s: %d seeds, %d distinct warm starts swept", job.mission["id"], len(files), n_solved)

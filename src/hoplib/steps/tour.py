@@ -30,26 +30,25 @@ log = logging.getLogger("hoplib.tour")
 
 
 def run_tour(paths: Mapping[str, Any], settings: TourSettings, sites_km: Mapping[str, Any],
-             tour_cfg: Mapping[str, Any], catalog: Mapping[str, Any] | None, outputs: Mapping[str, Any],
+             options: TourOptions, catalog: Mapping[str, Any] | None, outputs: Mapping[str, Any],
              gravity_fallback: bool = False) -> TourPlan:
     """Plan a tour and write ``outputs["tour"]`` (one row per leg, :data:`TOUR_UNITS`), ``outputs["legs"]``
     (node histories) and ``outputs["hops"]`` (the cost matrix), Parquet with units and run metadata.
 
     paths: ``shape`` (gravity mesh), ``clearance``, ``audit`` (plate models), ``grid`` (gravity grid or
     None), as :func:`hoplib.mission.setup.load_models`; sites_km: name -> [x, y, z] km of every site the tour
-    may use (snapped to the gravity mesh); tour_cfg: the validated ``tour`` section
-    (:class:`hoplib.tour.settings.TourOptions`); catalog: {"table": catalog Parquet path, "selected":
+    may use (snapped to the gravity mesh); options: the tour's settings (config ``tour``,
+    :class:`hoplib.tour.settings.TourOptions`); catalog: {"table": catalog Parquet path, "selected":
     mission id -> selected trajectory path, "points" (optional): mission id -> its sweep trajectory
     files} or None (every hop computed on the fly).
     """
-    options = TourOptions.from_config(tour_cfg)
     names = tour_sites(sites_km, options)
     start = str(options.start)
     if start not in names:
         raise TourError(f"tour start {start!r} is not one of the tour's sites {names}")
     shape, models, gdesc = load_models(paths, settings.scp, settings.body, fallback=gravity_fallback)
     log.info("tour over %s from %s; gravity: %s; formulation %s", names, start, gdesc,
-             settings.scp.get("formulation", ""))
+             settings.scp.formulation)
     sites = snap_sites(shape, {n: sites_km[n] for n in names})
     entries = (catalog_entries(read_parquet(catalog["table"])[0], catalog["selected"], names, settings,
                                catalog.get("points")) if catalog else {})
@@ -61,9 +60,9 @@ def run_tour(paths: Mapping[str, Any], settings: TourSettings, sites_km: Mapping
     log.info("cost matrix: %d hops from the catalog, %d computed in %.1f s", n_cat, len(legs.entries) - n_cat,
              hops_s)
     t1 = time.perf_counter()
-    plan = plan_tour(names, start, cost, legs, float(settings.spacecraft["m_wet_kg"]), options)
+    plan = plan_tour(names, start, cost, legs, float(settings.spacecraft.m_wet_kg), options)
     md = plan_metadata(plan, settings, {
-        "gravity": gdesc, "formulation": settings.scp.get("formulation", ""), "hops_from_catalog": n_cat,
+        "gravity": gdesc, "formulation": settings.scp.formulation, "hops_from_catalog": n_cat,
         "hops_computed": len(legs.entries) - n_cat, "hops_s": hops_s, "chain_s": time.perf_counter() - t1,
         "leg_sweeps": legs.n_sweeps, "sites_km": {n: sites[n].position for n in names},
     })

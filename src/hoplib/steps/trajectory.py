@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.config import Spacecraft
 from hoplib.io import TRAJECTORY_UNITS, trajectory_frame, write_parquet
 from hoplib.models.geometry import cruise_mask
 
@@ -20,11 +21,12 @@ log = logging.getLogger("hoplib.campaign")
 
 # ------------------------------------------------------------------------------------- trajectories
 def solution_metadata(
-    sol: Any, mission: Any, spacecraft: Mapping[str, Any], clearance: np.ndarray, cruise: np.ndarray
+    sol: Any, mission: Any, spacecraft: Spacecraft, clearance: np.ndarray, cruise: np.ndarray
 ) -> dict:
-    """Run metadata of one solve: fuel, iterations, status, Delta-V (m/s), clearances (km), iteration log."""
-    m_wet = float(spacecraft["m_wet_kg"])
-    v_ex_ms = float(spacecraft["isp_s"]) * float(spacecraft["g0_m_s2"])
+    """Run metadata of one solve: fuel, iterations, status, Delta-V (m/s), clearances (km), iteration log;
+    spacecraft: its wet mass kg and exhaust velocity (Isp s, g0 m/s^2)."""
+    m_wet = float(spacecraft.m_wet_kg)
+    v_ex_ms = float(spacecraft.isp_s) * float(spacecraft.g0_m_s2)
     m_f = float(np.asarray(sol.m)[-1])
     cl_cruise = clearance[cruise] if np.any(cruise) else clearance
     dv_scp = v_ex_ms * math.log(m_wet / m_f)
@@ -73,7 +75,7 @@ def write_trajectory(
     sol: Any,
     path: str | os.PathLike,
     mission: Any,
-    spacecraft: Mapping[str, Any],
+    spacecraft: Spacecraft,
     shape: Any,
     glide_radius_km: float,
     extra: Mapping[str, Any] | None = None,

@@ -28,17 +28,16 @@ ABLATION_UNITS = {
 
 def ablate_mission(setup, ws_bo, tf_h: float, seed: int, job, warmstart: WarmStartSettings) -> dict:
     """Solve ``setup.mission`` (a :class:`hoplib.mission.setup.HopSetup`) at ``tf_h`` hours from the straight
-    line and from the BO warm start ``ws_bo`` (:class:`hoplib.warmstart.WarmStart`) with the config slices
+    line and from the BO warm start ``ws_bo`` (:class:`hoplib.warmstart.WarmStart`) with the settings
     of ``job`` (:class:`hoplib.studies.job.StudyJob`) and the warm-start settings ``warmstart``.  Returns one
     row (:data:`ABLATION_UNITS`); penetrations are max(0, -min signed clearance) of the reference, km; the
     audit columns are the dense flown cruise clearance on the audit shape, km."""
-    from hoplib.mission.solve import compute_warmstart, solve_single
+    from hoplib.mission.solve import WarmStartInputs, compute_warmstart, solve_single
 
-    scp_cfg, spacecraft, body = dict(job.scp), dict(job.spacecraft), dict(job.body)
+    scp_cfg, spacecraft, body = job.scp, job.spacecraft, job.body
     mission = setup.mission
-    sections = {"warmstart": warmstart, "spacecraft": spacecraft, "body": body}
     ws_line = compute_warmstart(setup.shape, setup.models.gravity, setup.coarse_mission, seed, "line", tf_h,
-                                sections)
+                                WarmStartInputs(warmstart, spacecraft, body))
     line = solve_single(setup, ws_line, tf_h, scp_cfg, spacecraft, body, seed)
     bo = solve_single(setup, ws_bo, tf_h, scp_cfg, spacecraft, body, seed)
     return {

@@ -5,6 +5,10 @@ their statistics per trajectory and over the catalog.  Units: km, s, kg; reporte
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 
 from hoplib.dynamics.tracker import (
@@ -156,26 +160,27 @@ def aggregate(per_traj, runs, paper: dict | None = None) -> tuple[dict, object]:
     return summ, comparison_table(summ, paper or {})
 
 
-def run_files(job, selected_files, mc_cfg: dict, outputs: dict, exact_seeds=(0,), log=None) -> object:
-    """Workflow step: Monte Carlo (``montecarlo`` config section ``mc_cfg``) of the selected trajectories in
-    ``selected_files`` (one mission) for ``job`` (:class:`hoplib.studies.job.StudyJob`), on the gravity grid
-    (exact polyhedron when no grid), exact-gravity subset for ``exact_seeds``; writes the per-trajectory
-    table ``outputs["summary"]`` and the per-run table ``outputs["runs"]``.  Every run's clearance is
-    audited on the plate model ``job.audit_path`` (default: the gravity mesh)."""
+def run_files(job, selected_files, settings: TrackerSettings, outputs: Mapping[str, Any], exact_seeds=(0,),
+              log=None) -> object:
+    """Workflow step: Monte Carlo (``settings``: the tracker settings, config ``montecarlo``) of the selected
+    trajectories in ``selected_files`` (one mission) for ``job`` (:class:`hoplib.studies.job.StudyJob`), on
+    the gravity grid (exact polyhedron when no grid), exact-gravity subset for ``exact_seeds``; writes the
+    per-trajectory table ``outputs["summary"]`` and the per-run table ``outputs["runs"]``.  Every run's
+    clearance is audited on the plate model ``job.audit_path`` (default: the gravity mesh)."""
     from hoplib.io import write_parquet
     from hoplib.models.body import load_shape
     from hoplib.models.geometry import surface_index
     from hoplib.studies import read_trajectory
 
     shape, grav, exact = job.load("grid" if job.grid_path else "exact")
-    st = TrackerSettings.from_config(dict(mc_cfg))
+    st = settings
     trs = [read_trajectory(f) for f in selected_files]
-    problem = TrackingProblem(job.omega_rad_s, float(job.spacecraft["thrust_max_kN"]), st,
-                              float(job.scp["glide_radius_km"]))
+    problem = TrackingProblem(job.omega_rad_s, float(job.spacecraft.thrust_max_kN), st,
+                              float(job.scp.glide_radius_km))
     audit = load_shape(job.audit_path) if job.audit_path else shape
     df, runs = run_study(trs, grav, exact if grav is not exact else None, surface_index(audit), problem,
                          exact_seeds, log)
-    meta = {"settings": dict(mc_cfg), "gravity": "grid" if grav is not exact else "exact",
+    meta = {"settings": dataclasses.asdict(st), "gravity": "grid" if grav is not exact else "exact",
             "exact_seeds": list(exact_seeds), "audit_shape": str(job.audit_path or job.shape_path)}
     write_parquet(df, outputs["summary"], meta, MC_UNITS)
     write_parquet(runs, outputs["runs"], meta, RUN_UNITS)

@@ -77,9 +77,8 @@ def perturb_solution(traj, setup, job, settings: PerturbationSettings,
     seed = traj.seed
     theta = perturbation_angles(mid, seed, int(settings.n_targets))
     offs = tangent_offsets(mission.target.basis, theta, float(settings.offset_km))
-    cfg = dict(job.scp)
-    cfg["trust_max_km"] = float(trust_km)
-    cfg["trust_min_km"] = min(float(cfg["trust_min_km"]), float(trust_km))
+    cfg = dataclasses.replace(job.scp, trust_max_km=float(trust_km),
+                              trust_min_km=min(float(job.scp.trust_min_km), float(trust_km)))
     nominal_mid = mid_arc(traj.r)
     rows = []
     for k, (th, d) in enumerate(zip(theta, offs, strict=True)):
@@ -90,7 +89,7 @@ def perturb_solution(traj, setup, job, settings: PerturbationSettings,
             if setup.formulation == "safe":
                 rf = closest_points(setup.models.clearance, rf[None])[0][0]
             sites = (mission.origin.position, mission.origin.normal, rf, mission.target.normal)
-            prob = HopProblem.build(sites, traj.tf_s, len(traj.r) - 1, dict(spacecraft), omega, mid, seed)
+            prob = HopProblem.build(sites, traj.tf_s, len(traj.r) - 1, spacecraft, omega, mid, seed)
             sol = solve_hop(prob, Reference(traj.r, None, np.log(traj.m), "perturbation", float(trust_km)),
                             setup.models, cfg)
         except Exception as exc:  # one failed re-optimization is a row with its reason, not a lost job

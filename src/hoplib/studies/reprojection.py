@@ -10,6 +10,8 @@ Units: km, s, kg in; clearances reported in m, fuel change in g.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from hoplib.dynamics.tracker import reference_at, reference_from_solution
@@ -48,7 +50,7 @@ REPROJ_UNITS = {
 
 def reproject(traj, setup, job, trust_km: float, samples: int = 10) -> tuple[dict, object]:
     """One re-projection pass of ``traj`` (:class:`hoplib.studies.Trajectory`) for ``mission``
-    (:class:`hoplib.models.body.Mission`) with the config slices of ``job``
+    (:class:`hoplib.models.body.Mission`) with the settings of ``job``
     (:class:`hoplib.studies.job.StudyJob`): SCP
     from the converged trajectory with trust radius ``trust_km`` (km, initial and maximum); clearances on
     ``shape`` and the finer ``audit_shape``.  Returns (row with :data:`REPROJ_UNITS` columns, the new
@@ -59,14 +61,13 @@ def reproject(traj, setup, job, trust_km: float, samples: int = 10) -> tuple[dic
     mission, shape, audit_shape = setup.mission, setup.models.clearance, setup.models.audit_shape
 
     r0, rf = mission.origin.position, mission.target.position
-    glide = float(scp_cfg["glide_radius_km"])
-    d_safe = float(scp_cfg["d_safe_km"])
-    tol = float(scp_cfg["tol_slack_km"])
-    cfg = dict(scp_cfg)
-    cfg["trust_max_km"] = float(trust_km)
-    cfg["trust_min_km"] = min(float(cfg["trust_min_km"]), float(trust_km))
+    glide = float(scp_cfg.glide_radius_km)
+    d_safe = float(scp_cfg.d_safe_km)
+    tol = float(scp_cfg.tol_slack_km)
+    cfg = dataclasses.replace(scp_cfg, trust_max_km=float(trust_km),
+                              trust_min_km=min(float(scp_cfg.trust_min_km), float(trust_km)))
     prob = HopProblem.build((r0, mission.origin.normal, rf, mission.target.normal), traj.tf_s,
-                            len(traj.r) - 1, dict(spacecraft), omega, traj.mission_id, traj.seed)
+                            len(traj.r) - 1, spacecraft, omega, traj.mission_id, traj.seed)
     sol = solve_hop(prob, Reference(traj.r, None, np.log(traj.m), "reprojection", float(trust_km)),
                     setup.models, cfg)
     b = clearance_profile(traj, shape, r0, rf, glide, samples)
@@ -107,7 +108,7 @@ def run_files(job, selected_files, trust_km: float, out) -> object:
         rows.append(row)
     df = pd.DataFrame(rows, columns=list(REPROJ_UNITS))
     write_parquet(df, out, {"trust_km": float(trust_km), "audit_shape": str(job.audit_path),
-                            "formulation": str(job.scp["formulation"])}, REPROJ_UNITS)
+                            "formulation": str(job.scp.formulation)}, REPROJ_UNITS)
     return df
 
 

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hoplib.config import SCPSettings
 from hoplib.mission.floors import AuditFloors
 
 __all__ = ["solve_rows", "audit_summary", "site_moves_table", "price_table", "run_files", "AUDIT_UNITS"]
@@ -201,13 +202,14 @@ def run_files(
     inputs: Mapping[str, Any],
     tables: Mapping[str, Any],
     shapes: Mapping[str, Any],
-    scp_cfg: Mapping[str, Any],
+    scp: SCPSettings,
     sites_km: Mapping[str, Any],
     outputs: Mapping[str, Any],
 ) -> pd.DataFrame:
     """Workflow step: inputs = {sweeps, selected, paper_selected} trajectory files; tables = {ablation,
-    perturbation, montecarlo} study Parquets; shapes = {shape, clearance} plate models; writes
-    outputs {audit, csv, md, price_csv, price_md, sites_csv, sites_md}."""
+    perturbation, montecarlo} study Parquets; shapes = {shape, clearance} plate models; scp: the SCP
+    settings (formulation, d_safe and audit margin km, site normal radius km); sites_km: name -> [x, y, z]
+    km; writes outputs {audit, csv, md, price_csv, price_md, sites_csv, sites_md}."""
     from hoplib.io import write_parquet
     from hoplib.models.body import load_shape
     from hoplib.studies import write_table
@@ -216,15 +218,15 @@ def run_files(
     sel = solve_rows(inputs["selected"], "selected")
     paper = solve_rows(inputs["paper_selected"], "paper formulation")
     frames = _study_frames(sel, sweeps, tables)
-    form = str(scp_cfg["formulation"])
-    summ = audit_summary(frames, float(scp_cfg["d_safe_km"]), float(scp_cfg["audit_margin_km"]))
+    form = str(scp.formulation)
+    summ = audit_summary(frames, float(scp.d_safe_km), float(scp.audit_margin_km))
     write_parquet(
         pd.concat([sweeps, sel, paper], ignore_index=True),
         outputs["audit"],
         {"formulation": form, "summary": summ.to_dict("records")},
         AUDIT_UNITS,
     )
-    floor_m = AuditFloors.from_scp(scp_cfg).cruise_km * 1e3
+    floor_m = AuditFloors.from_scp(scp).cruise_km * 1e3
     title = (
         f"Audit of every solve on the audit shape (formulation {form}; dense flown clearance, m; "
         f"floor d_safe - margin = {floor_m:.0f} m)"
@@ -240,7 +242,7 @@ def run_files(
         load_shape(shapes["shape"]),
         load_shape(shapes["clearance"]),
         sites_km,
-        float(scp_cfg["site_normal_radius_km"]),
+        float(scp.site_normal_radius_km),
     )
     write_table(
         sites,

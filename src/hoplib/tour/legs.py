@@ -4,6 +4,7 @@ of the pipeline).  Units: km, s, kg; flight times in h."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import logging
 import math
@@ -14,9 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.config import BodyParams, SCPSettings, Spacecraft, WarmStartSettings
 from hoplib.io import read_trajectory
 from hoplib.mission.setup import setup_for
-from hoplib.mission.solve import compute_sweep, compute_warmstart
+from hoplib.mission.solve import WarmStartInputs, compute_sweep, compute_warmstart
 from hoplib.mission.sweep import rescale_reference
 from hoplib.mission.timegrid import tf_tag
 from hoplib.models.body import Mission, ballistic_dv, snap_site
@@ -51,18 +53,19 @@ class HopEntry:
 
 @dataclass(frozen=True)
 class TourSettings:
-    """The config slices a tour needs: ``spacecraft`` (m_wet_kg, m_dry_kg kg, thrust_max_kN, isp_s, g0),
-    ``body``, ``scp``, ``warmstart``, ``tf_grid_h`` (h, ascending), ``seed`` (catalog seed and seed of the
-    hops computed on the fly), ``init`` ("bo" | "line": warm start of a hop computed on the fly),
-    ``missions`` (config id -> [origin, target], to name catalog hops), ``warm_start``: ``"per_tf"``
-    (each t_f of a leg's sweep re-solved from the hop's own wet-mass solution at that t_f, masses scaled
-    to the leg's start mass) or ``"selected"`` (:func:`hoplib.mission.solve.compute_sweep` from the
-    positions of the hop's selected solution: one reference for the whole ascending sweep)."""
+    """The settings a tour needs: ``spacecraft`` (m_wet_kg, m_dry_kg kg, thrust_max_kN, isp_s, g0),
+    ``body``, ``scp``, ``warmstart`` (the settings of those config sections), ``tf_grid_h`` (h,
+    ascending), ``seed`` (catalog seed and seed of the hops computed on the fly), ``init`` ("bo" | "line":
+    warm start of a hop computed on the fly), ``missions`` (config id -> [origin, target], to name catalog
+    hops), ``warm_start``: ``"per_tf"`` (each t_f of a leg's sweep re-solved from the hop's own wet-mass
+    solution at that t_f, masses scaled to the leg's start mass) or ``"selected"``
+    (:func:`hoplib.mission.solve.compute_sweep` from the positions of the hop's selected solution: one
+    reference for the whole ascending sweep)."""
 
-    spacecraft: Mapping[str, Any]
-    body: Mapping[str, Any]
-    scp: Mapping[str, Any]
-    warmstart: Mapping[str, Any]
+    spacecraft: Spacecraft
+    body: BodyParams
+    scp: SCPSettings
+    warmstart: WarmStartSettings
     tf_grid_h: tuple[float, ...]
     seed: int
     init: str
@@ -85,10 +88,10 @@ def snap_sites(shape: Any, sites_km: Mapping[str, Sequence[float]]) -> dict[str,
     return out
 
 
-def _mission(sites: Mapping[str, Any], a: str, b: str, mid: str, body: Mapping[str, Any]) -> Any:
+def _mission(sites: Mapping[str, Any], a: str, b: str, mid: str, body: BodyParams) -> Any:
     d = float(np.linalg.norm(sites[b].position - sites[a].position))
     return Mission(mid or f"{a}->{b}", sites[a], sites[b], d,
-                   ballistic_dv(d, float(body["mu_km3_s2"]), float(body["mean_radius_km"])))
+                   ballistic_dv(d, float(body.mu_km3_s2), float(body.mean_radius_km)))
 
 
 def catalog_entries(catalog: Any, trajectories: Mapping[str, Any], names: Sequence[str],
@@ -134,13 +137,13 @@ class HopLegs:
         self.shape, self.models, self.gravity_desc = shape, models, gravity_desc
         self.sites, self.settings = dict(sites), settings
         self.entries: dict[tuple[str, str], HopEntry] = dict(entries or {})
-        self.m_dry_kg = float(settings.spacecraft["m_dry_kg"])
+        self.m_dry_kg = float(settings.spacecraft.m_dry_kg)
         self._sweeps: dict[tuple[str, str, float], list] = {}
         self._setups: dict[tuple[str, str], Any] = {}
         self.n_sweeps = 0
 
-    def _sc(self, m_start_kg: float) -> dict:
-        return {**dict(self.settings.spacecraft), "m_wet_kg": float(m_start_kg)}
+    def _sc(self, m_start_kg: float) -> Spacecraft:
+        return dataclasses.replace(self.settings.spacecraft, m_wet_kg=float(m_start_kg))
 
     def setup(self, a: str, b: str) -> Any:
         """The :class:`hoplib.mission.setup.HopSetup` of the hop a -> b."""
@@ -157,11 +160,10 @@ class HopLegs:
             return self.entries[(a, b)]
         st, setup = self.settings, self.setup(a, b)
         t0 = time.perf_counter()
-        sections = {"warmstart": st.warmstart, "spacecraft": st.spacecraft, "body": st.body}
         ws = compute_warmstart(self.shape, self.models.gravity, setup.coarse_mission, st.seed, st.init,
-                               st.tf_grid_h[0], sections)
+                               st.tf_grid_h[0], WarmStartInputs(st.warmstart, st.spacecraft, st.body))
         sols = compute_sweep(setup, ws, st.tf_grid_h, st.scp, st.spacecraft, st.body, st.seed)
-        m_wet = float(st.spacecraft["m_wet_kg"])
+        m_wet = float(st.spacecraft.m_wet_kg)
         sel = sols[utopia_index(sols, m_wet, self.m_dry_kg)]
         e = HopEntry(a, b, st.mission_id(a, b), "computed", st.seed, float(sel.fuel_kg), sel.tf_s / 3600.0,
                      bool(sel.converged), float(sel.min_clearance_cruise_km),
@@ -194,14 +196,14 @@ class HopLegs:
 
     def _solve(self, a: str, b: str, m_start_kg: float, tf_h: float, ref: Any) -> Any:
         st = self.settings
-        problem = self.setup(a, b).problem(tf_h, int(st.scp["n_intervals"]), self._sc(m_start_kg),
-                                           float(st.body["omega_rad_s"]), st.seed)
-        return solve_hop(problem, ref, self.models, dict(st.scp))
+        problem = self.setup(a, b).problem(tf_h, int(st.scp.n_intervals), self._sc(m_start_kg),
+                                           float(st.body.omega_rad_s), st.seed)
+        return solve_hop(problem, ref, self.models, st.scp)
 
     def _point_reference(self, p: Any, m_start_kg: float, init: str) -> Any:
         """A wet-mass solution as the reference of the same t_f at ``m_start_kg``: positions, velocities,
         and the mass profile scaled by m_start / m_0 (resampled when its node count differs)."""
-        n1 = int(self.settings.scp["n_intervals"]) + 1
+        n1 = int(self.settings.scp.n_intervals) + 1
         r, v, m = np.asarray(p.r, float), np.asarray(p.v, float), np.asarray(p.m, float)
         if len(r) != n1:
             r, v = TrajectoryReference(r, float(p.tf_s)).reference(n1)
@@ -214,7 +216,7 @@ class HopLegs:
         solution of this sweep, time-rescaled (as :func:`hoplib.mission.sweep.sweep` does), or the selected
         one."""
         sols: list = []
-        n1 = int(self.settings.scp["n_intervals"]) + 1
+        n1 = int(self.settings.scp.n_intervals) + 1
         for tf_h in self.settings.tf_grid_h:
             p = e.points.get(tf_tag(tf_h))
             if p is not None:

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from hoplib.config import BodyParams, SCPSettings, Spacecraft, WarmStartSettings
 from hoplib.tour.chain import TourPlan, order_name
 from hoplib.tour.legs import HopEntry, TourSettings
 from hoplib.tour.search import TourError
@@ -105,8 +106,8 @@ def plan_metadata(plan: TourPlan, settings: TourSettings, extra: Mapping[str, An
     """Run metadata of a plan: sites, start, wet/dry mass (kg), budget (h), the search statistics."""
     best_rank, _, best = plan.best()
     md = {
-        "sites": plan.sites, "start": plan.start, "m_wet_kg": float(settings.spacecraft["m_wet_kg"]),
-        "m_dry_kg": float(settings.spacecraft["m_dry_kg"]), "time_budget_h": plan.budget_h,
+        "sites": plan.sites, "start": plan.start, "m_wet_kg": float(settings.spacecraft.m_wet_kg),
+        "m_dry_kg": float(settings.spacecraft.m_dry_kg), "time_budget_h": plan.budget_h,
         "seed": settings.seed, "tf_grid_h": list(settings.tf_grid_h),
         "search": {"bound": plan.search.bound, "n_orders": plan.search.n_orders,
                    "expanded": plan.search.expanded, "pruned": plan.search.pruned,
@@ -119,10 +120,12 @@ def plan_metadata(plan: TourPlan, settings: TourSettings, extra: Mapping[str, An
 
 
 def settings_from_config(cfg: Mapping[str, Any], options: TourOptions) -> TourSettings:
-    """:class:`TourSettings` from a validated config and its tour settings (``tf_grid_h`` None: the
+    """:class:`TourSettings` from a validated config (its ``spacecraft``, ``body``, ``scp`` and
+    ``warmstart`` sections made settings; ``missions``) and its tour settings (``tf_grid_h`` None: the
     campaign's grid)."""
     grid = options.tf_grid_h or cfg["tf_grid_h"]
-    return TourSettings(dict(cfg["spacecraft"]), dict(cfg["body"]), dict(cfg["scp"]), dict(cfg["warmstart"]),
+    return TourSettings(Spacecraft.from_config(cfg["spacecraft"]), BodyParams.from_config(cfg["body"]),
+                        SCPSettings.from_config(cfg["scp"]), WarmStartSettings.from_config(cfg["warmstart"]),
                         tuple(float(t) for t in grid), int(options.seed), str(options.init),
                         dict(cfg["missions"]), str(options.warm_start))
 

@@ -4,11 +4,14 @@ internally; the tables report m, mm/s."""
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from hoplib.config import BodyParams, SCPSettings, Spacecraft
+from hoplib.dynamics.tracker import TrackerSettings
 from hoplib.studies.model_error.config import (
     NOMINAL,
     ModelErrorSettings,
@@ -23,7 +26,8 @@ from hoplib.studies.model_error.truth import (
     truth_gravity,
 )
 
-__all__ = ["FlightContext", "fly_trajectory", "ME_UNITS", "ME_RUN_UNITS", "ModelInputs", "run_model"]
+__all__ = ["FlightContext", "fly_trajectory", "ME_UNITS", "ME_RUN_UNITS", "ModelInputs", "ModelRunSettings",
+           "run_model"]
 
 
 @dataclass(frozen=True)
@@ -178,14 +182,27 @@ class ModelInputs:
     near15a: str | None = None
 
 
-def run_model(model_entry: dict | None, inputs: ModelInputs, config: dict, out_table, out_runs, log=None):
+@dataclass(frozen=True)
+class ModelRunSettings:
+    """The settings of one truth-model job: ``body`` (density kg/m^3, rotation rad/s), ``spacecraft``
+    (thrust kN, Isp s, g0 m/s^2), ``tracker`` (config ``montecarlo``), ``scp`` (its glide radius km) and
+    ``model_error`` (the flights' own settings)."""
+
+    body: BodyParams
+    spacecraft: Spacecraft
+    tracker: TrackerSettings
+    scp: SCPSettings
+    model_error: ModelErrorSettings
+
+
+def run_model(model_entry: dict | None, inputs: ModelInputs, settings: ModelRunSettings, out_table, out_runs,
+              log=None):
     """Workflow step: fly every selected trajectory of the configured seeds on one truth model
     (``model_entry`` from ``montecarlo.truth_models``, None = the design model) and write the per-trajectory
-    table ``out_table`` (:data:`ME_UNITS`) and the per-run table ``out_runs``.  ``config``: the slices
-    body, spacecraft, montecarlo, scp, model_error."""
+    table ``out_table`` (:data:`ME_UNITS`) and the per-run table ``out_runs``.  ``settings``: the job's
+    settings (:class:`ModelRunSettings`)."""
     import pandas as pd
 
-    from hoplib.dynamics.tracker import TrackerSettings
     from hoplib.io import write_parquet
     from hoplib.models.body import load_shape
     from hoplib.models.geometry import surface_index
@@ -193,23 +210,19 @@ def run_model(model_entry: dict | None, inputs: ModelInputs, config: dict, out_t
     from hoplib.studies import load_inputs, read_trajectory
 
     model = truth_models_from_config([model_entry])[0] if model_entry else TruthModel(NOMINAL)
-    body, sc, mc = config["body"], config["spacecraft"], config["montecarlo"]
-    st = ModelErrorSettings.from_config(config["model_error"])
-    tracker = TrackerSettings.from_config(
-        {k: v for k, v in mc.items() if k in TrackerSettings.__dataclass_fields__}
-    )
-    shape, grav, exact = load_inputs(inputs.shape, inputs.grid, body["density_kg_m3"], "grid")
+    body, sc, st, tracker = settings.body, settings.spacecraft, settings.model_error, settings.tracker
+    shape, grav, exact = load_inputs(inputs.shape, inputs.grid, body.density_kg_m3, "grid")
     truth_shape = load_shape(inputs.truth_shape) if model.shape else None
     near = read_near15a(inputs.near15a) if (model.needs_near15a and inputs.near15a) else None
-    truth = build_truth(model, shape, exact, float(body["density_kg_m3"]), truth_shape, near)
+    truth = build_truth(model, shape, exact, float(body.density_kg_m3), truth_shape, near)
     ctx = FlightContext(
         grav,
         surface_index(load_shape(inputs.clearance_shape)),
-        float(body["omega_rad_s"]),
-        float(sc["thrust_max_kN"]),
-        float(sc["isp_s"]) * float(sc["g0_m_s2"]) * 1e-3,
+        float(body.omega_rad_s),
+        float(sc.thrust_max_kN),
+        float(sc.isp_s) * float(sc.g0_m_s2) * 1e-3,
         tracker,
-        float(config["scp"]["glide_radius_km"]),
+        float(settings.scp.glide_radius_km),
     )
     trs = [t for t in (read_trajectory(f) for f in inputs.selected) if t.seed in set(st.seeds)]
     if not trs:
@@ -242,7 +255,7 @@ def run_model(model_entry: dict | None, inputs: ModelInputs, config: dict, out_t
         "model_entry": model_entry or {},
         "density_scale": truth.density_scale,
         "com_offset_km": truth.com_offset_km.tolist(),
-        "settings": dict(config["model_error"]),
+        "settings": dataclasses.asdict(st),
     }
     write_parquet(df[list(ME_UNITS)], out_table, meta, ME_UNITS)
     write_parquet(pd.DataFrame(runs, columns=list(ME_RUN_UNITS)), out_runs, meta, ME_RUN_UNITS)
