@@ -18,9 +18,11 @@ the PDS plate-model format that load_shape (hoplib.models.body) reads (``v x y z
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -31,12 +33,18 @@ DENSITY_KG_M3 = 2000.0
 SPIN_PERIOD_H = 4.0
 
 
-def _icosphere(levels: int) -> tuple[np.ndarray, np.ndarray]:
-    """The unit icosphere of tests/data/make_standin.py."""
+@functools.cache
+def _standin() -> Any:
+    """The module tests/data/make_standin.py (its icosphere and its file writer)."""
     spec = importlib.util.spec_from_file_location("make_standin", Path(__file__).with_name("make_standin.py"))
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    return mod.icosphere(levels)
+    return mod
+
+
+def _icosphere(levels: int) -> tuple[np.ndarray, np.ndarray]:
+    """The unit icosphere of tests/data/make_standin.py."""
+    return _standin().icosphere(levels)
 
 
 def lobe_distance(u: np.ndarray, centre: tuple, semi_axes: tuple) -> np.ndarray:
@@ -71,12 +79,7 @@ def text() -> str:
 
 def ensure(path: Path) -> Path:
     """Write the body to ``path`` unless it already holds exactly this content; returns path."""
-    want = text()
-    if not path.is_file() or path.read_text() != want:
-        tmp = path.with_suffix(".tmp")
-        tmp.write_text(want)
-        tmp.replace(path)
-    return path
+    return _standin().write_if_changed(path, text())
 
 
 if __name__ == "__main__":

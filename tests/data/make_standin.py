@@ -76,14 +76,19 @@ def text() -> str:
     return "\n".join(lines) + "\n"
 
 
-def ensure(path: Path = OUT) -> Path:
-    """Write the stand-in to ``path`` unless it already holds exactly this content; returns path."""
-    want = text()
+def write_if_changed(path: Path, want: str) -> Path:
+    """Write ``want`` to ``path`` (through a temporary file beside it) unless it already holds exactly this
+    content; returns path.  The generated bodies' one writer (make_bilobed.py uses it too)."""
     if not path.is_file() or path.read_text() != want:
         tmp = path.with_suffix(".tmp")
         tmp.write_text(want)
         tmp.replace(path)
     return path
+
+
+def ensure(path: Path = OUT) -> Path:
+    """Write the stand-in to ``path`` unless it already holds exactly this content; returns path."""
+    return write_if_changed(path, text())
 
 
 def main() -> None:
