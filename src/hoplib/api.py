@@ -28,10 +28,13 @@ import numpy as np
 import pandas as pd
 
 from hoplib.config import (
+    BodyParams,
     ConfigError,
     GravityGridSettings,
     MeshSettings,
+    SCPSettings,
     Spacecraft,
+    WarmStartSettings,
     load_schema,
     schema_defaults,
 )
@@ -423,6 +426,11 @@ def _solve_gravity(body: Body, scp: Mapping[str, Any]) -> tuple[Any, str]:
     return body.gravity, "exact polyhedral gravity"
 
 
+def _body_params(body: Body) -> BodyParams:
+    """The body's settings (rotation rad/s, density kg/m^3, mu km^3/s^2, mean radius km)."""
+    return BodyParams.from_config(_body_section(body))
+
+
 # ------------------------------------------------------------------------------------------------- hop
 @dataclasses.dataclass(eq=False)
 class Hop:
@@ -605,11 +613,11 @@ def _models(body: Body, gravity: Any, formulation: str) -> Any:
 
 
 def _warmstart(body: Body, setup: Any, seed: int, init: str, tf_h: float, sections: dict) -> Any:
-    from hoplib.mission.solve import compute_warmstart
+    from hoplib.mission.solve import WarmStartInputs, compute_warmstart
 
-    return compute_warmstart(body.shape, setup.models.gravity, setup.coarse_mission, seed, init, tf_h,
-                             {"warmstart": sections["warmstart"], "spacecraft": sections["spacecraft"],
-                              "body": _body_section(body)})
+    inputs = WarmStartInputs(WarmStartSettings.from_config(sections["warmstart"]),
+                             Spacecraft.from_config(sections["spacecraft"]), _body_params(body))
+    return compute_warmstart(body.shape, setup.models.gravity, setup.coarse_mission, seed, init, tf_h, inputs)
 
 
 def _ws_info(ws: Any) -> dict:
@@ -652,7 +660,8 @@ def design_hop(body: Body, from_site: SiteLike, to_site: SiteLike, tf_h: float,
     sections = resolve_settings(spacecraft, settings)
     setup = _setup(body, from_site, to_site, sections)
     ws = _warmstart(body, setup, int(seed), init, float(tf_h), sections)
-    sol = solve_single(setup, ws, float(tf_h), sections["scp"], sections["spacecraft"], _body_section(body),
+    sol = solve_single(setup, ws, float(tf_h), SCPSettings.from_config(sections["scp"]),
+                       Spacecraft.from_config(sections["spacecraft"]), _body_params(body),
                        int(seed))
     return Hop(body, setup.mission, sol, sections, _ws_info(ws))
 
@@ -730,7 +739,8 @@ def sweep_hop(body: Body, from_site: SiteLike, to_site: SiteLike, tf_grid_h: Seq
     sections = resolve_settings(spacecraft, settings)
     setup = _setup(body, from_site, to_site, sections)
     ws = _warmstart(body, setup, int(seed), init, grid[0], sections)
-    sols = compute_sweep(setup, ws, grid, sections["scp"], sections["spacecraft"], _body_section(body),
+    sols = compute_sweep(setup, ws, grid, SCPSettings.from_config(sections["scp"]),
+                         Spacecraft.from_config(sections["spacecraft"]), _body_params(body),
                          int(seed))
     hops = [Hop(body, setup.mission, s, sections, _ws_info(ws)) for s in sols]
     sc = sections["spacecraft"]
@@ -855,8 +865,9 @@ def design_tour(body: Body, sites: Mapping[str, SiteLike], start: str | None = N
         seen[key] = n
     gravity, gdesc = _solve_gravity(body, scp)
     models = _models(body, gravity, formulation)
-    ts = TourSettings(sections["spacecraft"], _body_section(body), scp, sections["warmstart"], tuple(grid),
-                      int(seed), init, {}, str(options.warm_start))
+    ts = TourSettings(Spacecraft.from_config(sections["spacecraft"]), _body_params(body),
+                      SCPSettings.from_config(scp), WarmStartSettings.from_config(sections["warmstart"]),
+                      tuple(grid), int(seed), init, {}, str(options.warm_start))
     legs = HopLegs(body.shape, models, gdesc, on_gravity, ts)
     plan = plan_tour(names, start, legs.cost_matrix(names), legs, float(sections["spacecraft"]["m_wet_kg"]),
                      options)

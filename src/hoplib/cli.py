@@ -308,8 +308,10 @@ class _Setup:
         if self.gdesc.startswith("exact"):  # no (matching) grid: the fallback flies exact gravity
             scp["gravity_source"] = "exact"
         self.settings = {"scp": scp, "warmstart": cfg["warmstart"], "selection": cfg["selection"]}
-        self.cfg, self.sc = cfg, cfg["spacecraft"]
-        self.chash = config_hash([cfg["warmstart"], cfg["scp"], self.sc, cfg["body"]])
+        from hoplib.config import Spacecraft
+
+        self.cfg, self.sc = cfg, Spacecraft.from_config(cfg["spacecraft"])
+        self.chash = config_hash([cfg["warmstart"], cfg["scp"], cfg["spacecraft"], cfg["body"]])
 
     def write(self, hop: Any, path: Path, extra: dict) -> dict:
         """Write one hop (:class:`hoplib.api.Hop`) as a trajectory Parquet at ``path`` under the config's
@@ -613,7 +615,8 @@ def _cmd_tour(args: argparse.Namespace, out) -> int:
     for key, val in (("k", args.k), ("time_budget_h", args.budget), ("seed", args.seed), ("init", args.init)):
         if val is not None:
             tcfg[key] = val
-    settings = settings_from_config(cfg, TourOptions.from_config(tcfg))
+    options = TourOptions.from_config(tcfg)
+    settings = settings_from_config(cfg, options)
     o = args.output
     outputs = {"tour": o / "tour.parquet", "legs": o / "legs.parquet", "hops": o / "hops.parquet"}
     try:
@@ -621,7 +624,7 @@ def _cmd_tour(args: argparse.Namespace, out) -> int:
         paths = {"shape": _shape_path(cfg), "grid": args.grid, "audit": _shape_path(cfg, "audit_shape")}
         if cfg["scp"]["formulation"] == "safe":
             paths["clearance"] = _shape_path(cfg, "clearance_shape")
-        plan = run_tour(paths, settings, sites_km, tcfg, catalog, outputs, gravity_fallback=True)
+        plan = run_tour(paths, settings, sites_km, options, catalog, outputs, gravity_fallback=True)
     except TourError as exc:
         raise CLIError(str(exc)) from exc
     paper = paper_tour_reference(cfg["missions"], load_paper_reference().get("catalog", {}))
