@@ -19,24 +19,37 @@ __all__ = ["ldl_symbolic", "ldl_pattern", "ldl_numeric", "ldl_numeric_static", "
 
 
 @njit(cache=True)
+def _row_reach(j, Kp, Ki, parent, flag, out):
+    """The columns i < j of the entries of row j of L: the reach of column j of K in the elimination
+    tree, which it completes on the way (a node without a parent gets j), written to ``out``; returns
+    their count.  flag: workspace (n,), flag[i] == j marks i as reached."""
+    flag[j] = j
+    c = 0
+    for p in range(Kp[j], Kp[j + 1]):
+        i = Ki[p]
+        if i >= j:
+            continue
+        while flag[i] != j:
+            if parent[i] == -1:
+                parent[i] = j
+            out[c] = i
+            c += 1
+            flag[i] = j
+            i = parent[i]
+    return c
+
+
+@njit(cache=True)
 def ldl_symbolic(n, Kp, Ki):
     """Elimination tree and column pointers of L for the upper-triangular pattern (Kp, Ki):
     returns (parent (n,), Lp (n+1,)); parent -1 at a root."""
     parent = -np.ones(n, np.int64)
     flag = -np.ones(n, np.int64)
     lnz = np.zeros(n, np.int64)
+    cols = np.empty(n, np.int64)
     for j in range(n):
-        flag[j] = j
-        for p in range(Kp[j], Kp[j + 1]):
-            i = Ki[p]
-            if i >= j:
-                continue
-            while flag[i] != j:
-                if parent[i] == -1:
-                    parent[i] = j
-                lnz[i] += 1
-                flag[i] = j
-                i = parent[i]
+        for t in range(_row_reach(j, Kp, Ki, parent, flag, cols)):
+            lnz[cols[t]] += 1
     Lp = np.zeros(n + 1, np.int64)
     for j in range(n):
         Lp[j + 1] = Lp[j] + lnz[j]
@@ -57,18 +70,15 @@ def ldl_pattern(n, Kp, Ki, parent, Lp):
     flag = -np.ones(n, np.int64)
     fill = np.zeros(n, np.int64)
     rowcount = np.zeros(n + 1, np.int64)
+    cols = np.empty(n, np.int64)
+    tree = parent.copy()  # complete: the reach adds no parent
     for j in range(n):
-        flag[j] = j
-        for p in range(Kp[j], Kp[j + 1]):
-            i = Ki[p]
-            if i >= j:
-                continue
-            while flag[i] != j:
-                Li[Lp[i] + fill[i]] = j
-                fill[i] += 1
-                rowcount[j + 1] += 1
-                flag[i] = j
-                i = parent[i]
+        c = _row_reach(j, Kp, Ki, tree, flag, cols)
+        for t in range(c):
+            i = cols[t]
+            Li[Lp[i] + fill[i]] = j
+            fill[i] += 1
+        rowcount[j + 1] = c
     Rp = np.cumsum(rowcount)
     Rc = np.empty(nnz, np.int32)
     Rq = np.empty(nnz, np.int64)
