@@ -273,6 +273,11 @@ def test_bad_input_is_named(setup):
         solve_hop(_problem(setup, m, 1.0, 12), Reference(_line(m, 10)), setup["models"], setup["st"])
     with pytest.raises(ValueError, match="formulation"):
         Formulation.from_settings(dataclasses.replace(setup["st"], formulation="fast"))
+    with pytest.raises(TypeError, match="SCPSettings"):  # a raw config section is not settings
+        Formulation.from_settings(dataclasses.asdict(setup["st"]))
+    with pytest.raises(TypeError, match="SCPSettings"):
+        solve_hop(_problem(setup, m, 1.0, 10), Reference(_line(m, 10)), setup["models"],
+                  dataclasses.asdict(setup["st"]))
 
 
 def test_contraction_cap_engages_on_a_stalled_move_and_then_halves(setup):

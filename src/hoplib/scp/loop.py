@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from hoplib.config import SCPSettings
 from hoplib.scp.audit import Audit, audit_hop
 from hoplib.scp.discretize import hermite_midpoints, hermite_points
 from hoplib.scp.families import Family, families
@@ -622,14 +623,14 @@ def _polish(solver: HopSolver, state: SCPState, log: list) -> None:
             break
 
 
-def solve_hop(problem: HopProblem, reference: Reference, models: HopModels, settings: Any,
-              solver_opts: dict | None = None, audit: bool = True,
+def solve_hop(problem: HopProblem, reference: Reference, models: HopModels,
+              settings: SCPSettings | Formulation, solver_opts: dict | None = None, audit: bool = True,
               observer: Callable[[SubproblemData], None] | None = None) -> HopSolution:
     """Fuel-optimal hop by SCP around ``reference``.
 
     problem: the hop (:class:`HopProblem`; km, s, kg); reference: the first reference
     (:class:`Reference`); models: gravity, clearance and audit shapes (:class:`HopModels`);
-    settings: ``SCPSettings`` or the validated config ``scp`` dict (or a resolved
+    settings: the ``scp`` section's :class:`hoplib.config.SCPSettings` (or a resolved
     :class:`Formulation`); solver_opts: settings of the conic solver (``scp.conic_solver``);
     audit: audit the final iterate (the "safe" formulation audits every converging iterate
     regardless); observer: see :class:`HopSolver`.  Returns a

@@ -20,6 +20,7 @@ import dataclasses
 import math
 from typing import Any
 
+from hoplib.config import SCPSettings
 from hoplib.scp.problem import config_value
 from hoplib.scp.subproblem import CONIC_SOLVERS
 
@@ -103,8 +104,12 @@ class Formulation:
     audit_glide_tol_km: float = 0.001  # audit: largest glide-cone violation of a node in a glide region
 
     @classmethod
-    def from_settings(cls, st: Any) -> Formulation:
-        """From an :class:`hoplib.config.SCPSettings` or the validated config ``scp`` dict."""
+    def from_settings(cls, st: SCPSettings) -> Formulation:
+        """From the ``scp`` section's :class:`hoplib.config.SCPSettings` (a config dict is refused: build
+        the settings with ``SCPSettings.from_config(section)``, which validates it)."""
+        if not isinstance(st, SCPSettings):
+            raise TypeError(f"Formulation.from_settings takes hoplib.config.SCPSettings "
+                            f"(SCPSettings.from_config(section)), not {type(st).__name__}")
         name = str(_get(st, "formulation"))
         if name not in FORMULATIONS:
             raise ValueError(f"scp.formulation must be one of {FORMULATIONS}, got {name!r}")
