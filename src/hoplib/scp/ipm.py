@@ -100,7 +100,8 @@ class IPMResult:
     infeasibility certificate x, s are NaN and z is y with A'y ~ 0, b'y = -1); iterations; seconds
     (set-up + solve); factor_s, solve_s: time in factorization and in the refined solves; n_reg:
     regularized pivots over the run; n_solves, n_passes: refined solves and the triangular solves
-    they made."""
+    they made; end: how the (last) run ended before the status was read off ("optimal",
+    "infeasible", "max_iterations", "numerical_error", "insufficient_progress")."""
 
     status: str
     x: np.ndarray
@@ -113,6 +114,7 @@ class IPMResult:
     solve_s: float = 0.0
     n_solves: int = 0
     n_passes: int = 0
+    end: str = ""
 
 
 def equilibrate(A: sp.csc_matrix, m0: int, n_nonneg: int, n_soc: int,
@@ -217,6 +219,7 @@ def _shift_into_cone(v: np.ndarray, m0: int, l: int) -> np.ndarray:
 
 
 _RETRY = ("numerical_error", "insufficient_progress")
+_RANK = {"optimal": 0, "infeasible": 0, "optimal_inaccurate": 1}  # a better status ranks lower
 
 
 def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg: int, n_soc: int,
@@ -224,13 +227,15 @@ def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg
     """Solve min q'x s.t. A x + s = b, s in {0}^m0 x R+^n_nonneg x SOC(4)^n_soc (rows in that order;
     lay, m_interior: the hop layout and interior clearance points per interval, for the elimination
     order).  See the module doc for the method and the status words.  A run that ends in a numerical
-    error or without progress (e.g. on duplicated rows, whose pivots cancel to the regularization)
-    is run once more with ``retry_reg_factor`` times the static regularization; the result reports
-    both runs' iterations and seconds."""
+    error or without progress (e.g. on duplicated rows, whose pivots cancel to the regularization;
+    or a degenerate optimum without a strictly feasible point), even with an "optimal_inaccurate"
+    point in hand, is run once more with ``retry_reg_factor`` times the static regularization, and
+    the second run's answer is kept unless its status is worse; the result reports both runs'
+    iterations and seconds."""
     st = settings or IPMSettings()
     with np.errstate(over="ignore", invalid="ignore"):  # a non-finite step ends the run, reported
         res = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior, st)
-    if res.status in _RETRY and st.retry_reg_factor > 1.0:
+    if res.end in _RETRY and st.retry_reg_factor > 1.0:
         with np.errstate(over="ignore", invalid="ignore"):
             again = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior,
                                 dataclasses.replace(st, static_reg=st.static_reg * st.retry_reg_factor))
@@ -239,7 +244,11 @@ def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg
         again.factor_s += res.factor_s
         for k in ("n_reg", "solve_s", "n_solves", "n_passes"):
             setattr(again, k, getattr(again, k) + getattr(res, k))
-        res = again
+        if _RANK.get(again.status, 3) <= _RANK.get(res.status, 3):
+            res = again
+        else:
+            for k in ("iterations", "seconds", "factor_s", "n_reg", "solve_s", "n_solves", "n_passes"):
+                setattr(res, k, getattr(again, k))
     return res
 
 
@@ -327,10 +336,11 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         yv = yv / -(b @ yv)
         nan = np.full(n, np.nan)
         return IPMResult(status, nan, np.full(m, np.nan), yv, it, seconds, nt.factor_s, nt.n_reg, nt.solve_s,
-                         nt.n_solves, nt.n_passes)
+                         nt.n_solves, nt.n_passes, status)
     xu, su, zu = unscaled(x, s, z, tau)
+    end = status
     if status != "optimal" and best_inacc is not None:
         status = "optimal_inaccurate"
         xu, su, zu = best_inacc
     return IPMResult(status, xu, su, zu, it, seconds, nt.factor_s, nt.n_reg, nt.solve_s, nt.n_solves,
-                     nt.n_passes)
+                     nt.n_passes, end)
