@@ -2,7 +2,8 @@
 at module level or inside a function): no import cycle among modules, nothing but the command line imports
 the file steps (``hoplib.steps``; the workflow scripts call them), the validation studies import neither the
 multi-start portfolio nor the tour planner,
-and no module reaches down to a later layer (the layers of ``src/hoplib/README.md``)."""
+and no module reaches down to a later layer (the layers of ``src/hoplib/README.md``); and no module outside
+the benchmarks is longer than 600 lines (a numba kernel module: 800)."""
 
 from __future__ import annotations
 
@@ -34,6 +35,9 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 STEP_CALLERS = ("hoplib.steps", "hoplib.cli")
 #: (importer, imported) pairs the contract forbids beyond the layer order
 FORBIDDEN = (("hoplib.studies", "hoplib.multistart"), ("hoplib.studies", "hoplib.tour"))
+#: the most lines a module may have (the benchmarks aside), and a numba kernel module
+MAX_MODULE_LINES = 600
+MAX_KERNEL_MODULE_LINES = 800
 
 
 def _module_name(path: Path) -> str:
@@ -168,4 +172,35 @@ def test_no_private_name_crosses_modules():
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("hoplib"):
                 bad += [f"{path.name}: {node.module}.{a.name}" for a in node.names
                         if a.name.startswith("_") and not a.name.startswith("__")]
+    assert bad == []
+
+
+def _is_kernel_module(tree: ast.Module) -> bool:
+    """A numba kernel module: it imports numba or decorates a function with ``njit``."""
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import) and any(a.name.split(".")[0] == "numba" for a in node.names):
+            return True
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "numba":
+            return True
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for dec in node.decorator_list:
+                target = dec.func if isinstance(dec, ast.Call) else dec
+                name = target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", "")
+                if name == "njit":
+                    return True
+    return False
+
+
+def test_no_module_is_too_long():
+    """No module outside ``hoplib.bench`` exceeds MAX_MODULE_LINES lines; a numba kernel module may reach
+    MAX_KERNEL_MODULE_LINES."""
+    bad = []
+    for mod, path in _modules().items():
+        if _under(mod, "hoplib.bench"):
+            continue
+        text = path.read_text()
+        lines = len(text.splitlines())
+        limit = MAX_KERNEL_MODULE_LINES if _is_kernel_module(ast.parse(text, str(path))) else MAX_MODULE_LINES
+        if lines > limit:
+            bad.append(f"{mod}: {lines} lines (at most {limit})")
     assert bad == []
