@@ -110,7 +110,7 @@ def test_infeasible_subproblem_gives_a_certificate(captured):
     lay = layout_of(d)
     asm = assemble(fams, lay, d)
     m0, n_l, n_soc = cone_rows(asm)
-    res = solve_socp(asm.A, asm.b, lay.objective(*w), m0, n_l, n_soc, lay, d.m)
+    res = solve_socp(asm.A, asm.b, lay.objective(*w), (m0, n_l, n_soc), lay, d.m)
     assert res.status == "infeasible"
     y = res.z
     assert asm.b @ y == pytest.approx(-1.0)
@@ -136,7 +136,7 @@ def test_degenerate_duplicated_rows(captured):
     A2 = sp.vstack([A[eq], A[eq], A[nn], A[nn], A[so], A[so]]).tocsc()
     b2 = np.concatenate([asm.b[eq], asm.b[eq], asm.b[nn], asm.b[nn], asm.b[so], asm.b[so]])
     q = lay.objective(*w)
-    res = solve_socp(A2, b2, q, 2 * m0, 2 * n_l, 2 * n_soc, lay, d.m)
+    res = solve_socp(A2, b2, q, (2 * m0, 2 * n_l, 2 * n_soc), lay, d.m)
     c_status, _, c = solve_clarabel(fams, d, w)
     assert c_status == "optimal"
     assert res.status == "optimal"
@@ -167,7 +167,7 @@ def test_analytic_socp():
                                 [0, 0, -1.0]]))
     b = np.array([0.5, 0.0, 1.0, 0.0, 0.0, 0.0])
     q = np.array([-1.0, -1.0, 0.0])
-    res = solve_socp(A, b, q, 1, 1, 1, Layout(0, 0), 1, IPMSettings(equilibrate_iters=0))
+    res = solve_socp(A, b, q, (1, 1, 1), Layout(0, 0), 1, IPMSettings(equilibrate_iters=0))
     assert res.status == "optimal"
     a = np.sqrt(0.375)
     np.testing.assert_allclose(res.x, [a, a, 0.5], atol=1e-4)  # x error ~ sqrt(gap) on a curved boundary

@@ -204,3 +204,40 @@ def test_no_module_is_too_long():
         if lines > limit:
             bad.append(f"{mod}: {lines} lines (at most {limit})")
     assert bad == []
+
+
+#: the redesign's own rule for functions outside the numba kernels and the benchmarks
+MAX_FUNCTION_LINES = 80
+MAX_PUBLIC_PARAMETERS = 8
+
+
+def _is_kernel(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
+    """A numba kernel: decorated with ``njit`` or ``jit``."""
+    for dec in fn.decorator_list:
+        target = dec.func if isinstance(dec, ast.Call) else dec
+        name = target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", "")
+        if name in ("njit", "jit"):
+            return True
+    return False
+
+
+def test_no_function_is_too_long_or_takes_too_many_parameters():
+    """No function outside the numba kernels and ``hoplib.bench`` is longer than MAX_FUNCTION_LINES
+    lines, and no public one (a name without a leading underscore) takes more than
+    MAX_PUBLIC_PARAMETERS parameters (self and cls not counted; *args and **kwargs counted)."""
+    bad = []
+    for mod, path in _modules().items():
+        if _under(mod, "hoplib.bench"):
+            continue
+        for fn in ast.walk(ast.parse(path.read_text(), str(path))):
+            if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)) or _is_kernel(fn):
+                continue
+            n_lines = fn.end_lineno - fn.lineno + 1
+            a = fn.args
+            params = [x.arg for x in a.posonlyargs + a.args + a.kwonlyargs if x.arg not in ("self", "cls")]
+            params += [x.arg for x in (a.vararg, a.kwarg) if x is not None]
+            if n_lines > MAX_FUNCTION_LINES:
+                bad.append(f"{mod}.{fn.name}: {n_lines} lines")
+            if not fn.name.startswith("_") and len(params) > MAX_PUBLIC_PARAMETERS:
+                bad.append(f"{mod}.{fn.name}: {len(params)} parameters")
+    assert bad == []

@@ -189,22 +189,25 @@ class _Newton:
         self.solve_s += time.perf_counter() - t
         return sol[:n], sol[n:]
 
-    def step(self, w_l: np.ndarray, W: np.ndarray, Wi: np.ndarray, lam_l: np.ndarray, lam_q: np.ndarray,
-             s: np.ndarray, z: np.ndarray, tau: float, kappa: float, res: tuple, qs: np.ndarray,
-             bs: np.ndarray, mu: float) -> tuple:
+    def step(self, scaling: tuple, point: tuple, res: tuple, mu: float) -> tuple:
         """The predictor–corrector direction for the factored scaling (:func:`ipm_step.newton_step`):
-        (dx, dz, ds, dtau, dkappa, alpha); its three refined solves are counted."""
+        scaling (w_l, W, W^-1, lam_l, lam_q) of :func:`nt_scaling`; point (s, z, tau, kappa); res the
+        residuals (rx, rz, rt); mu the complementarity.  Returns (dx, dz, ds, dtau, dkappa, alpha);
+        its three refined solves are counted."""
         t = time.perf_counter()
         ks, A = self.ks, self.A
+        w_l, W, Wi, lam_l, lam_q = scaling
+        s, z, tau, kappa = point
         rx, rz, rt = res
         dx, dz, ds, dtau, dk, alpha, passes = newton_step(
             ks.n, self.m0, self.l, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr, A.indices, A.data,
-            self.w2_l, self.W2, w_l, W, Wi, lam_l, lam_q, s, z, tau, kappa, rx, rz, rt, qs, bs, mu,
+            self.w2_l, self.W2, w_l, W, Wi, lam_l, lam_q, s, z, tau, kappa, rx, rz, rt, self.qs, self.bs, mu,
             self.st.refine_steps, self.tol, self.st.step_fraction)
         self.n_solves += 3
         self.n_passes += passes
         self.solve_s += time.perf_counter() - t
         return dx, dz, ds, dtau, dk, alpha
+
 
 def _shift_into_cone(v: np.ndarray, m0: int, l: int) -> np.ndarray:
     """v with its inequality part shifted by (1 - a) e into the interior, a its smallest
@@ -222,17 +225,60 @@ _RETRY = ("numerical_error", "insufficient_progress")
 _RANK = {"optimal": 0, "infeasible": 0, "optimal_inaccurate": 1}  # a better status ranks lower
 
 
-def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonneg: int, n_soc: int,
+def _initial_point(nt: _Newton, qs: np.ndarray, bs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(x, s, z): least-squares primal and dual points for W = I, shifted into the cones."""
+    n, m, m0, l, k = len(qs), len(bs), nt.m0, nt.l, nt.k
+    nt.factor(np.ones(l), np.broadcast_to(np.eye(4), (k, 4, 4)).copy())
+    x, y = nt.solve(np.zeros(n), bs)
+    s = _shift_into_cone(-y, m0, l)
+    _, z = nt.solve(-qs, np.zeros(m))
+    z = _shift_into_cone(z, m0, l)
+    s[:m0] = 0.0
+    return x, s, z
+
+
+def _tests(meas: np.ndarray, nb: float, nq: float) -> tuple[float, float, float, float, float]:
+    """(feasibility, gap, relative gap, objective error, relative objective error) of the unscaled
+    measures ``meas`` of :func:`embedding_residuals`; nb, nq: |b|_inf and |q|_inf."""
+    pcost, dcost, res_p, res_d, obj_err = (float(v) for v in meas[1:6])
+    gap = abs(pcost - dcost)
+    den = max(1.0, min(abs(pcost), abs(dcost)))
+    feas = max(res_p / max(1.0, nb + meas[6] + meas[7]), res_d / max(1.0, nq + meas[6] + meas[8]))
+    return feas, gap, gap / den, obj_err, obj_err / den
+
+
+def _verdict(meas: np.ndarray, nb: float, nq: float, st: IPMSettings) -> tuple[bool, bool, bool]:
+    """The stopping tests (see the module doc): (optimal at the full tolerances, within the
+    "optimal_inaccurate" level, an infeasibility certificate: y = E z with b'y < 0 and A'y ~ 0)."""
+    feas, gap, gap_rel, obj_err, obj_rel = _tests(meas, nb, nq)
+    optimal = feas <= st.tol_feas and (gap <= st.tol_gap_abs or gap_rel <= st.tol_gap_rel) and (
+        obj_err <= st.tol_obj or obj_rel <= st.tol_obj)
+    r = st.reduced_tol
+    reduced = feas <= r and (gap <= r or gap_rel <= r) and (obj_err <= r or obj_rel <= r)
+    by = meas[9]
+    infeasible = by < -st.tol_infeas_abs * max(1.0, meas[10]) and meas[11] <= -st.tol_infeas_rel * by
+    return bool(optimal), bool(reduced), bool(infeasible)
+
+
+def _measures_text(meas: np.ndarray, nb: float, nq: float) -> str:
+    """One verbose line of the stopping measures."""
+    feas, gap, gap_rel, obj_err, _ = _tests(meas, nb, nq)
+    return (f"p {meas[1]:+.8e} d {meas[2]:+.8e} gap {gap:.1e} rel {gap_rel:.1e} feas {feas:.1e} "
+            f"objerr {obj_err:.1e}")
+
+
+def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, cones: tuple[int, int, int],
                lay: Layout | None, m_interior: int, settings: IPMSettings | None = None) -> IPMResult:
     """Solve min q'x s.t. A x + s = b, s in {0}^m0 x R+^n_nonneg x SOC(4)^n_soc (rows in that order;
-    lay, m_interior: the hop layout and interior clearance points per interval, for the elimination
-    order).  See the module doc for the method and the status words.  A run that ends in a numerical
-    error or without progress (e.g. on duplicated rows, whose pivots cancel to the regularization;
-    or a degenerate optimum without a strictly feasible point), even with an "optimal_inaccurate"
-    point in hand, is run once more with ``retry_reg_factor`` times the static regularization, and
+    cones = (m0, n_nonneg, n_soc); lay, m_interior: the hop layout and interior clearance points per
+    interval, for the elimination order).  See the module doc for the method and the status words.
+    A run that ends in a numerical error or without progress (e.g. on duplicated rows, whose pivots
+    cancel to the regularization; or a degenerate optimum without a strictly feasible point), even
+    with an "optimal_inaccurate" point in hand, is run once more with ``retry_reg_factor`` times the static regularization, and
     the second run's answer is kept unless its status is worse; the result reports both runs'
     iterations and seconds."""
     st = settings or IPMSettings()
+    m0, n_nonneg, n_soc = (int(c) for c in cones)
     with np.errstate(over="ignore", invalid="ignore"):  # a non-finite step ends the run, reported
         res = _solve_once(A, b, q, m0, n_nonneg, n_soc, lay, m_interior, st)
     if res.end in _RETRY and st.retry_reg_factor > 1.0:
@@ -266,16 +312,11 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
     bs, qs = E * b, D * q
     ks = kkt_structure(As, m0, l, k, lay, m_interior)
     nt = _Newton(As, ks, m0, l, k, st)
+    nt.qs, nt.bs = qs, bs
     deg = l + k + 1
     nb, nq = np.abs(b).max(initial=0.0), np.abs(q).max(initial=0.0)
 
-    # initial point: least-squares primal and dual with W = I
-    nt.factor(np.ones(l), np.broadcast_to(np.eye(4), (k, 4, 4)).copy())
-    x, y = nt.solve(np.zeros(n), bs)
-    s = _shift_into_cone(-y, m0, l)
-    _, z = nt.solve(-qs, np.zeros(m))
-    z = _shift_into_cone(z, m0, l)
-    s[:m0] = 0.0
+    x, s, z = _initial_point(nt, qs, bs)
     tau = kappa = 1.0
     status, it = "max_iterations", 0
     best_inacc = None
@@ -285,30 +326,18 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
 
     for it in range(st.max_iter + 1):
         rx, rz, meas = embedding_residuals(As.indptr, As.indices, As.data, x, s, z, tau, kappa, qs, bs, D, E)
-        rt, pcost, dcost, res_p, res_d, obj_err = meas[0], meas[1], meas[2], meas[3], meas[4], meas[5]
-        gap = abs(pcost - dcost)
-        gap_rel = gap / max(1.0, min(abs(pcost), abs(dcost)))
-        obj_rel = obj_err / max(1.0, min(abs(pcost), abs(dcost)))
-        scale_p = max(1.0, nb + meas[6] + meas[7])
-        scale_d = max(1.0, nq + meas[6] + meas[8])
-        feas = max(res_p / scale_p, res_d / scale_d)
+        rt = meas[0]
+        optimal, reduced, infeasible = _verdict(meas, nb, nq, st)
         if st.verbose:
-            print(f"{it:3d} p {pcost:+.8e} d {dcost:+.8e} gap {gap:.1e} rel {gap_rel:.1e} res_p "
-                  f"{res_p / scale_p:.1e} res_d {res_d / scale_d:.1e} tau {tau:.1e} kappa {kappa:.1e} "
-                  f"reg {nt.n_reg} objerr {obj_err:.1e}")
-        if feas <= st.tol_feas and (gap <= st.tol_gap_abs or gap_rel <= st.tol_gap_rel) and (
-                obj_err <= st.tol_obj or obj_rel <= st.tol_obj):
+            print(f"{it:3d} {_measures_text(meas, nb, nq)} tau {tau:.1e} kappa {kappa:.1e} reg {nt.n_reg}")
+        if optimal:
             status = "optimal"
             break
-        if feas <= st.reduced_tol and (gap <= st.reduced_tol or gap_rel <= st.reduced_tol) and (
-                obj_err <= st.reduced_tol or obj_rel <= st.reduced_tol):
+        if reduced:
             best_inacc = unscaled(x, s, z, tau)
-        # infeasibility certificate: y = E z (unscaled direction) with b'y < 0 and A'y ~ 0
-        by = meas[9]
-        if by < -st.tol_infeas_abs * max(1.0, meas[10]):
-            if meas[11] <= -st.tol_infeas_rel * by:
-                status = "infeasible"
-                break
+        if infeasible:
+            status = "infeasible"
+            break
         if it == st.max_iter:
             break
         # Nesterov–Todd scaling
@@ -319,8 +348,8 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         W2 = soc_square(W)
         nt.tol = max(st.refine_tol, min(st.refine_cap, st.refine_mu * mu))
         nt.factor(w_l * w_l, W2)
-        dx, dz, ds, dtau, dk, alpha = nt.step(w_l, W, Wi, lam_l, lam_q, s, z, tau, kappa, (rx, rz, rt),
-                                              qs, bs, mu)
+        scaling = (w_l, W, Wi, lam_l, lam_q)
+        dx, dz, ds, dtau, dk, alpha = nt.step(scaling, (s, z, tau, kappa), (rx, rz, rt), mu)
         if not (np.isfinite(dx).all() and np.isfinite(dz).all() and math.isfinite(dtau + dk)):
             status = "numerical_error"
             break

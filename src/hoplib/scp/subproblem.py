@@ -190,7 +190,7 @@ def solve_hopipm(fams: list[Family], d: SubproblemData, w: tuple[float, float],
     q = lay.objective(*w)
     m0, n_l, n_soc = cone_rows(asm)
     try:
-        res = solve_socp(asm.A, asm.b, q, m0, n_l, n_soc, lay, d.m, IPMSettings(**opts))
+        res = solve_socp(asm.A, asm.b, q, (m0, n_l, n_soc), lay, d.m, IPMSettings(**opts))
     except Exception as exc:  # noqa: BLE001 - a failed solve is recorded, never raised
         res = None
         status, seconds = f"solver_error: {exc}"[:200], float("nan")
