@@ -272,11 +272,11 @@ def solve_socp(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, cones: tuple[int,
     """Solve min q'x s.t. A x + s = b, s in {0}^m0 x R+^n_nonneg x SOC(4)^n_soc (rows in that order;
     cones = (m0, n_nonneg, n_soc); lay, m_interior: the hop layout and interior clearance points per
     interval, for the elimination order).  See the module doc for the method and the status words.
-    A run that ends in a numerical error or without progress (e.g. on duplicated rows, whose pivots
-    cancel to the regularization; or a degenerate optimum without a strictly feasible point), even
-    with an "optimal_inaccurate" point in hand, is run once more with ``retry_reg_factor`` times the static regularization, and
-    the second run's answer is kept unless its status is worse; the result reports both runs'
-    iterations and seconds."""
+    A run that ends in a numerical error or without progress (e.g. on duplicated rows, whose pivots cancel
+    to the regularization; or a degenerate optimum without a strictly feasible point), even with an
+    "optimal_inaccurate" point in hand, is run once more with ``retry_reg_factor`` times the static
+    regularization, and the second run's answer is kept unless its status is worse; the result reports
+    both runs' iterations and seconds."""
     st = settings or IPMSettings()
     m0, n_nonneg, n_soc = (int(c) for c in cones)
     with np.errstate(over="ignore", invalid="ignore"):  # a non-finite step ends the run, reported
