@@ -130,10 +130,13 @@ class _Newton:
     """Factor and solve the Newton system for the current scaling (scaled problem): the factor is of
     K with static_reg added to every pivot (+ on the variables, - on the rows, the inequality rows
     included, so that a vanishing W'W of an active row never reaches a pivot); the solves are refined
-    against the unregularized K."""
+    against the unregularized K.  qs, bs: the equilibrated objective and right-hand side (the
+    embedding's constant right-hand side of every step)."""
 
-    def __init__(self, As: sp.csc_matrix, ks: KKTStructure, m0: int, l: int, k: int, st: IPMSettings):
-        self.A = As
+    def __init__(self, As: sp.csc_matrix, ks: KKTStructure, cones: tuple[int, int, int], st: IPMSettings,
+                 qs: np.ndarray, bs: np.ndarray):
+        m0, l, k = cones
+        self.A, self.qs, self.bs = As, qs, bs
         self.ks, self.m0, self.l, self.k, self.st = ks, m0, l, k, st
         self.N = ks.n + ks.m
         self.vals = np.empty(ks.n + As.nnz + m0 + l + 10 * k)
@@ -144,7 +147,6 @@ class _Newton:
         self.n_reg = 0
         self.n_solves = 0
         self.n_passes = 0
-        self.n_refactor = 0
 
     def factor(self, w2_l: np.ndarray, W2: np.ndarray) -> None:
         """Factor K for the scaling W'W: w2_l (l,) nonnegative diagonal, W2 (k,4,4) cone blocks.
@@ -164,7 +166,6 @@ class _Newton:
             self.n_reg += nr
             if np.isfinite(self.D).all():
                 break
-            self.n_refactor += 1
         self.factor_s += time.perf_counter() - t
 
     def _values(self, w2_l: np.ndarray, W2: np.ndarray, reg: float) -> None:
@@ -311,8 +312,7 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
     As.data *= E[A.indices] * np.repeat(D, np.diff(A.indptr))
     bs, qs = E * b, D * q
     ks = kkt_structure(As, m0, l, k, lay, m_interior)
-    nt = _Newton(As, ks, m0, l, k, st)
-    nt.qs, nt.bs = qs, bs
+    nt = _Newton(As, ks, (m0, l, k), st, qs, bs)
     deg = l + k + 1
     nb, nq = np.abs(b).max(initial=0.0), np.abs(q).max(initial=0.0)
 
