@@ -8,6 +8,7 @@ none of their own and are built from a validated config with ``from_config``.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 import hashlib
@@ -63,10 +64,26 @@ def _packaged_schema_text() -> str:
     return importlib.resources.files("hoplib").joinpath("schemas", "config.schema.yaml").read_text()
 
 
+_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def _safe_load(text: str) -> Any:
+    """``yaml.safe_load`` through libyaml's parser when present (the same safe constructor)."""
+    return yaml.load(text, Loader=_SAFE_LOADER)  # noqa: S506 - a safe loader
+
+
+@functools.cache
+def _packaged_schema() -> dict:
+    """The packaged schema parsed once per process (callers get a deep copy)."""
+    return _safe_load(_packaged_schema_text())
+
+
 def load_schema(schema_path: str | Path | None = None) -> dict:
-    """The config schema as a dict: the packaged one, or the YAML file ``schema_path``."""
-    text = _packaged_schema_text() if schema_path is None else Path(schema_path).read_text()
-    return yaml.safe_load(text)
+    """The config schema as a dict: the packaged one (parsed once per process, a fresh copy each call), or
+    the YAML file ``schema_path``."""
+    if schema_path is None:
+        return copy.deepcopy(_packaged_schema())
+    return yaml.safe_load(Path(schema_path).read_text())
 
 
 def schema_defaults(section: str) -> dict:
@@ -119,7 +136,7 @@ def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | N
     path = Path(path) if path is not None else DEFAULT_CONFIG
     if not path.is_file():
         raise ConfigError(f"config file not found: {path}")
-    cfg = yaml.safe_load(path.read_text()) or {}
+    cfg = _safe_load(path.read_text()) or {}
     if overrides:
         _deep_update(cfg, overrides)
     return validate_config(cfg)
