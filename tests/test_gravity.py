@@ -9,7 +9,7 @@ import pytest
 
 from hoplib.bench.gravity import surface_points
 from hoplib.models.body import G_KM3_KG_S2, Shape
-from hoplib.models.gravity.polyhedron import PolyhedralGravity, field_scalar
+from hoplib.models.gravity.polyhedron import PolyhedralGravity, field_scalar, point_accel, point_field
 
 RHO = 2670.0
 
@@ -102,6 +102,18 @@ def test_single_point_kernel_matches_batched(shape, grav):
     np.testing.assert_allclose(go, g2[5], rtol=1e-13)
     np.testing.assert_allclose(Jo, J2[5], rtol=1e-12, atol=1e-14 * np.abs(Jo).max())
     assert u == pytest.approx(U2[5], rel=1e-13)
+
+
+def test_acceleration_kernel_is_the_point_kernels_g(shape, grav):
+    """The replay's acceleration-only kernel gives the single-point kernel's g bit for bit, also on the
+    vertices (the mission sites) and next to them."""
+    P = np.vstack([surface_points(shape, 64, 0.05, 50.0, seed=5), shape.vertices[:20],
+                   shape.vertices[:20] + 1e-4])
+    g1, J1, g2, J2 = np.empty(3), np.empty((3, 3)), np.empty(3), np.zeros((3, 3))
+    for p in P:
+        point_field(*grav.kernel_args, *p, g1, J1)
+        point_accel(*grav.kernel_args, *p, g2, J2)
+        assert np.array_equal(g1, g2)
 
 
 def test_poisson_laplace(shape, grav):

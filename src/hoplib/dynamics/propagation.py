@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from hoplib.models.gravity.grid.kernels import grid_point
-from hoplib.models.gravity.polyhedron import point_field
+from hoplib.models.gravity.polyhedron import point_accel, point_field
 
 __all__ = [
     "GravityField",
@@ -164,7 +164,7 @@ def propagate_body(kernel, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, sub
 @njit(cache=True, fastmath=False, error_model="numpy")
 def _propagate_polyhedron(kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust, dense,
                           R, V, M):  # pragma: no cover - compiled
-    propagate_body(point_field, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust,
+    propagate_body(point_accel, kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, foh, thrust,
                     dense, R, V, M)
 
 
@@ -176,7 +176,8 @@ def _propagate_grid(kargs, r0, v0, m0, t_nodes, u_nodes, omega, v_ex, substeps, 
 
 
 #: cached compiled single-trajectory propagators by gravity point kernel (the exact polyhedron's, the
-#: gravity grid's; other fields register theirs with :func:`register_propagator`)
+#: gravity grid's; other fields register theirs with :func:`register_propagator`); the polyhedron's
+#: flies :func:`point_accel`, the acceleration of :func:`point_field` without its gradient (the same g)
 _PROPAGATORS: dict[Any, Callable] = {point_field: _propagate_polyhedron, grid_point: _propagate_grid}
 
 

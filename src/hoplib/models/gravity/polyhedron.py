@@ -27,7 +27,7 @@ from numba import njit, prange
 
 from hoplib.models.body import G_KM3_KG_S2, Shape
 
-__all__ = ["PolyhedralGravity", "polyhedron_dyads", "point_field"]
+__all__ = ["PolyhedralGravity", "polyhedron_dyads", "point_field", "point_accel"]
 
 # A point closer than ~1e-9 edge lengths to an edge segment counts as on the edge (L_e E_e dropped);
 # a point whose face triple product is below 1e-13 |r1||r2||r3| counts as on that face plane (w_f = 0).
@@ -207,6 +207,97 @@ def point_field(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out):
     Returns the potential U, km^2/s^2."""
     u, _ = _point(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out)
     return u
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def point_accel(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out):
+    """Acceleration only: fills g_out (3,) km/s^2 at (x, y, z) km with the arithmetic of
+    :func:`point_field` (the same g, bit for bit), without the potential and the gravity gradient
+    (J_out is left as it is; the argument keeps the point-kernel signature).  Returns 0."""
+    nv = verts.shape[0]
+    rv = np.empty((nv, 4))
+    for i in range(nv):
+        dx = verts[i, 0] - x
+        dy = verts[i, 1] - y
+        dz = verts[i, 2] - z
+        rv[i, 0] = dx
+        rv[i, 1] = dy
+        rv[i, 2] = dz
+        rv[i, 3] = math.sqrt(dx * dx + dy * dy + dz * dz)
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
+    for k in range(edges.shape[0]):
+        i1 = edges[k, 0]
+        i2 = edges[k, 1]
+        ax = rv[i1, 0]
+        ay = rv[i1, 1]
+        az = rv[i1, 2]
+        ra = rv[i1, 3]
+        ex = rv[i2, 0] - ax
+        ey = rv[i2, 1] - ay
+        ez = rv[i2, 2] - az
+        el = math.sqrt(ex * ex + ey * ey + ez * ez)
+        rb = rv[i2, 3]
+        t1 = (ax * ex + ay * ey + az * ez) / el
+        t2 = t1 + el
+        cx = ay * ez - az * ey
+        cy = az * ex - ax * ez
+        cz = ax * ey - ay * ex
+        d2 = (cx * cx + cy * cy + cz * cz) / (el * el)
+        if t1 >= 0.0:
+            pa = ra + t1
+        else:
+            pa = d2 / (ra - t1) if ra - t1 > 0.0 else 0.0
+        if t2 <= 0.0:
+            pb = rb - t2
+        else:
+            pb = d2 / (rb + t2) if rb + t2 > 0.0 else 0.0
+        den = pa + pb
+        if den <= _EDGE_TOL * el:
+            continue
+        le = math.log((ra + rb + el) / den)
+        gx += (E[k, 0] * ax + E[k, 3] * ay + E[k, 4] * az) * le
+        gy += (E[k, 3] * ax + E[k, 1] * ay + E[k, 5] * az) * le
+        gz += (E[k, 4] * ax + E[k, 5] * ay + E[k, 2] * az) * le
+    for f in range(faces.shape[0]):
+        i1 = faces[f, 0]
+        i2 = faces[f, 1]
+        i3 = faces[f, 2]
+        x1 = rv[i1, 0]
+        y1 = rv[i1, 1]
+        z1 = rv[i1, 2]
+        x2 = rv[i2, 0]
+        y2 = rv[i2, 1]
+        z2 = rv[i2, 2]
+        x3 = rv[i3, 0]
+        y3 = rv[i3, 1]
+        z3 = rv[i3, 2]
+        r1 = rv[i1, 3]
+        r2 = rv[i2, 3]
+        r3 = rv[i3, 3]
+        num = x1 * (y2 * z3 - z2 * y3) + y1 * (z2 * x3 - x2 * z3) + z1 * (x2 * y3 - y2 * x3)
+        r123 = r1 * r2 * r3
+        if abs(num) <= _FACE_TOL * r123:
+            continue
+        dn = (
+            r123
+            + r1 * (x2 * x3 + y2 * y3 + z2 * z3)
+            + r2 * (x3 * x1 + y3 * y1 + z3 * z1)
+            + r3 * (x1 * x2 + y1 * y2 + z1 * z2)
+        )
+        w = 2.0 * math.atan2(num, dn)
+        nx = normals[f, 0]
+        ny = normals[f, 1]
+        nz = normals[f, 2]
+        wn = w * (nx * x1 + ny * y1 + nz * z1)
+        gx -= nx * wn
+        gy -= ny * wn
+        gz -= nz * wn
+    g_out[0] = -grho * gx
+    g_out[1] = -grho * gy
+    g_out[2] = -grho * gz
+    return 0.0
 
 
 def batch_coefficients(verts, faces, edges, E, normals):
