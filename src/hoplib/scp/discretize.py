@@ -29,11 +29,14 @@ def expm_batch(M: np.ndarray, terms: int = 16) -> np.ndarray:
     n = M.shape[-1]
     E = np.broadcast_to(np.eye(n), M.shape).copy()
     T = E.copy()
+    T2 = np.empty_like(E)
     for k in range(1, terms + 1):
-        T = T @ X / k
-        E = E + T
+        np.matmul(T, X, out=T2)  # T <- T X / k, E <- E + T, in place (the same arithmetic)
+        np.divide(T2, k, out=T)
+        E += T
     for _ in range(sq):
-        E = E @ E
+        np.matmul(E, E, out=T2)
+        E, T2 = T2, E
     return E
 
 
