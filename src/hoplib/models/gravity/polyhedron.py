@@ -333,10 +333,11 @@ _B = 16  # points per vectorised batch
 def _batch(verts, faces, edges, EG, CE, CF, grho, P, i0, i1, U, g, J, W):
     nb = i1 - i0
     nv = verts.shape[0]
-    rx = np.empty((nv, _B))
-    ry = np.empty((nv, _B))
-    rz = np.empty((nv, _B))
-    rn = np.empty((nv, _B))
+    r4 = np.empty((nv, 4, _B))  # one block per vertex: x, y, z, |r| of the batch's points
+    rx = r4[:, 0, :]
+    ry = r4[:, 1, :]
+    rz = r4[:, 2, :]
+    rn = r4[:, 3, :]
     px = np.zeros(_B)
     py = np.zeros(_B)
     pz = np.zeros(_B)
