@@ -252,6 +252,23 @@ def test_cache_and_errors(shape):
     assert contains(shape, shape.centroid)[0]
 
 
+def test_index_kept_on_disk_is_the_built_one(shape, tmp_path, monkeypatch):
+    """Reference: the index arrays of a large mesh read back from the disk cache equal the built ones bit for
+    bit (and a second index of the same mesh reads the file instead of building)."""
+    from hoplib.models import geometry, index_cache
+
+    monkeypatch.setattr(index_cache, "CACHE_DIR", tmp_path)
+    monkeypatch.setattr(geometry, "_CACHE_MIN_FACES", 1)
+    built = SurfaceIndex(shape, grid_cells=16)
+    assert len(list(tmp_path.glob("surface_index-*.npz"))) == 1
+    monkeypatch.setattr(geometry, "_build_index", None)  # a rebuild would fail
+    read = SurfaceIndex(shape, grid_cells=16)
+    assert len(built.kernel_args) == len(read.kernel_args)
+    for a, b in zip(built.kernel_args, read.kernel_args, strict=True):
+        assert type(a) is type(b)
+        assert np.asarray(a).dtype == np.asarray(b).dtype and np.array_equal(a, b)
+
+
 def _tetra() -> Shape:
     v = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]]) * 0.7
     f = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], np.int64)

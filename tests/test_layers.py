@@ -20,7 +20,8 @@ PACKAGE = SRC / "hoplib"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("hoplib.config", "hoplib.io", "hoplib.data"),
     ("hoplib.models.body",),
-    ("hoplib.models.geometry", "hoplib.models.gravity.polyhedron", "hoplib.models.gravity.sh"),
+    ("hoplib.models.geometry", "hoplib.models.index_cache", "hoplib.models.gravity.polyhedron",
+     "hoplib.models.gravity.sh"),
     ("hoplib.models.gravity.grid",),
     ("hoplib.dynamics",),
     ("hoplib.warmstart",),

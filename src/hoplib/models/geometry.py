@@ -390,6 +390,62 @@ def _content_key(shape: Shape) -> str:
     return h.hexdigest()
 
 
+_BVH_KEYS = ("lo", "hi", "left", "right", "start", "count", "A", "B", "C", "orig", "fn", "vpn", "epn")
+#: meshes with at least this many facets keep their index on disk (:mod:`hoplib.models.index_cache`)
+_CACHE_MIN_FACES = 1000
+
+
+def _build_index(v: np.ndarray, f: np.ndarray, grid_cells: int) -> dict[str, np.ndarray]:
+    """The arrays of a :class:`SurfaceIndex`: the BVH (``_BVH_KEYS``) over the facets f of the vertices v
+    (km) and the grid (origin km, spacing h km, cells g_n) of exact signed distances ``vals`` (km) and
+    nearest facets ``tri`` at the cell centres."""
+    fn, vpn, epn = _pseudo_normals(v, f)
+    tri = v[f]
+    lo, hi, left, right, start, count, order = _build_bvh(tri)
+    A = np.ascontiguousarray(tri[order, 0])
+    B = np.ascontiguousarray(tri[order, 1])
+    C = np.ascontiguousarray(tri[order, 2])
+    bvh = (lo, hi, left, right, start, count, A, B, C, order.astype(np.int64),
+           np.ascontiguousarray(fn[order]), np.ascontiguousarray(vpn[order]),
+           np.ascontiguousarray(epn[order]))
+    # coarse grid of exact signed distances at cell centres
+    vmin, vmax = v.min(axis=0), v.max(axis=0)
+    h = float(np.max(vmax - vmin)) / int(grid_cells)
+    g_origin = vmin - 2.0 * h
+    g_n = (np.ceil((vmax + 2.0 * h - g_origin) / h)).astype(np.int64)
+    centres = np.stack(
+        np.meshgrid(*[g_origin[k] + (np.arange(g_n[k]) + 0.5) * h for k in range(3)], indexing="ij"),
+        axis=-1,
+    ).reshape(-1, 3)
+    vals = np.empty(len(centres))
+    tri_c = np.empty(len(centres), np.int64)
+    _grid_values(*bvh, centres, vals, tri_c)
+    return {**dict(zip(_BVH_KEYS, bvh, strict=True)), "g_origin": g_origin, "h": np.float64(h), "g_n": g_n,
+            "vals": vals, "tri": tri_c}
+
+
+def _cached_index(shape: Shape, grid_cells: int) -> dict[str, np.ndarray]:
+    """:func:`_build_index` of ``shape``, kept on disk for a mesh of at least ``_CACHE_MIN_FACES`` facets."""
+    v = np.ascontiguousarray(shape.vertices, np.float64)
+    f = np.ascontiguousarray(shape.faces, np.int64)
+    if len(f) < _CACHE_MIN_FACES:
+        return _build_index(v, f, grid_cells)
+    import hoplib.models.index_cache as index_cache
+
+    key = index_cache.index_key(_content_key(shape), grid_cells, _source_text())
+    arrays = index_cache.load_index(key)
+    if arrays is None:
+        arrays = _build_index(v, f, grid_cells)
+        index_cache.store_index(key, arrays)
+    return arrays
+
+
+def _source_text() -> str:
+    """This module's source (part of the index cache key: a change to the building code rebuilds)."""
+    with open(__file__, encoding="utf-8") as fh:
+        return fh.read()
+
+
 class SurfaceIndex:
     """Reusable acceleration structure for distance queries on one closed shape.
 
@@ -418,36 +474,18 @@ class SurfaceIndex:
             raise TypeError(f"SurfaceIndex needs a hoplib.models.body.Shape, got {type(shape).__name__}")
         if int(grid_cells) < 1:
             raise ValueError(f"grid_cells must be >= 1, got {grid_cells}")
-        v = np.ascontiguousarray(shape.vertices, np.float64)
         f = np.ascontiguousarray(shape.faces, np.int64)
         if len(f) == 0:
             raise ValueError("shape has no faces")
         self.n_faces = len(f)
-        fn, vpn, epn = _pseudo_normals(v, f)
-        tri = v[f]
-        lo, hi, left, right, start, count, order = _build_bvh(tri)
-        self.n_nodes = len(lo)
-        A = np.ascontiguousarray(tri[order, 0])
-        B = np.ascontiguousarray(tri[order, 1])
-        C = np.ascontiguousarray(tri[order, 2])
-        bvh = (lo, hi, left, right, start, count, A, B, C, order.astype(np.int64),
-               np.ascontiguousarray(fn[order]), np.ascontiguousarray(vpn[order]),
-               np.ascontiguousarray(epn[order]))
-        # coarse grid of exact signed distances at cell centres
-        vmin, vmax = v.min(axis=0), v.max(axis=0)
-        h = float(np.max(vmax - vmin)) / int(grid_cells)
-        g_origin = vmin - 2.0 * h
-        g_n = (np.ceil((vmax + 2.0 * h - g_origin) / h)).astype(np.int64)
-        centres = np.stack(
-            np.meshgrid(*[g_origin[k] + (np.arange(g_n[k]) + 0.5) * h for k in range(3)], indexing="ij"),
-            axis=-1,
-        ).reshape(-1, 3)
-        vals = np.empty(len(centres))
-        tri_c = np.empty(len(centres), np.int64)
-        _grid_values(*bvh, centres, vals, tri_c)
-        self.grid_spacing_km = h
+        a = _cached_index(shape, int(grid_cells))
+        g_n = a["g_n"]
+        self.n_nodes = len(a["lo"])
+        self.grid_spacing_km = float(a["h"])
         self.grid_shape = tuple(int(x) for x in g_n)
-        self.kernel_args = (*bvh, g_origin, h, g_n, vals.reshape(tuple(g_n)), tri_c.reshape(tuple(g_n)))
+        bvh = tuple(a[k] for k in _BVH_KEYS)
+        self.kernel_args = (*bvh, a["g_origin"], float(a["h"]), g_n, a["vals"].reshape(tuple(g_n)),
+                            a["tri"].reshape(tuple(g_n)))
 
     def _points(self, points) -> np.ndarray:
         P = np.asarray(points, dtype=np.float64)
