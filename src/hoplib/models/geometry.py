@@ -432,7 +432,11 @@ def _cached_index(shape: Shape, grid_cells: int) -> dict[str, np.ndarray]:
         return _build_index(v, f, grid_cells)
     import hoplib.models.index_cache as index_cache
 
-    key = index_cache.index_key(_content_key(shape), grid_cells, _source_text())
+    try:
+        source = _source_text()
+    except OSError:  # no readable source (e.g. a zipped install): no key, build
+        return _build_index(v, f, grid_cells)
+    key = index_cache.index_key(_content_key(shape), grid_cells, source)
     arrays = index_cache.load_index(key)
     if arrays is None:
         arrays = _build_index(v, f, grid_cells)
