@@ -245,3 +245,83 @@ def test_static_factorization_equals_the_tree_walking_one():
     assert abs(L - L0).max() < 1e-12
     np.testing.assert_allclose((L @ sp.diags(D) @ L.T).toarray(), K.toarray(), atol=1e-12)
     assert np.all(np.diff(Li[Lp[0]:Lp[1]]) > 0)  # rows ascending within a column
+
+
+def _newton_pair(A, cones, lay, m_interior, rng, st):
+    """The Newton systems of A, condensed and not (:mod:`hoplib.scp.ipm_kkt`), factored for one random
+    interior NT scaling with the settings st: (uncondensed, condensed, w2_l, W2)."""
+    from hoplib.scp.ipm import NewtonSystem
+    from hoplib.scp.ipm_cones import nt_scaling, soc_square
+    from hoplib.scp.ipm_kkt import kkt_structure
+
+    m0, n_l, n_soc = cones
+    n, m = A.shape[1], A.shape[0]
+
+    def soc_point():
+        v = rng.standard_normal((n_soc, 4))
+        v[:, 0] = np.linalg.norm(v[:, 1:], axis=1) * rng.uniform(1.01, 3.0, n_soc)
+        return v
+
+    s_l, z_l = rng.uniform(1e-3, 1.0, n_l), rng.uniform(1e-3, 1.0, n_l)
+    w_l, W, _, _, _ = nt_scaling(s_l, z_l, soc_point(), soc_point())
+    w2_l, W2 = w_l * w_l, soc_square(W)
+    out = []
+    for condense in (False, True):
+        ks = kkt_structure(A, m0, n_l, n_soc, lay, m_interior, condense)
+        nt = NewtonSystem(A, ks, cones, st, np.zeros(n), np.zeros(m))
+        nt.factor(w2_l, W2)
+        out.append(nt)
+    return out[0], out[1], w2_l, W2
+
+
+def test_condensed_newton_system_gives_the_same_direction(captured):
+    """Reference: the Newton system with every row in it, and a dense solve of the unregularized
+    K0 = [[0, A'], [A, -W'W]].  Condensing the nonnegative rows of one or two entries out of the
+    factored system (all the slack, bound and clearance-slack rows of the hop) leaves a smaller system
+    (fewer unknowns, fewer entries of L) whose one solve (no refinement) is the same direction of
+    the regularized system to 1e-10 relative (a regularization of 1e-4, so that the comparison is
+    not of rounding errors amplified by the condition), and whose refined solve at the default
+    regularization is K0's to 1e-10."""
+    _name, fams, _w, d = captured[0]
+    lay = layout_of(d)
+    asm = assemble(fams, lay, d)
+    A = sp.csc_matrix(asm.A)
+    A.sort_indices()
+    cones = cone_rows(asm)
+    n, m = A.shape[1], A.shape[0]
+    rng = np.random.default_rng(7)
+    full, cond, w2_l, W2 = _newton_pair(A, cones, lay, d.m, rng, IPMSettings(static_reg=1e-4, refine_steps=0))
+    n_short = int((np.diff(A.tocsr().indptr)[cones[0]:cones[0] + cones[1]] <= 2).sum())
+    assert n_short > 0 and len(cond.ks.crow) == n_short
+    assert len(cond.ks.perm) == n + m - n_short and len(full.ks.perm) == n + m
+    assert cond.ks.nnz_l < full.ks.nnz_l
+    rx, rz = rng.standard_normal(n), rng.standard_normal(m)
+    d_full = np.concatenate(full.solve(rx, rz))
+    d_cond = np.concatenate(cond.solve(rx, rz))
+    assert np.abs(d_cond - d_full).max() <= 1e-10 * np.abs(d_full).max()
+    m0, n_l, _ = cones
+    H = sp.block_diag([sp.csc_matrix((m0, m0)), sp.diags(w2_l), *W2]).tocsc()
+    K0 = sp.bmat([[None, A.T], [A, -H]]).toarray()
+    exact = np.linalg.solve(K0, np.concatenate([rx, rz]))
+    _, cond, _, _ = _newton_pair(A, cones, lay, d.m, np.random.default_rng(7), IPMSettings())
+    d_ref = np.concatenate(cond.solve(rx, rz))
+    assert np.abs(d_ref - exact).max() <= 1e-10 * np.abs(exact).max()
+
+
+def test_condensed_and_full_newton_systems_solve_alike(captured):
+    """Reference: the method with the full Newton system (``condense=False``) and Clarabel.  With the
+    short nonnegative rows condensed out (the default) every captured subproblem ends with the same
+    status, the objective within 1e-8 relative of the full system's and 1e-6 of Clarabel's."""
+    for _name, fams, w, d in captured:
+        lay = layout_of(d)
+        asm = assemble(fams, lay, d)
+        q = lay.objective(*w)
+        args = (asm.A, asm.b, q, cone_rows(asm), lay, d.m)
+        a = solve_socp(*args, settings=IPMSettings(condense=False))
+        b = solve_socp(*args)
+        assert a.status == b.status
+        c_status, _, c = solve_clarabel(fams, d, w)
+        if b.status == "optimal":
+            assert abs(q @ b.x - q @ a.x) <= 1e-8 * max(1.0, abs(q @ a.x))
+            if c_status == "optimal":
+                assert abs(q @ b.x - c["objective"]) <= 1e-6 * max(1.0, abs(c["objective"]))

@@ -44,11 +44,11 @@ from hoplib.scp.ipm_cones import (
     soc_square,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
-from hoplib.scp.ipm_ldl import kkt_solve_refined, ldl_numeric_static
+from hoplib.scp.ipm_ldl import condense_values, kkt_solve_refined, ldl_numeric_static
 from hoplib.scp.ipm_residuals import embedding_residuals
 from hoplib.scp.ipm_step import newton_step
 
-__all__ = ["IPMSettings", "IPMResult", "solve_socp", "equilibrate"]
+__all__ = ["IPMSettings", "IPMResult", "NewtonSystem", "solve_socp", "equilibrate"]
 
 _IU, _JU = np.triu_indices(4)
 
@@ -71,7 +71,9 @@ class IPMSettings:
     N = 600 take 78 iterations instead of 45);
     equilibrate_iters: Ruiz passes (0: none); step_fraction: fraction of the largest step to the
     cone boundary; retry_reg_factor: static regularization of the second run after a numerical
-    error (1: no second run); verbose: print one line per iteration (gap, residuals, tau, kappa, step)."""
+    error (1: no second run); condense: eliminate the nonnegative rows of one or two entries from
+    the Newton system before it is factored (:mod:`hoplib.scp.ipm_kkt`); verbose: print one line per
+    iteration (gap, residuals, tau, kappa, step)."""
 
     max_iter: int = 200
     tol_gap_abs: float = 1e-8
@@ -91,6 +93,7 @@ class IPMSettings:
     equilibrate_iters: int = 10
     step_fraction: float = 0.99
     retry_reg_factor: float = 10.0
+    condense: bool = True
     verbose: bool = False
 
 
@@ -126,7 +129,7 @@ def equilibrate(A: sp.csc_matrix, m0: int, n_nonneg: int, n_soc: int,
     return ruiz(A.shape[1], m, A.indptr.astype(np.int64), A.indices.astype(np.int64), np.abs(A.data),
                 cone_of.astype(np.int64), m0 + n_nonneg + n_soc, iters)
 
-class _Newton:
+class NewtonSystem:
     """Factor and solve the Newton system for the current scaling (scaled problem): the factor is of
     K with static_reg added to every pivot (+ on the variables, - on the rows, the inequality rows
     included, so that a vanishing W'W of an active row never reaches a pivot); the solves are refined
@@ -138,9 +141,11 @@ class _Newton:
         m0, l, k = cones
         self.A, self.qs, self.bs = As, qs, bs
         self.ks, self.m0, self.l, self.k, self.st = ks, m0, l, k, st
-        self.N = ks.n + ks.m
-        self.vals = np.empty(ks.n + As.nnz + m0 + l + 10 * k)
+        self.N = len(ks.perm)  # the factored system's size
+        self.vals = np.zeros(ks.n + As.nnz + m0 + l + 10 * k + 1)  # the last slot stays 0
         self.vals[ks.n:ks.n + As.nnz] = As.data
+        self.Cx = As.data[ks.Cq]
+        self.cl = ks.crow - m0  # the condensed rows among the nonnegative ones
         self.tol = st.refine_tol
         self.factor_s = 0.0
         self.solve_s = 0.0
@@ -158,8 +163,12 @@ class _Newton:
         ks = self.ks
         self.Li = ks.Li
         for grow in (1.0, 1e2, 1e4):
-            self._values(w2_l, W2, self.st.static_reg * grow)
+            reg = self.st.static_reg * grow
+            self._values(w2_l, W2, reg)
             self.Kx = self.vals[ks.src]
+            self.hc = w2_l[self.cl] + reg
+            condense_values(self.Kx, self.A.data, ks.ct_dst, ks.ct_row, ks.ct_a, ks.ct_b, self.hc)
+            self.cs = (ks.ipos, ks.crow, ks.Cp, ks.Cj, self.Cx, self.hc)
             self.Lx, self.D, nr = ldl_numeric_static(self.N, ks.Kp, ks.Ki, self.Kx, ks.Lp, ks.Li, ks.Rp,
                                                      ks.Rc, ks.Rq, ks.signs, self.st.dyn_eps,
                                                      self.st.dyn_delta)
@@ -176,14 +185,14 @@ class _Newton:
         self.vals[n + nnz:n + nnz + m0] = -reg
         o = n + nnz + m0
         self.vals[o:o + self.l] = -(w2_l + reg)
-        self.vals[o + self.l:] = -(W2[:, _IU, _JU] + reg * (_IU == _JU)).ravel()
+        self.vals[o + self.l:-1] = -(W2[:, _IU, _JU] + reg * (_IU == _JU)).ravel()
 
     def solve(self, rx: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(dx, dz) with K (dx, dz) = (rx, rz), refined against the unregularized K."""
         t = time.perf_counter()
         ks, n, A = self.ks, self.ks.n, self.A
-        sol, _, passes = kkt_solve_refined(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr, A.indices,
-                                           A.data, self.m0, self.l, self.w2_l, self.W2,
+        sol, _, passes = kkt_solve_refined(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, self.cs, A.indptr,
+                                           A.indices, A.data, self.m0, self.l, self.w2_l, self.W2,
                                            np.concatenate([rx, rz]), self.st.refine_steps, self.tol)
         self.n_solves += 1
         self.n_passes += passes
@@ -201,9 +210,9 @@ class _Newton:
         s, z, tau, kappa = point
         rx, rz, rt = res
         dx, dz, ds, dtau, dk, alpha, passes = newton_step(
-            ks.n, self.m0, self.l, ks.perm, ks.Lp, self.Li, self.Lx, self.D, A.indptr, A.indices, A.data,
-            self.w2_l, self.W2, w_l, W, Wi, lam_l, lam_q, s, z, tau, kappa, rx, rz, rt, self.qs, self.bs, mu,
-            self.st.refine_steps, self.tol, self.st.step_fraction)
+            ks.n, self.m0, self.l, ks.perm, ks.Lp, self.Li, self.Lx, self.D, self.cs, A.indptr, A.indices,
+            A.data, self.w2_l, self.W2, w_l, W, Wi, lam_l, lam_q, s, z, tau, kappa, rx, rz, rt, self.qs,
+            self.bs, mu, self.st.refine_steps, self.tol, self.st.step_fraction)
         self.n_solves += 3
         self.n_passes += passes
         self.solve_s += time.perf_counter() - t
@@ -226,7 +235,8 @@ _RETRY = ("numerical_error", "insufficient_progress")
 _RANK = {"optimal": 0, "infeasible": 0, "optimal_inaccurate": 1}  # a better status ranks lower
 
 
-def _initial_point(nt: _Newton, qs: np.ndarray, bs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _initial_point(nt: NewtonSystem, qs: np.ndarray,
+                   bs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(x, s, z): least-squares primal and dual points for W = I, shifted into the cones."""
     n, m, m0, l, k = len(qs), len(bs), nt.m0, nt.l, nt.k
     nt.factor(np.ones(l), np.broadcast_to(np.eye(4), (k, 4, 4)).copy())
@@ -311,8 +321,8 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
     As = A.copy()  # E A D, entry by entry (the same pattern, indices sorted)
     As.data *= E[A.indices] * np.repeat(D, np.diff(A.indptr))
     bs, qs = E * b, D * q
-    ks = kkt_structure(As, m0, l, k, lay, m_interior)
-    nt = _Newton(As, ks, (m0, l, k), st, qs, bs)
+    ks = kkt_structure(As, m0, l, k, lay, m_interior, st.condense)
+    nt = NewtonSystem(As, ks, (m0, l, k), st, qs, bs)
     deg = l + k + 1
     nb, nq = np.abs(b).max(initial=0.0), np.abs(q).max(initial=0.0)
 

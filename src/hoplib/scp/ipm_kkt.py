@@ -20,6 +20,14 @@ neighbouring nodes, so the factor fills only within neighbouring stages: the cos
 grows linearly with N.  The ordering and the symbolic factorization depend on the pattern only;
 :func:`kkt_structure` caches them per pattern (the same for every SCP iteration of a hop with the
 same active clearance points).
+
+Condensing: a nonnegative row with one or two entries (a variable bound, a slack row such as
+-s <= v <= s, a clearance slack s >= 0) has a diagonal block -(w_i^2 + delta) in K, so it is
+eliminated before the factorization: dz_i = (a_i'dx - r_i) / (w_i^2 + delta) adds a_i a_i' /
+(w_i^2 + delta) to the variables' block (a 1x1 or 2x2 term, no fill that its row pivot would not
+have made) and a_i r_i / (w_i^2 + delta) to their right-hand side, and dz_i is recovered after the
+solve (:func:`hoplib.scp.ipm_ldl.condensed_solve`).  The factored system is smaller by those rows
+(on the hop's subproblems about half of the rows, a quarter of K), the same in exact arithmetic.
 """
 
 from __future__ import annotations
@@ -41,17 +49,24 @@ _CACHE_MAX = 16
 
 @dataclasses.dataclass
 class KKTStructure:
-    """The pattern of K in elimination order and its symbolic factorization.
+    """The pattern of the factored K (the rows condensed out) in elimination order and its symbolic
+    factorization.
 
-    perm (n+m,): K index (variables 0..n-1, rows n..n+m-1) of each elimination position; Kp, Ki:
+    perm (nr,): K index (variables 0..n-1, rows n..n+m-1) of each elimination position (nr = n + m
+    less the condensed rows); ipos (n,): elimination position of each variable; Kp, Ki:
     upper-triangular CSC pattern of the permuted K; src (nnz,): index into the value vector of
-    :func:`hoplib.scp.ipm.kkt_values` for each stored entry; signs (n+m,): +1 variable, -1 row,
-    in elimination order; parent, Lp: elimination tree and column pointers of L; Li, Rp, Rc, Rq: the
-    pattern of L by columns and by rows (:func:`hoplib.scp.ipm_ldl.ldl_pattern`)."""
+    :meth:`hoplib.scp.ipm.NewtonSystem._values` for each stored entry (its last slot holds 0, the start of
+    a condensed 2x2 term between two variables); signs (nr,): +1 variable, -1 row, in elimination
+    order; parent, Lp: elimination tree and column pointers of L; Li, Rp, Rc, Rq: the pattern of L by
+    columns and by rows (:func:`hoplib.scp.ipm_ldl.ldl_pattern`).  Condensed rows (see the module
+    doc): crow (nc,) their indices among the rows, in increasing order; Cp (nc+1,), Cj, Cq: their
+    entries by rows (column, index into A's data); ct_dst, ct_row, ct_a, ct_b: the terms they add to
+    the stored entries of K, Kx[ct_dst] += Ax[ct_a] Ax[ct_b] / h[ct_row] (h: their w^2 + delta)."""
 
     n: int
     m: int
     perm: np.ndarray
+    ipos: np.ndarray
     Kp: np.ndarray
     Ki: np.ndarray
     src: np.ndarray
@@ -62,6 +77,14 @@ class KKTStructure:
     Rp: np.ndarray
     Rc: np.ndarray
     Rq: np.ndarray
+    crow: np.ndarray
+    Cp: np.ndarray
+    Cj: np.ndarray
+    Cq: np.ndarray
+    ct_dst: np.ndarray
+    ct_row: np.ndarray
+    ct_a: np.ndarray
+    ct_b: np.ndarray
 
     @property
     def nnz_l(self) -> int:
@@ -122,26 +145,62 @@ def stage_order(A: sp.csc_matrix, m_zero: int, lay: Layout | None, m_interior: i
     return np.lexsort((np.arange(n + m), cls, stage))
 
 
-def _pattern_key(A: sp.csc_matrix, m_zero: int, lay: Layout | None, m_interior: int) -> str:
+def _pattern_key(A: sp.csc_matrix, m_zero: int, lay: Layout | None, m_interior: int, condense: bool) -> str:
     h = hashlib.blake2b(digest_size=16)
     sizes = (-1, -1) if lay is None else (lay.n, lay.p)
-    for arr in (A.indptr, A.indices, np.array([m_zero, *sizes, m_interior, *A.shape])):
+    for arr in (A.indptr, A.indices, np.array([m_zero, *sizes, m_interior, *A.shape, int(condense)])):
         h.update(np.ascontiguousarray(arr, np.int64).tobytes())
     return h.hexdigest()
 
 
+def _condensed_rows(A: sp.csc_matrix, m_zero: int, n_nonneg: int, condense: bool) -> tuple:
+    """The nonnegative rows of at most two entries (none unless condense): (mask (m,), crow, Cp, Cj,
+    Cq) as in :class:`KKTStructure`."""
+    m = A.shape[0]
+    count = np.bincount(A.indices, minlength=m)
+    mask = np.zeros(m, bool)
+    if condense:
+        mask[m_zero:m_zero + n_nonneg] = count[m_zero:m_zero + n_nonneg] <= 2
+    crow = np.flatnonzero(mask)
+    cols_a = np.repeat(np.arange(A.shape[1]), np.diff(A.indptr))
+    q = np.flatnonzero(mask[A.indices])
+    q = q[np.argsort(A.indices[q], kind="stable")]  # by row, columns ascending within a row
+    Cp = np.zeros(len(crow) + 1, np.int64)
+    Cp[1:] = np.cumsum(count[crow])
+    return mask, crow, Cp, cols_a[q].astype(np.int64), q.astype(np.int64)
+
+
+def _condensed_terms(n: int, crow: np.ndarray, Cp: np.ndarray, Cj: np.ndarray, Cq: np.ndarray) -> tuple:
+    """The terms a_i a_i' / h_i of the condensed rows: (pairs (P, 2) the distinct variable pairs
+    j1 < j2 that they couple; terms (T, 5): destination (variable j of a diagonal, or n + P-index of
+    a pair), condensed row, the two indices into A's data)."""
+    nc = len(crow)
+    rows = np.repeat(np.arange(nc), np.diff(Cp))
+    diag = np.stack([Cj, rows, Cq, Cq], axis=1)
+    two = np.flatnonzero(np.diff(Cp) == 2)
+    if len(two) == 0:
+        return np.zeros((0, 2), np.int64), diag.astype(np.int64)
+    p1 = Cp[two]
+    pair_cols = np.stack([Cj[p1], Cj[p1 + 1]], axis=1)
+    pairs, inv = np.unique(pair_cols, axis=0, return_inverse=True)
+    off = np.stack([n + inv.reshape(-1), two, Cq[p1], Cq[p1 + 1]], axis=1)
+    return pairs.reshape(-1, 2), np.concatenate([diag, off.reshape(-1, 4)]).astype(np.int64)
+
+
 def kkt_structure(A: sp.csc_matrix, m_zero: int, n_nonneg: int, n_soc: int, lay: Layout | None,
-                  m_interior: int) -> KKTStructure:
-    """The (cached) structure of K for the pattern of A.  Value vector layout (see
-    :func:`hoplib.scp.ipm.kkt_values`): n variable diagonals, A's nnz entries (CSC order), m0
-    zero-row diagonals, l nonnegative diagonals, 10 upper entries per cone."""
-    key = _pattern_key(A, m_zero, lay, m_interior)
+                  m_interior: int, condense: bool = True) -> KKTStructure:
+    """The (cached) structure of K for the pattern of A, its short nonnegative rows condensed out
+    unless not condense.  Value vector layout (see :meth:`hoplib.scp.ipm.NewtonSystem._values`): n
+    variable diagonals, A's nnz entries (CSC order), m0 zero-row diagonals, l nonnegative diagonals,
+    10 upper entries per cone, one 0."""
+    key = _pattern_key(A, m_zero, lay, m_interior, condense)
     hit = _CACHE.get(key)
     if hit is not None:
         return hit
     n, m = A.shape[1], A.shape[0]
-    N = n + m
-    # K entries (row, col) in K index space, in value-vector order
+    mask, crow, Cp, Cj, Cq = _condensed_rows(A, m_zero, n_nonneg, condense)
+    pairs, terms = _condensed_terms(n, crow, Cp, Cj, Cq)
+    # K entries (row, col) in K index space, tagged by their value-vector index; the pairs after
     cols_a = np.repeat(np.arange(n), np.diff(A.indptr))
     rr = [np.arange(n), n + A.indices, n + np.arange(m_zero + n_nonneg)]
     cc = [np.arange(n), cols_a, n + np.arange(m_zero + n_nonneg)]
@@ -149,21 +208,31 @@ def kkt_structure(A: sp.csc_matrix, m_zero: int, n_nonneg: int, n_soc: int, lay:
     iu, ju = np.triu_indices(4)
     rr.append((c0[:, None] + iu[None]).ravel())
     cc.append((c0[:, None] + ju[None]).ravel())
-    r = np.concatenate(rr)
-    c = np.concatenate(cc)
-    inv = np.empty(N, np.int64)
+    r, c = np.concatenate(rr), np.concatenate(cc)
+    n_vals = len(r)
+    keep = ~(mask[np.maximum(r - n, 0)] & (r >= n)) & ~(mask[np.maximum(c - n, 0)] & (c >= n))
+    tag = np.concatenate([np.flatnonzero(keep), n_vals + np.arange(len(pairs))])
+    r = np.concatenate([r[keep], pairs[:, 0]])
+    c = np.concatenate([c[keep], pairs[:, 1]])
     perm = stage_order(A, m_zero, lay, m_interior)
+    perm = perm[~((perm >= n) & mask[np.maximum(perm - n, 0)])]
+    N = len(perm)
+    inv = np.full(n + m, -1, np.int64)
     inv[perm] = np.arange(N)
     pr, pc = inv[r], inv[c]
-    lo, hi = np.minimum(pr, pc), np.maximum(pr, pc)
-    M = sp.csc_matrix((np.arange(1, len(r) + 1, dtype=float), (lo, hi)), shape=(N, N))
+    M = sp.csc_matrix((tag + 1.0, (np.minimum(pr, pc), np.maximum(pr, pc))), shape=(N, N))
     M.sort_indices()
-    src = M.data.astype(np.int64) - 1
+    order = M.data.astype(np.int64) - 1
+    src = np.minimum(order, n_vals)
+    pos = np.empty(n_vals + len(pairs), np.int64)
+    pos[order] = np.arange(len(order))
+    dst = pos[np.where(terms[:, 0] < n, terms[:, 0], n_vals + terms[:, 0] - n)]
     signs = np.where(perm < n, 1.0, -1.0)
-    Kp = M.indptr.astype(np.int64)
-    Ki = M.indices.astype(np.int64)
+    Kp, Ki = M.indptr.astype(np.int64), M.indices.astype(np.int64)
     parent, Lp = ldl_symbolic(N, Kp, Ki)
-    out = KKTStructure(n, m, perm, Kp, Ki, src, signs, parent, Lp, *ldl_pattern(N, Kp, Ki, parent, Lp))
+    out = KKTStructure(n, m, perm, inv[:n].copy(), Kp, Ki, src, signs, parent, Lp,
+                       *ldl_pattern(N, Kp, Ki, parent, Lp), crow, Cp, Cj, Cq, dst, terms[:, 1].copy(),
+                       terms[:, 2].copy(), terms[:, 3].copy())
     if len(_CACHE) >= _CACHE_MAX:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = out

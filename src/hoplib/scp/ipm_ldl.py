@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["ldl_symbolic", "ldl_pattern", "ldl_numeric", "ldl_numeric_static", "ldl_solve",
-           "kkt_solve_refined", "kkt_solve_refined_pair"]
+           "kkt_solve_refined", "kkt_solve_refined_pair", "condense_values"]
 
 
 @njit(cache=True)
@@ -233,43 +233,65 @@ def _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, v, out):
 
 
 @njit(cache=True)
-def kkt_solve_refined(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, max_steps, rel_tol):
+def _condense_rhs(n, perm, cs, res, work):
+    """work (nr,) <- the right-hand side of the factored system (elimination order) for the residual
+    res (n+m,) of K0 (:mod:`hoplib.scp.ipm_kkt`, condensing): res at the factored positions, plus
+    a_i res_i / h_i on the variables of every condensed row i.  cs = (ipos, crow, Cp, Cj, Cx, hc):
+    elimination positions of the variables, the condensed rows, their entries by rows (columns,
+    values) and their h = w^2 + delta."""
+    ipos, crow, Cp, Cj, Cx, hc = cs
+    for i in range(work.shape[0]):
+        work[i] = res[perm[i]]
+    for c in range(crow.shape[0]):
+        f = res[n + crow[c]] / hc[c]
+        for p in range(Cp[c], Cp[c + 1]):
+            work[ipos[Cj[p]]] += Cx[p] * f
+
+
+@njit(cache=True)
+def _expand(n, perm, cs, work, res, step):
+    """step (n+m,) <- the solution of K for the residual res from the factored system's solution work
+    (see :func:`_condense_rhs`): dz_i = (a_i'dx - res_i) / h_i on the condensed rows."""
+    _, crow, Cp, Cj, Cx, hc = cs
+    for i in range(work.shape[0]):
+        step[perm[i]] = work[i]
+    for c in range(crow.shape[0]):
+        r = n + crow[c]
+        acc = -res[r]
+        for p in range(Cp[c], Cp[c + 1]):
+            acc += Cx[p] * step[Cj[p]]
+        step[r] = acc / hc[c]
+
+
+@njit(cache=True)
+def kkt_solve_refined(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, max_steps, rel_tol):
     """Solve K0 v = rhs (K0 of :func:`_kkt_apply`; rhs and v in K's natural order) with the factor
-    L D L' of the regularized K (elimination order perm) and iterative refinement against K0: at
-    most ``max_steps`` refinement passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a
-    pass gains less than a factor 2.  Returns (v, residual inf-norm, triangular solves made)."""
+    L D L' of the regularized K, condensed (elimination order perm, condensed rows cs of
+    :func:`_condense_rhs`), and iterative refinement against K0: at most ``max_steps`` refinement
+    passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a pass gains less than a
+    factor 2.  Returns (v, residual inf-norm, triangular solves made)."""
     N = rhs.shape[0]
+    nr = perm.shape[0]
     norm = 0.0
     for i in range(N):
         norm = max(norm, abs(rhs[i]))
     sol = np.zeros(N)
     res = rhs.copy()
+    work = np.empty(nr)
+    step = np.empty(N)
     trial = np.empty(N)
     kv = np.empty(N)
-    best = np.inf
+    best = np.full(1, np.inf)
     passes = 0
     for _ in range(max_steps + 1):
         passes += 1
-        work = np.empty(N)
-        for i in range(N):
-            work[i] = res[perm[i]]
-        step = ldl_solve(N, Lp, Li, Lx, D, work)
-        for i in range(N):
-            trial[perm[i]] = sol[perm[i]] + step[i]
-        _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, trial, kv)
-        e = 0.0
-        for i in range(N):
-            kv[i] = rhs[i] - kv[i]
-            e = max(e, abs(kv[i]))
-        if e >= best:
+        _condense_rhs(n, perm, cs, res, work)
+        _ldl_solve_inplace(nr, Lp, Li, Lx, D, work)
+        _expand(n, perm, cs, work, res, step)
+        if not _refine_pass(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, norm, sol, res, step, trial, kv, best,
+                            rel_tol):
             break
-        improved = e < 0.5 * best
-        sol[:] = trial
-        res[:] = kv
-        best = e
-        if e <= rel_tol * (1.0 + norm) or not improved:
-            break
-    return sol, best, passes
+    return sol, best[0], passes
 
 
 @njit(cache=True)
@@ -300,13 +322,12 @@ def _ldl_solve_pair(n, Lp, Li, Lx, D, x, y):
 
 
 @njit(cache=True)
-def _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, norm, sol, res, step, trial, kv, best, rel_tol):
-    """Accept or reject the correction step (elimination order) of one refinement pass of
+def _refine_pass(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, norm, sol, res, step, trial, kv, best, rel_tol):
+    """Accept or reject the correction step (natural order) of one refinement pass of
     :func:`kkt_solve_refined`: updates sol, res, best in place; returns True if refinement goes on."""
     N = rhs.shape[0]
     for i in range(N):
-        pi = perm[i]
-        trial[pi] = sol[pi] + step[i]
+        trial[i] = sol[i] + step[i]
     _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, trial, kv)
     e = 0.0
     for i in range(N):
@@ -322,12 +343,13 @@ def _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, norm, sol, res, st
 
 
 @njit(cache=True)
-def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, rhs2, max_steps,
+def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, rhs2, max_steps,
                            rel_tol):
     """:func:`kkt_solve_refined` of two right-hand sides with the same arithmetic on each (the same
     solutions, residuals and passes), their triangular solves sharing one traversal of L while both
     are still being refined.  Returns (v1, v2, triangular solves made, summed over the two)."""
     N = rhs1.shape[0]
+    nr = perm.shape[0]
     norm1 = 0.0
     norm2 = 0.0
     for i in range(N):
@@ -337,8 +359,10 @@ def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2
     sol2 = np.zeros(N)
     res1 = rhs1.copy()
     res2 = rhs2.copy()
-    w1 = np.empty(N)
-    w2 = np.empty(N)
+    w1 = np.empty(nr)
+    w2 = np.empty(nr)
+    step1 = np.empty(N)
+    step2 = np.empty(N)
     trial = np.empty(N)
     kv = np.empty(N)
     best1 = np.full(1, np.inf)
@@ -350,25 +374,32 @@ def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2
         if not (on1 or on2):
             break
         if on1:
-            for i in range(N):
-                w1[i] = res1[perm[i]]
+            _condense_rhs(n, perm, cs, res1, w1)
         if on2:
-            for i in range(N):
-                w2[i] = res2[perm[i]]
+            _condense_rhs(n, perm, cs, res2, w2)
         if on1 and on2:
-            _ldl_solve_pair(N, Lp, Li, Lx, D, w1, w2)
+            _ldl_solve_pair(nr, Lp, Li, Lx, D, w1, w2)
             passes += 2
         elif on1:
-            _ldl_solve_inplace(N, Lp, Li, Lx, D, w1)
+            _ldl_solve_inplace(nr, Lp, Li, Lx, D, w1)
             passes += 1
         else:
-            _ldl_solve_inplace(N, Lp, Li, Lx, D, w2)
+            _ldl_solve_inplace(nr, Lp, Li, Lx, D, w2)
             passes += 1
         if on1:
-            on1 = _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, norm1, sol1, res1, w1, trial, kv,
+            _expand(n, perm, cs, w1, res1, step1)
+            on1 = _refine_pass(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, norm1, sol1, res1, step1, trial, kv,
                                best1, rel_tol)
         if on2:
-            on2 = _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs2, norm2, sol2, res2, w2, trial, kv,
+            _expand(n, perm, cs, w2, res2, step2)
+            on2 = _refine_pass(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs2, norm2, sol2, res2, step2, trial, kv,
                                best2, rel_tol)
     return sol1, sol2, passes
 
+
+@njit(cache=True)
+def condense_values(Kx, Ax, ct_dst, ct_row, ct_a, ct_b, hc):
+    """Kx[ct_dst] += Ax[ct_a] Ax[ct_b] / hc[ct_row]: the condensed rows' terms in the stored entries
+    of K (:class:`hoplib.scp.ipm_kkt.KKTStructure`), in place."""
+    for t in range(ct_dst.shape[0]):
+        Kx[ct_dst[t]] += Ax[ct_a[t]] * Ax[ct_b[t]] / hc[ct_row[t]]
