@@ -208,28 +208,33 @@ def _ldl_solve_inplace(n, Lp, Li, Lx, D, x):
 
 
 @njit(cache=True)
-def _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, v, out):
-    """out = K0 v for K0 = [[0, A'], [A, -W'W]] (zero rows: 0 block), v and out (n+m,)."""
+def _residual(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, v, out):
+    """out = rhs - K0 v for K0 = [[0, A'], [A, -W'W]] (zero rows: 0 block), v and out (n+m,); returns
+    |out|_inf."""
     m = out.shape[0] - n
     for i in range(m):
-        out[n + i] = 0.0
+        out[n + i] = rhs[n + i]
     for j in range(n):
-        acc = 0.0
+        acc = rhs[j]
         vj = v[j]
         for p in range(Ap[j], Ap[j + 1]):
             r = Ai[p]
-            acc += Ax[p] * v[n + r]
-            out[n + r] += Ax[p] * vj
+            acc -= Ax[p] * v[n + r]
+            out[n + r] -= Ax[p] * vj
         out[j] = acc
     o = n + m0
     for i in range(n_l):
-        out[o + i] -= w2_l[i] * v[o + i]
+        out[o + i] += w2_l[i] * v[o + i]
     o = n + m0 + n_l
     for c in range(W2.shape[0]):
         b = o + 4 * c
         for i in range(4):
-            out[b + i] -= (W2[c, i, 0] * v[b] + W2[c, i, 1] * v[b + 1] + W2[c, i, 2] * v[b + 2]
+            out[b + i] += (W2[c, i, 0] * v[b] + W2[c, i, 1] * v[b + 1] + W2[c, i, 2] * v[b + 2]
                            + W2[c, i, 3] * v[b + 3])
+    e = 0.0
+    for i in range(out.shape[0]):
+        e = max(e, abs(out[i]))
+    return e
 
 
 @njit(cache=True)
@@ -249,49 +254,55 @@ def _condense_rhs(n, perm, cs, res, work):
 
 
 @njit(cache=True)
-def _expand(n, perm, cs, work, res, step):
-    """step (n+m,) <- the solution of K for the residual res from the factored system's solution work
-    (see :func:`_condense_rhs`): dz_i = (a_i'dx - res_i) / h_i on the condensed rows."""
-    _, crow, Cp, Cj, Cx, hc = cs
+def _expand(n, perm, cs, work, res, sol, trial):
+    """trial (n+m,) <- sol + the solution of K for the residual res, from the factored system's
+    solution work (see :func:`_condense_rhs`): dz_i = (a_i'dx - res_i) / h_i on the condensed rows."""
+    ipos, crow, Cp, Cj, Cx, hc = cs
     for i in range(work.shape[0]):
-        step[perm[i]] = work[i]
+        pi = perm[i]
+        trial[pi] = sol[pi] + work[i]
     for c in range(crow.shape[0]):
         r = n + crow[c]
         acc = -res[r]
         for p in range(Cp[c], Cp[c + 1]):
-            acc += Cx[p] * step[Cj[p]]
-        step[r] = acc / hc[c]
+            acc += Cx[p] * work[ipos[Cj[p]]]
+        trial[r] = sol[r] + acc / hc[c]
 
 
 @njit(cache=True)
 def kkt_solve_refined(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, max_steps, rel_tol):
-    """Solve K0 v = rhs (K0 of :func:`_kkt_apply`; rhs and v in K's natural order) with the factor
+    """Solve K0 v = rhs (K0 of :func:`_residual`; rhs and v in K's natural order) with the factor
     L D L' of the regularized K, condensed (elimination order perm, condensed rows cs of
     :func:`_condense_rhs`), and iterative refinement against K0: at most ``max_steps`` refinement
     passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a pass gains less than a
-    factor 2.  Returns (v, residual inf-norm, triangular solves made)."""
+    factor 2 (a pass that gains nothing is not taken).  Returns (v, residual inf-norm, triangular
+    solves made)."""
     N = rhs.shape[0]
-    nr = perm.shape[0]
     norm = 0.0
     for i in range(N):
         norm = max(norm, abs(rhs[i]))
     sol = np.zeros(N)
     res = rhs.copy()
-    work = np.empty(nr)
-    step = np.empty(N)
+    work = np.empty(perm.shape[0])
     trial = np.empty(N)
     kv = np.empty(N)
-    best = np.full(1, np.inf)
+    best = np.inf
     passes = 0
     for _ in range(max_steps + 1):
         passes += 1
         _condense_rhs(n, perm, cs, res, work)
-        _ldl_solve_inplace(nr, Lp, Li, Lx, D, work)
-        _expand(n, perm, cs, work, res, step)
-        if not _refine_pass(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, norm, sol, res, step, trial, kv, best,
-                            rel_tol):
+        _ldl_solve_inplace(work.shape[0], Lp, Li, Lx, D, work)
+        _expand(n, perm, cs, work, res, sol, trial)
+        e = _residual(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, trial, kv)
+        if e >= best:
             break
-    return sol, best[0], passes
+        improved = e < 0.5 * best
+        sol, trial = trial, sol
+        res, kv = kv, res
+        best = e
+        if e <= rel_tol * (1.0 + norm) or not improved:
+            break
+    return sol, best, passes
 
 
 @njit(cache=True)
@@ -322,27 +333,6 @@ def _ldl_solve_pair(n, Lp, Li, Lx, D, x, y):
 
 
 @njit(cache=True)
-def _refine_pass(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, norm, sol, res, step, trial, kv, best, rel_tol):
-    """Accept or reject the correction step (natural order) of one refinement pass of
-    :func:`kkt_solve_refined`: updates sol, res, best in place; returns True if refinement goes on."""
-    N = rhs.shape[0]
-    for i in range(N):
-        trial[i] = sol[i] + step[i]
-    _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, trial, kv)
-    e = 0.0
-    for i in range(N):
-        kv[i] = rhs[i] - kv[i]
-        e = max(e, abs(kv[i]))
-    if e >= best[0]:
-        return False
-    improved = e < 0.5 * best[0]
-    sol[:] = trial
-    res[:] = kv
-    best[0] = e
-    return not (e <= rel_tol * (1.0 + norm) or not improved)
-
-
-@njit(cache=True)
 def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, rhs2, max_steps,
                            rel_tol):
     """:func:`kkt_solve_refined` of two right-hand sides with the same arithmetic on each (the same
@@ -355,20 +345,13 @@ def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l
     for i in range(N):
         norm1 = max(norm1, abs(rhs1[i]))
         norm2 = max(norm2, abs(rhs2[i]))
-    sol1 = np.zeros(N)
-    sol2 = np.zeros(N)
-    res1 = rhs1.copy()
-    res2 = rhs2.copy()
-    w1 = np.empty(nr)
-    w2 = np.empty(nr)
-    step1 = np.empty(N)
-    step2 = np.empty(N)
-    trial = np.empty(N)
-    kv = np.empty(N)
-    best1 = np.full(1, np.inf)
-    best2 = np.full(1, np.inf)
-    on1 = True
-    on2 = True
+    sol1, sol2 = np.zeros(N), np.zeros(N)
+    res1, res2 = rhs1.copy(), rhs2.copy()
+    w1, w2 = np.empty(nr), np.empty(nr)
+    trial1, trial2 = np.empty(N), np.empty(N)
+    kv1, kv2 = np.empty(N), np.empty(N)
+    best1 = best2 = np.inf
+    on1 = on2 = True
     passes = 0
     for _ in range(max_steps + 1):
         if not (on1 or on2):
@@ -387,13 +370,23 @@ def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l
             _ldl_solve_inplace(nr, Lp, Li, Lx, D, w2)
             passes += 1
         if on1:
-            _expand(n, perm, cs, w1, res1, step1)
-            on1 = _refine_pass(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, norm1, sol1, res1, step1, trial, kv,
-                               best1, rel_tol)
+            _expand(n, perm, cs, w1, res1, sol1, trial1)
+            e = _residual(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, trial1, kv1)
+            on1 = e < best1
+            if on1:
+                on1 = e < 0.5 * best1 and e > rel_tol * (1.0 + norm1)
+                sol1, trial1 = trial1, sol1
+                res1, kv1 = kv1, res1
+                best1 = e
         if on2:
-            _expand(n, perm, cs, w2, res2, step2)
-            on2 = _refine_pass(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs2, norm2, sol2, res2, step2, trial, kv,
-                               best2, rel_tol)
+            _expand(n, perm, cs, w2, res2, sol2, trial2)
+            e = _residual(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs2, trial2, kv2)
+            on2 = e < best2
+            if on2:
+                on2 = e < 0.5 * best2 and e > rel_tol * (1.0 + norm2)
+                sol2, trial2 = trial2, sol2
+                res2, kv2 = kv2, res2
+                best2 = e
     return sol1, sol2, passes
 
 
