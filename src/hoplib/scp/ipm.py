@@ -168,7 +168,7 @@ class NewtonSystem:
             self.Kx = self.vals[ks.src]
             self.hc = w2_l[self.cl] + reg
             condense_values(self.Kx, self.A.data, ks.ct_dst, ks.ct_row, ks.ct_a, ks.ct_b, self.hc)
-            self.cs = (ks.ipos, ks.crow, ks.Cp, ks.Cj, self.Cx, self.hc)
+            self.cs = (ks.ipos, ks.Cp, ks.Cj, self.Cx, self.hc, ks.lpos, ks.qpos)
             self.Lx, self.D, nr = ldl_numeric_static(self.N, ks.Kp, ks.Ki, self.Kx, ks.Lp, ks.Li, ks.Rp,
                                                      ks.Rc, ks.Rq, ks.signs, self.st.dyn_eps,
                                                      self.st.dyn_delta)
@@ -191,9 +191,9 @@ class NewtonSystem:
         """(dx, dz) with K (dx, dz) = (rx, rz), refined against the unregularized K."""
         t = time.perf_counter()
         ks, n, A = self.ks, self.ks.n, self.A
-        sol, _, passes = kkt_solve_refined(n, ks.perm, ks.Lp, self.Li, self.Lx, self.D, self.cs, A.indptr,
-                                           A.indices, A.data, self.m0, self.l, self.w2_l, self.W2,
-                                           np.concatenate([rx, rz]), self.st.refine_steps, self.tol)
+        sol, _, passes = kkt_solve_refined(ks.Lp, self.Li, self.Lx, self.D, ks.order, self.cs, A.indptr,
+                                           ks.Arow, A.data, self.w2_l, self.W2, np.concatenate([rx, rz]),
+                                           self.st.refine_steps, self.tol)
         self.n_solves += 1
         self.n_passes += passes
         self.solve_s += time.perf_counter() - t
@@ -210,7 +210,7 @@ class NewtonSystem:
         s, z, tau, kappa = point
         rx, rz, rt = res
         dx, dz, ds, dtau, dk, alpha, passes = newton_step(
-            ks.n, self.m0, self.l, ks.perm, ks.Lp, self.Li, self.Lx, self.D, self.cs, A.indptr, A.indices,
+            ks.n, self.m0, self.l, ks.order, ks.Lp, self.Li, self.Lx, self.D, self.cs, A.indptr, ks.Arow,
             A.data, self.w2_l, self.W2, w_l, W, Wi, lam_l, lam_q, s, z, tau, kappa, rx, rz, rt, self.qs,
             self.bs, mu, self.st.refine_steps, self.tol, self.st.step_fraction)
         self.n_solves += 3

@@ -61,7 +61,10 @@ class KKTStructure:
     columns and by rows (:func:`hoplib.scp.ipm_ldl.ldl_pattern`).  Condensed rows (see the module
     doc): crow (nc,) their indices among the rows, in increasing order; Cp (nc+1,), Cj, Cq: their
     entries by rows (column, index into A's data); ct_dst, ct_row, ct_a, ct_b: the terms they add to
-    the stored entries of K, Kx[ct_dst] += Ax[ct_a] Ax[ct_b] / h[ct_row] (h: their w^2 + delta)."""
+    the stored entries of K, Kx[ct_dst] += Ax[ct_a] Ax[ct_b] / h[ct_row] (h: their w^2 + delta).
+    The refined solves keep their vectors in the order ``order`` (n+m,): perm, then the condensed rows;
+    Arow (nnz,): the position in it of the row of each entry of A (CSC order); lpos (l,), qpos (k, 4):
+    those of the nonnegative and the cone rows."""
 
     n: int
     m: int
@@ -85,6 +88,10 @@ class KKTStructure:
     ct_row: np.ndarray
     ct_a: np.ndarray
     ct_b: np.ndarray
+    order: np.ndarray
+    Arow: np.ndarray
+    lpos: np.ndarray
+    qpos: np.ndarray
 
     @property
     def nnz_l(self) -> int:
@@ -230,9 +237,14 @@ def kkt_structure(A: sp.csc_matrix, m_zero: int, n_nonneg: int, n_soc: int, lay:
     signs = np.where(perm < n, 1.0, -1.0)
     Kp, Ki = M.indptr.astype(np.int64), M.indices.astype(np.int64)
     parent, Lp = ldl_symbolic(N, Kp, Ki)
+    order = np.concatenate([perm, n + crow])
+    at = np.empty(n + m, np.int64)
+    at[order] = np.arange(n + m)
+    rows = at[n:]
+    lpos, qpos = rows[m_zero:m_zero + n_nonneg].copy(), rows[m_zero + n_nonneg:].reshape(n_soc, 4).copy()
     out = KKTStructure(n, m, perm, inv[:n].copy(), Kp, Ki, src, signs, parent, Lp,
                        *ldl_pattern(N, Kp, Ki, parent, Lp), crow, Cp, Cj, Cq, dst, terms[:, 1].copy(),
-                       terms[:, 2].copy(), terms[:, 3].copy())
+                       terms[:, 2].copy(), terms[:, 3].copy(), order, rows[A.indices], lpos, qpos)
     if len(_CACHE) >= _CACHE_MAX:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = out

@@ -208,29 +208,29 @@ def _ldl_solve_inplace(n, Lp, Li, Lx, D, x):
 
 
 @njit(cache=True)
-def _residual(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, v, out):
-    """out = rhs - K0 v for K0 = [[0, A'], [A, -W'W]] (zero rows: 0 block), v and out (n+m,); returns
-    |out|_inf."""
-    m = out.shape[0] - n
-    for i in range(m):
-        out[n + i] = rhs[n + i]
-    for j in range(n):
-        acc = rhs[j]
-        vj = v[j]
+def _residual(cs, Ap, Arow, Ax, w2_l, W2, rhs, v, out):
+    """out = rhs - K0 v for K0 = [[0, A'], [A, -W'W]] (zero rows: 0 block), v, rhs and out (n+m,) in
+    the order of the refined solves (:func:`kkt_solve_refined`; Arow: the positions of A's rows);
+    returns |out|_inf."""
+    ipos, _, _, _, _, lpos, qpos = cs
+    for i in range(out.shape[0]):
+        out[i] = rhs[i]
+    for j in range(ipos.shape[0]):
+        pj = ipos[j]
+        acc = 0.0
+        vj = v[pj]
         for p in range(Ap[j], Ap[j + 1]):
-            r = Ai[p]
-            acc -= Ax[p] * v[n + r]
-            out[n + r] -= Ax[p] * vj
-        out[j] = acc
-    o = n + m0
-    for i in range(n_l):
-        out[o + i] += w2_l[i] * v[o + i]
-    o = n + m0 + n_l
+            r = Arow[p]
+            acc += Ax[p] * v[r]
+            out[r] -= Ax[p] * vj
+        out[pj] -= acc
+    for i in range(lpos.shape[0]):
+        out[lpos[i]] += w2_l[i] * v[lpos[i]]
     for c in range(W2.shape[0]):
-        b = o + 4 * c
+        p0, p1, p2, p3 = qpos[c, 0], qpos[c, 1], qpos[c, 2], qpos[c, 3]
         for i in range(4):
-            out[b + i] += (W2[c, i, 0] * v[b] + W2[c, i, 1] * v[b + 1] + W2[c, i, 2] * v[b + 2]
-                           + W2[c, i, 3] * v[b + 3])
+            out[qpos[c, i]] += (W2[c, i, 0] * v[p0] + W2[c, i, 1] * v[p1] + W2[c, i, 2] * v[p2]
+                                + W2[c, i, 3] * v[p3])
     e = 0.0
     for i in range(out.shape[0]):
         e = max(e, abs(out[i]))
@@ -238,62 +238,82 @@ def _residual(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, v, out):
 
 
 @njit(cache=True)
-def _condense_rhs(n, perm, cs, res, work):
-    """work (nr,) <- the right-hand side of the factored system (elimination order) for the residual
-    res (n+m,) of K0 (:mod:`hoplib.scp.ipm_kkt`, condensing): res at the factored positions, plus
-    a_i res_i / h_i on the variables of every condensed row i.  cs = (ipos, crow, Cp, Cj, Cx, hc):
-    elimination positions of the variables, the condensed rows, their entries by rows (columns,
-    values) and their h = w^2 + delta."""
-    ipos, crow, Cp, Cj, Cx, hc = cs
-    for i in range(work.shape[0]):
-        work[i] = res[perm[i]]
-    for c in range(crow.shape[0]):
-        f = res[n + crow[c]] / hc[c]
+def _condense_rhs(nr, cs, res, work):
+    """work (nr,) <- the right-hand side of the factored system for the residual res (n+m,) of K0 in
+    the order of the refined solves (:mod:`hoplib.scp.ipm_kkt`, condensing): res at the factored
+    positions, plus a_i res_i / h_i on the variables of every condensed row i (position nr + i).
+    cs = (ipos, Cp, Cj, Cx, hc, lpos, qpos): positions of the variables, the condensed rows' entries
+    by rows (columns, values), their h = w^2 + delta, the positions of the nonnegative and cone
+    rows."""
+    ipos, Cp, Cj, Cx, hc, _, _ = cs
+    for i in range(nr):
+        work[i] = res[i]
+    for c in range(hc.shape[0]):
+        f = res[nr + c] / hc[c]
         for p in range(Cp[c], Cp[c + 1]):
             work[ipos[Cj[p]]] += Cx[p] * f
 
 
 @njit(cache=True)
-def _expand(n, perm, cs, work, res, sol, trial):
-    """trial (n+m,) <- sol + the solution of K for the residual res, from the factored system's
-    solution work (see :func:`_condense_rhs`): dz_i = (a_i'dx - res_i) / h_i on the condensed rows."""
-    ipos, crow, Cp, Cj, Cx, hc = cs
-    for i in range(work.shape[0]):
-        pi = perm[i]
-        trial[pi] = sol[pi] + work[i]
-    for c in range(crow.shape[0]):
-        r = n + crow[c]
-        acc = -res[r]
+def _expand(nr, cs, work, res, sol, trial):
+    """trial <- sol + the solution of K for the residual res, from the factored system's solution
+    work (see :func:`_condense_rhs`): dz_i = (a_i'dx - res_i) / h_i on the condensed rows."""
+    ipos, Cp, Cj, Cx, hc, _, _ = cs
+    for i in range(nr):
+        trial[i] = sol[i] + work[i]
+    for c in range(hc.shape[0]):
+        acc = -res[nr + c]
         for p in range(Cp[c], Cp[c + 1]):
             acc += Cx[p] * work[ipos[Cj[p]]]
-        trial[r] = sol[r] + acc / hc[c]
+        trial[nr + c] = sol[nr + c] + acc / hc[c]
 
 
 @njit(cache=True)
-def kkt_solve_refined(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, max_steps, rel_tol):
+def _permuted(order, v):
+    """v in the order of the refined solves."""
+    out = np.empty(v.shape[0])
+    for i in range(v.shape[0]):
+        out[i] = v[order[i]]
+    return out
+
+
+@njit(cache=True)
+def _natural(order, v):
+    """v back in K's natural order."""
+    out = np.empty(v.shape[0])
+    for i in range(v.shape[0]):
+        out[order[i]] = v[i]
+    return out
+
+
+@njit(cache=True)
+def kkt_solve_refined(Lp, Li, Lx, D, order, cs, Ap, Arow, Ax, w2_l, W2, rhs, max_steps, rel_tol):
     """Solve K0 v = rhs (K0 of :func:`_residual`; rhs and v in K's natural order) with the factor
-    L D L' of the regularized K, condensed (elimination order perm, condensed rows cs of
-    :func:`_condense_rhs`), and iterative refinement against K0: at most ``max_steps`` refinement
-    passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a pass gains less than a
-    factor 2 (a pass that gains nothing is not taken).  Returns (v, residual inf-norm, triangular
+    L D L' of the regularized K, condensed, and iterative refinement against K0: at most
+    ``max_steps`` refinement passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a pass
+    gains less than a factor 2 (a pass that gains nothing is not taken).  The vectors of the passes
+    are in the order ``order`` (:class:`hoplib.scp.ipm_kkt.KKTStructure`: the elimination order, then
+    the condensed rows; cs of :func:`_condense_rhs`).  Returns (v, residual inf-norm, triangular
     solves made)."""
     N = rhs.shape[0]
+    nr = Lp.shape[0] - 1
+    b = _permuted(order, rhs)
     norm = 0.0
     for i in range(N):
-        norm = max(norm, abs(rhs[i]))
+        norm = max(norm, abs(b[i]))
     sol = np.zeros(N)
-    res = rhs.copy()
-    work = np.empty(perm.shape[0])
+    res = b.copy()
+    work = np.empty(nr)
     trial = np.empty(N)
     kv = np.empty(N)
     best = np.inf
     passes = 0
     for _ in range(max_steps + 1):
         passes += 1
-        _condense_rhs(n, perm, cs, res, work)
-        _ldl_solve_inplace(work.shape[0], Lp, Li, Lx, D, work)
-        _expand(n, perm, cs, work, res, sol, trial)
-        e = _residual(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, trial, kv)
+        _condense_rhs(nr, cs, res, work)
+        _ldl_solve_inplace(nr, Lp, Li, Lx, D, work)
+        _expand(nr, cs, work, res, sol, trial)
+        e = _residual(cs, Ap, Arow, Ax, w2_l, W2, b, trial, kv)
         if e >= best:
             break
         improved = e < 0.5 * best
@@ -302,7 +322,7 @@ def kkt_solve_refined(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l, W2,
         best = e
         if e <= rel_tol * (1.0 + norm) or not improved:
             break
-    return sol, best, passes
+    return _natural(order, sol), best, passes
 
 
 @njit(cache=True)
@@ -333,20 +353,20 @@ def _ldl_solve_pair(n, Lp, Li, Lx, D, x, y):
 
 
 @njit(cache=True)
-def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, rhs2, max_steps,
-                           rel_tol):
+def kkt_solve_refined_pair(Lp, Li, Lx, D, order, cs, Ap, Arow, Ax, w2_l, W2, rhs1, rhs2, max_steps, rel_tol):
     """:func:`kkt_solve_refined` of two right-hand sides with the same arithmetic on each (the same
     solutions, residuals and passes), their triangular solves sharing one traversal of L while both
     are still being refined.  Returns (v1, v2, triangular solves made, summed over the two)."""
     N = rhs1.shape[0]
-    nr = perm.shape[0]
+    nr = Lp.shape[0] - 1
+    b1, b2 = _permuted(order, rhs1), _permuted(order, rhs2)
     norm1 = 0.0
     norm2 = 0.0
     for i in range(N):
-        norm1 = max(norm1, abs(rhs1[i]))
-        norm2 = max(norm2, abs(rhs2[i]))
+        norm1 = max(norm1, abs(b1[i]))
+        norm2 = max(norm2, abs(b2[i]))
     sol1, sol2 = np.zeros(N), np.zeros(N)
-    res1, res2 = rhs1.copy(), rhs2.copy()
+    res1, res2 = b1.copy(), b2.copy()
     w1, w2 = np.empty(nr), np.empty(nr)
     trial1, trial2 = np.empty(N), np.empty(N)
     kv1, kv2 = np.empty(N), np.empty(N)
@@ -357,9 +377,9 @@ def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l
         if not (on1 or on2):
             break
         if on1:
-            _condense_rhs(n, perm, cs, res1, w1)
+            _condense_rhs(nr, cs, res1, w1)
         if on2:
-            _condense_rhs(n, perm, cs, res2, w2)
+            _condense_rhs(nr, cs, res2, w2)
         if on1 and on2:
             _ldl_solve_pair(nr, Lp, Li, Lx, D, w1, w2)
             passes += 2
@@ -370,8 +390,8 @@ def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l
             _ldl_solve_inplace(nr, Lp, Li, Lx, D, w2)
             passes += 1
         if on1:
-            _expand(n, perm, cs, w1, res1, sol1, trial1)
-            e = _residual(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, trial1, kv1)
+            _expand(nr, cs, w1, res1, sol1, trial1)
+            e = _residual(cs, Ap, Arow, Ax, w2_l, W2, b1, trial1, kv1)
             on1 = e < best1
             if on1:
                 on1 = e < 0.5 * best1 and e > rel_tol * (1.0 + norm1)
@@ -379,15 +399,15 @@ def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, n_l, w2_l
                 res1, kv1 = kv1, res1
                 best1 = e
         if on2:
-            _expand(n, perm, cs, w2, res2, sol2, trial2)
-            e = _residual(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs2, trial2, kv2)
+            _expand(nr, cs, w2, res2, sol2, trial2)
+            e = _residual(cs, Ap, Arow, Ax, w2_l, W2, b2, trial2, kv2)
             on2 = e < best2
             if on2:
                 on2 = e < 0.5 * best2 and e > rel_tol * (1.0 + norm2)
                 sol2, trial2 = trial2, sol2
                 res2, kv2 = kv2, res2
                 best2 = e
-    return sol1, sol2, passes
+    return _natural(order, sol1), _natural(order, sol2), passes
 
 
 @njit(cache=True)

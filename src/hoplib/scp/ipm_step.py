@@ -94,20 +94,21 @@ def _max_step(s, z, tau, kappa, ds, dz, dtau, dk, m0, l):
 
 
 @njit(cache=True)
-def newton_step(n, m0, l, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, w2_l, W2, w_l, W, Wi, lam_l, lam_q, s, z, tau,
-                kappa, rx, rz, rt, qs, bs, mu, refine_steps, tol, step_fraction):
+def newton_step(n, m0, l, order, Lp, Li, Lx, D, cs, Ap, Arow, Ax, w2_l, W2, w_l, W, Wi, lam_l, lam_q, s, z,
+                tau, kappa, rx, rz, rt, qs, bs, mu, refine_steps, tol, step_fraction):
     """The predictor–corrector direction at (x, s, z, tau, kappa) with residuals (rx, rz, rt) and
-    complementarity mu, for the factor (Lp, Li, Lx, D; elimination order perm) of the Newton system
-    of the scaling (w2_l, W2 = W'W; w_l, W, Wi = W^{-1}, lam) with the condensed rows cs of
-    :func:`hoplib.scp.ipm_ldl.kkt_solve_refined`: returns (dx, dz, ds, dtau, dkappa,
+    complementarity mu, for the factor (Lp, Li, Lx, D) of the Newton system of the scaling (w2_l,
+    W2 = W'W; w_l, W, Wi = W^{-1}, lam), its solves in the order ``order`` with the condensed rows
+    cs and A (Ap, Arow: the positions of its rows, Ax) of :func:`hoplib.scp.ipm_ldl.kkt_solve_refined`:
+    returns (dx, dz, ds, dtau, dkappa,
     alpha (the step, step_fraction of the way to the boundary, at most 1), triangular solves made)."""
     k = W.shape[0]
     lam_q2 = jordan_product(lam_q, lam_q)
     d_l = lam_l * lam_l
     rhs_c = np.concatenate((-qs, bs))
     rhs_a = _target_rhs(n, m0, l, rx, rz, 1.0, w_l, W, lam_l, lam_q, d_l, lam_q2)
-    v1, va, passes = kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, l, w2_l, W2, rhs_c,
-                                            rhs_a, refine_steps, tol)
+    v1, va, passes = kkt_solve_refined_pair(Lp, Li, Lx, D, order, cs, Ap, Arow, Ax, w2_l, W2, rhs_c, rhs_a,
+                                            refine_steps, tol)
     acc = 0.0
     for j in range(n):
         acc += qs[j] * v1[j]
@@ -128,8 +129,7 @@ def newton_step(n, m0, l, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, w2_l, W2, w_l, W,
     d_k = tau * kappa + dta * dka - sigma * mu
     eta = 1.0 - sigma
     rhs = _target_rhs(n, m0, l, rx, rz, eta, w_l, W, lam_l, lam_q, d_l2, d_q2)
-    v2, _, p2 = kkt_solve_refined(n, perm, Lp, Li, Lx, D, cs, Ap, Ai, Ax, m0, l, w2_l, W2, rhs, refine_steps,
-                                   tol)
+    v2, _, p2 = kkt_solve_refined(Lp, Li, Lx, D, order, cs, Ap, Arow, Ax, w2_l, W2, rhs, refine_steps, tol)
     dx, dz, ds, dtau, dk, _, _ = _complete(n, m0, l, v2, v1, den0, qs, bs, tau, d_k, eta, rt, w_l, W, lam_l,
                                            lam_q, d_l2, d_q2)
     alpha = min(1.0, step_fraction * _max_step(s, z, tau, kappa, ds, dz, dtau, dk, m0, l))
