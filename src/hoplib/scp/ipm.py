@@ -8,8 +8,9 @@ Terlaky, *On implementing a primal-dual interior-point method for conic quadrati
 Math. Prog. 95, 2003), so that one run ends either at an optimum (tau > 0) or at an infeasibility
 certificate (tau -> 0): y = z with A'y = 0, b'y < 0.  Mehrotra predictor–corrector steps with
 Nesterov–Todd scaling (:mod:`hoplib.scp.ipm_cones`); each step factors the quasi-definite Newton
-system once (:mod:`hoplib.scp.ipm_kkt`, :mod:`hoplib.scp.ipm_ldl`: stage order of the hop, static
-and dynamic regularization, iterative refinement against the unregularized system) and solves it
+system once (:mod:`hoplib.scp.ipm_kkt`, :mod:`hoplib.scp.ipm_ldl`: stage order of the hop, the
+nonnegative rows of one or two entries condensed out, static and dynamic regularization, iterative
+refinement against the unregularized system) and solves it
 three times: the embedding's constant right-hand side with the predictor's, then the corrector's
 (:func:`hoplib.scp.ipm_step.newton_step`, one compiled call; the residuals and stopping measures are
 one more, :func:`hoplib.scp.ipm_residuals.embedding_residuals`).
