@@ -25,7 +25,7 @@ def embedding_residuals(Ap, Ai, Ax, x, s, z, tau, kappa, qs, bs, D, E):
     infinity norms of the unscaled primal and dual residuals rz / (E tau), rx / (D tau); [5] the
     objective error they allow, |rd'xu| + |rp'zu|; [6], [7], [8] the infinity norms of xu, su, zu;
     [9] b'y and [10] |y|_inf of y = E z; [11] |A'y|_inf = |rx - qs tau|_inf / D.
-    (xu, su, zu: the unscaled point; q = qs / D and b = bs / E.)"""
+    (xu, su, zu: the unscaled point; q = qs / D and b = bs / E; one division per entry of D and E.)"""
     n = x.shape[0]
     m = s.shape[0]
     rx = np.empty(n)
@@ -33,6 +33,7 @@ def embedding_residuals(Ap, Ai, Ax, x, s, z, tau, kappa, qs, bs, D, E):
     for i in range(m):
         rz[i] = s[i] - bs[i] * tau
     out = np.zeros(12)
+    it = 1.0 / tau
     rt = kappa
     pc = 0.0
     res_d = 0.0
@@ -48,13 +49,15 @@ def embedding_residuals(Ap, Ai, Ax, x, s, z, tau, kappa, qs, bs, D, E):
             rz[r] += Ax[p] * xj
         rx[j] = acc + qs[j] * tau
         rt += qs[j] * xj
-        xu = D[j] * xj / tau
-        pc += qs[j] / D[j] * xu
-        rd = rx[j] / D[j] / tau
+        dj = D[j]
+        idj = 1.0 / dj
+        xu = dj * xj * it
+        pc += qs[j] * idj * xu
+        rd = rx[j] * idj * it
         res_d = max(res_d, abs(rd))
         err_d += rd * xu
         nx = max(nx, abs(xu))
-        aty = max(aty, abs(acc / D[j]))
+        aty = max(aty, abs(acc * idj))
     dc = 0.0
     res_p = 0.0
     err_p = 0.0
@@ -64,15 +67,18 @@ def embedding_residuals(Ap, Ai, Ax, x, s, z, tau, kappa, qs, bs, D, E):
     ny = 0.0
     for i in range(m):
         rt += bs[i] * z[i]
-        zu = E[i] * z[i] / tau
-        dc -= bs[i] / E[i] * zu
-        rp = rz[i] / E[i] / tau
+        ei = E[i]
+        iei = 1.0 / ei
+        y = ei * z[i]
+        zu = y * it
+        bu = bs[i] * iei
+        dc -= bu * zu
+        rp = rz[i] * iei * it
         res_p = max(res_p, abs(rp))
         err_p += rp * zu
-        ns = max(ns, abs(s[i] / E[i] / tau))
+        ns = max(ns, abs(s[i] * iei * it))
         nz = max(nz, abs(zu))
-        y = E[i] * z[i]
-        by += bs[i] / E[i] * y
+        by += bu * y
         ny = max(ny, abs(y))
     out[0] = rt
     out[1] = pc
