@@ -45,13 +45,11 @@ from hoplib.scp.ipm_cones import (
     soc_square,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
-from hoplib.scp.ipm_ldl import condense_values, kkt_solve_refined, ldl_numeric_static
+from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_values, ldl_numeric_static
 from hoplib.scp.ipm_residuals import embedding_residuals
 from hoplib.scp.ipm_step import newton_step
 
 __all__ = ["IPMSettings", "IPMResult", "NewtonSystem", "solve_socp", "equilibrate"]
-
-_IU, _JU = np.triu_indices(4)
 
 
 @dataclasses.dataclass
@@ -143,8 +141,7 @@ class NewtonSystem:
         self.A, self.qs, self.bs = As, qs, bs
         self.ks, self.m0, self.l, self.k, self.st = ks, m0, l, k, st
         self.N = len(ks.perm)  # the factored system's size
-        self.vals = np.zeros(ks.n + As.nnz + m0 + l + 10 * k + 1)  # the last slot stays 0
-        self.vals[ks.n:ks.n + As.nnz] = As.data
+        self.vals = np.empty(ks.n + As.nnz + m0 + l + 10 * k + 1)  # workspace of kkt_values
         self.Cx = As.data[ks.Cq]
         self.cl = ks.crow - m0  # the condensed rows among the nonnegative ones
         self.tol = st.refine_tol
@@ -165,10 +162,8 @@ class NewtonSystem:
         self.Li = ks.Li
         for grow in (1.0, 1e2, 1e4):
             reg = self.st.static_reg * grow
-            self._values(w2_l, W2, reg)
-            self.Kx = self.vals[ks.src]
-            self.hc = w2_l[self.cl] + reg
-            condense_values(self.Kx, self.A.data, ks.ct_dst, ks.ct_row, ks.ct_a, ks.ct_b, self.hc)
+            self.Kx, self.hc = kkt_values(self.vals, ks.src, ks.n, self.A.data, self.m0, w2_l, W2, reg,
+                                          self.cl, ks.ct_dst, ks.ct_row, ks.ct_a, ks.ct_b)
             self.cs = (ks.ipos, ks.Cp, ks.Cj, self.Cx, self.hc, ks.lpos, ks.qpos)
             self.Lx, self.D, nr = ldl_numeric_static(self.N, ks.Kp, ks.Ki, self.Kx, ks.Lp, ks.Li, ks.Rp,
                                                      ks.Rc, ks.Rq, ks.signs, self.st.dyn_eps,
@@ -177,16 +172,6 @@ class NewtonSystem:
             if np.isfinite(self.D).all():
                 break
         self.factor_s += time.perf_counter() - t
-
-    def _values(self, w2_l: np.ndarray, W2: np.ndarray, reg: float) -> None:
-        """The value vector of K (see :func:`hoplib.scp.ipm_kkt.kkt_structure`) at static
-        regularization reg."""
-        n, nnz, m0 = self.ks.n, self.A.nnz, self.m0
-        self.vals[:n] = reg
-        self.vals[n + nnz:n + nnz + m0] = -reg
-        o = n + nnz + m0
-        self.vals[o:o + self.l] = -(w2_l + reg)
-        self.vals[o + self.l:-1] = -(W2[:, _IU, _JU] + reg * (_IU == _JU)).ravel()
 
     def solve(self, rx: np.ndarray, rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(dx, dz) with K (dx, dz) = (rx, rz), refined against the unregularized K."""

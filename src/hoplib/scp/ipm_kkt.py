@@ -55,7 +55,7 @@ class KKTStructure:
     perm (nr,): K index (variables 0..n-1, rows n..n+m-1) of each elimination position (nr = n + m
     less the condensed rows); ipos (n,): elimination position of each variable; Kp, Ki:
     upper-triangular CSC pattern of the permuted K; src (nnz,): index into the value vector of
-    :meth:`hoplib.scp.ipm.NewtonSystem._values` for each stored entry (its last slot holds 0, the start of
+    :func:`hoplib.scp.ipm_ldl.kkt_values` for each stored entry (its last slot holds 0, the start of
     a condensed 2x2 term between two variables); signs (nr,): +1 variable, -1 row, in elimination
     order; parent, Lp: elimination tree and column pointers of L; Li, Rp, Rc, Rq: the pattern of L by
     columns and by rows (:func:`hoplib.scp.ipm_ldl.ldl_pattern`).  Condensed rows (see the module
@@ -197,7 +197,7 @@ def _condensed_terms(n: int, crow: np.ndarray, Cp: np.ndarray, Cj: np.ndarray, C
 def kkt_structure(A: sp.csc_matrix, m_zero: int, n_nonneg: int, n_soc: int, lay: Layout | None,
                   m_interior: int, condense: bool = True) -> KKTStructure:
     """The (cached) structure of K for the pattern of A, its short nonnegative rows condensed out
-    unless not condense.  Value vector layout (see :meth:`hoplib.scp.ipm.NewtonSystem._values`): n
+    unless not condense.  Value vector layout (see :func:`hoplib.scp.ipm_ldl.kkt_values`): n
     variable diagonals, A's nnz entries (CSC order), m0 zero-row diagonals, l nonnegative diagonals,
     10 upper entries per cone, one 0."""
     key = _pattern_key(A, m_zero, lay, m_interior, condense)

@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["ldl_symbolic", "ldl_pattern", "ldl_numeric", "ldl_numeric_static", "ldl_solve",
-           "kkt_solve_refined", "kkt_solve_refined_pair", "condense_values"]
+           "kkt_solve_refined", "kkt_solve_refined_pair", "kkt_values"]
 
 
 @njit(cache=True)
@@ -411,8 +411,40 @@ def kkt_solve_refined_pair(Lp, Li, Lx, D, order, cs, Ap, Arow, Ax, w2_l, W2, rhs
 
 
 @njit(cache=True)
-def condense_values(Kx, Ax, ct_dst, ct_row, ct_a, ct_b, hc):
-    """Kx[ct_dst] += Ax[ct_a] Ax[ct_b] / hc[ct_row]: the condensed rows' terms in the stored entries
-    of K (:class:`hoplib.scp.ipm_kkt.KKTStructure`), in place."""
+def kkt_values(vals, src, n, Ax, m0, w2_l, W2, reg, cl, ct_dst, ct_row, ct_a, ct_b):
+    """The stored entries Kx of K (:class:`hoplib.scp.ipm_kkt.KKTStructure`) at the scaling (w2_l
+    (l,), W2 (k,4,4)) and static regularization reg, and hc (nc,) = w^2 + reg of the condensed rows
+    (cl: their indices among the nonnegative rows).  vals: workspace for the value vector (n
+    variable diagonals, A's entries Ax (CSC order), m0 zero-row diagonals, l nonnegative diagonals,
+    10 upper entries per cone, one 0); Kx = vals[src], plus the condensed rows' terms
+    Ax[ct_a] Ax[ct_b] / hc[ct_row] at ct_dst."""
+    nnz = Ax.shape[0]
+    n_l = w2_l.shape[0]
+    for j in range(n):
+        vals[j] = reg
+    for p in range(nnz):
+        vals[n + p] = Ax[p]
+    o = n + nnz
+    for i in range(m0):
+        vals[o + i] = -reg
+    o += m0
+    for i in range(n_l):
+        vals[o + i] = -(w2_l[i] + reg)
+    o += n_l
+    for c in range(W2.shape[0]):
+        for i in range(4):
+            vals[o] = -(W2[c, i, i] + reg)
+            o += 1
+            for j in range(i + 1, 4):
+                vals[o] = -W2[c, i, j]
+                o += 1
+    vals[o] = 0.0
+    Kx = np.empty(src.shape[0])
+    for t in range(src.shape[0]):
+        Kx[t] = vals[src[t]]
+    hc = np.empty(cl.shape[0])
+    for c in range(cl.shape[0]):
+        hc[c] = w2_l[cl[c]] + reg
     for t in range(ct_dst.shape[0]):
         Kx[ct_dst[t]] += Ax[ct_a[t]] * Ax[ct_b[t]] / hc[ct_row[t]]
+    return Kx, hc
