@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["ldl_symbolic", "ldl_pattern", "ldl_numeric", "ldl_numeric_static", "ldl_solve",
-           "kkt_solve_refined", "kkt_solve_refined_pair"]
+           "kkt_solve_refined", "kkt_solve_refined_pair", "kkt_values"]
 
 
 @njit(cache=True)
@@ -208,68 +208,121 @@ def _ldl_solve_inplace(n, Lp, Li, Lx, D, x):
 
 
 @njit(cache=True)
-def _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, v, out):
-    """out = K0 v for K0 = [[0, A'], [A, -W'W]] (zero rows: 0 block), v and out (n+m,)."""
-    m = out.shape[0] - n
-    for i in range(m):
-        out[n + i] = 0.0
-    for j in range(n):
+def _residual(cs, Ap, Arow, Ax, w2_l, W2, rhs, v, out):
+    """out = rhs - K0 v for K0 = [[0, A'], [A, -W'W]] (zero rows: 0 block), v, rhs and out (n+m,) in
+    the order of the refined solves (:func:`kkt_solve_refined`; Arow: the positions of A's rows);
+    returns |out|_inf."""
+    ipos, _, _, _, _, lpos, qpos = cs
+    for i in range(out.shape[0]):
+        out[i] = rhs[i]
+    for j in range(ipos.shape[0]):
+        pj = ipos[j]
         acc = 0.0
-        vj = v[j]
+        vj = v[pj]
         for p in range(Ap[j], Ap[j + 1]):
-            r = Ai[p]
-            acc += Ax[p] * v[n + r]
-            out[n + r] += Ax[p] * vj
-        out[j] = acc
-    o = n + m0
-    for i in range(n_l):
-        out[o + i] -= w2_l[i] * v[o + i]
-    o = n + m0 + n_l
+            r = Arow[p]
+            acc += Ax[p] * v[r]
+            out[r] -= Ax[p] * vj
+        out[pj] -= acc
+    for i in range(lpos.shape[0]):
+        out[lpos[i]] += w2_l[i] * v[lpos[i]]
     for c in range(W2.shape[0]):
-        b = o + 4 * c
+        p0, p1, p2, p3 = qpos[c, 0], qpos[c, 1], qpos[c, 2], qpos[c, 3]
         for i in range(4):
-            out[b + i] -= (W2[c, i, 0] * v[b] + W2[c, i, 1] * v[b + 1] + W2[c, i, 2] * v[b + 2]
-                           + W2[c, i, 3] * v[b + 3])
+            out[qpos[c, i]] += (W2[c, i, 0] * v[p0] + W2[c, i, 1] * v[p1] + W2[c, i, 2] * v[p2]
+                                + W2[c, i, 3] * v[p3])
+    e = 0.0
+    for i in range(out.shape[0]):
+        e = max(e, abs(out[i]))
+    return e
 
 
 @njit(cache=True)
-def kkt_solve_refined(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, max_steps, rel_tol):
-    """Solve K0 v = rhs (K0 of :func:`_kkt_apply`; rhs and v in K's natural order) with the factor
-    L D L' of the regularized K (elimination order perm) and iterative refinement against K0: at
-    most ``max_steps`` refinement passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a
-    pass gains less than a factor 2.  Returns (v, residual inf-norm, triangular solves made)."""
+def _condense_rhs(nr, cs, res, work):
+    """work (nr,) <- the right-hand side of the factored system for the residual res (n+m,) of K0 in
+    the order of the refined solves (:mod:`hoplib.scp.ipm_kkt`, condensing): res at the factored
+    positions, plus a_i res_i / h_i on the variables of every condensed row i (position nr + i).
+    cs = (ipos, Cp, Cj, Cx, hc, lpos, qpos): positions of the variables, the condensed rows' entries
+    by rows (columns, values), their h = w^2 + delta, the positions of the nonnegative and cone
+    rows."""
+    ipos, Cp, Cj, Cx, hc, _, _ = cs
+    for i in range(nr):
+        work[i] = res[i]
+    for c in range(hc.shape[0]):
+        f = res[nr + c] / hc[c]
+        for p in range(Cp[c], Cp[c + 1]):
+            work[ipos[Cj[p]]] += Cx[p] * f
+
+
+@njit(cache=True)
+def _expand(nr, cs, work, res, sol, trial):
+    """trial <- sol + the solution of K for the residual res, from the factored system's solution
+    work (see :func:`_condense_rhs`): dz_i = (a_i'dx - res_i) / h_i on the condensed rows."""
+    ipos, Cp, Cj, Cx, hc, _, _ = cs
+    for i in range(nr):
+        trial[i] = sol[i] + work[i]
+    for c in range(hc.shape[0]):
+        acc = -res[nr + c]
+        for p in range(Cp[c], Cp[c + 1]):
+            acc += Cx[p] * work[ipos[Cj[p]]]
+        trial[nr + c] = sol[nr + c] + acc / hc[c]
+
+
+@njit(cache=True)
+def _permuted(order, v):
+    """v in the order of the refined solves."""
+    out = np.empty(v.shape[0])
+    for i in range(v.shape[0]):
+        out[i] = v[order[i]]
+    return out
+
+
+@njit(cache=True)
+def _natural(order, v):
+    """v back in K's natural order."""
+    out = np.empty(v.shape[0])
+    for i in range(v.shape[0]):
+        out[order[i]] = v[i]
+    return out
+
+
+@njit(cache=True)
+def kkt_solve_refined(Lp, Li, Lx, D, order, cs, Ap, Arow, Ax, w2_l, W2, rhs, max_steps, rel_tol):
+    """Solve K0 v = rhs (K0 of :func:`_residual`; rhs and v in K's natural order) with the factor
+    L D L' of the regularized K, condensed, and iterative refinement against K0: at most
+    ``max_steps`` refinement passes, stopping at a residual of rel_tol (1 + |rhs|_inf) or when a pass
+    gains less than a factor 2 (a pass that gains nothing is not taken).  The vectors of the passes
+    are in the order ``order`` (:class:`hoplib.scp.ipm_kkt.KKTStructure`: the elimination order, then
+    the condensed rows; cs of :func:`_condense_rhs`).  Returns (v, residual inf-norm, triangular
+    solves made)."""
     N = rhs.shape[0]
+    nr = Lp.shape[0] - 1
+    b = _permuted(order, rhs)
     norm = 0.0
     for i in range(N):
-        norm = max(norm, abs(rhs[i]))
+        norm = max(norm, abs(b[i]))
     sol = np.zeros(N)
-    res = rhs.copy()
+    res = b.copy()
+    work = np.empty(nr)
     trial = np.empty(N)
     kv = np.empty(N)
     best = np.inf
     passes = 0
     for _ in range(max_steps + 1):
         passes += 1
-        work = np.empty(N)
-        for i in range(N):
-            work[i] = res[perm[i]]
-        step = ldl_solve(N, Lp, Li, Lx, D, work)
-        for i in range(N):
-            trial[perm[i]] = sol[perm[i]] + step[i]
-        _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, trial, kv)
-        e = 0.0
-        for i in range(N):
-            kv[i] = rhs[i] - kv[i]
-            e = max(e, abs(kv[i]))
+        _condense_rhs(nr, cs, res, work)
+        _ldl_solve_inplace(nr, Lp, Li, Lx, D, work)
+        _expand(nr, cs, work, res, sol, trial)
+        e = _residual(cs, Ap, Arow, Ax, w2_l, W2, b, trial, kv)
         if e >= best:
             break
         improved = e < 0.5 * best
-        sol[:] = trial
-        res[:] = kv
+        sol, trial = trial, sol
+        res, kv = kv, res
         best = e
         if e <= rel_tol * (1.0 + norm) or not improved:
             break
-    return sol, best, passes
+    return _natural(order, sol), best, passes
 
 
 @njit(cache=True)
@@ -300,75 +353,98 @@ def _ldl_solve_pair(n, Lp, Li, Lx, D, x, y):
 
 
 @njit(cache=True)
-def _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs, norm, sol, res, step, trial, kv, best, rel_tol):
-    """Accept or reject the correction step (elimination order) of one refinement pass of
-    :func:`kkt_solve_refined`: updates sol, res, best in place; returns True if refinement goes on."""
-    N = rhs.shape[0]
-    for i in range(N):
-        pi = perm[i]
-        trial[pi] = sol[pi] + step[i]
-    _kkt_apply(n, Ap, Ai, Ax, m0, n_l, w2_l, W2, trial, kv)
-    e = 0.0
-    for i in range(N):
-        kv[i] = rhs[i] - kv[i]
-        e = max(e, abs(kv[i]))
-    if e >= best[0]:
-        return False
-    improved = e < 0.5 * best[0]
-    sol[:] = trial
-    res[:] = kv
-    best[0] = e
-    return not (e <= rel_tol * (1.0 + norm) or not improved)
-
-
-@njit(cache=True)
-def kkt_solve_refined_pair(n, perm, Lp, Li, Lx, D, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, rhs2, max_steps,
-                           rel_tol):
+def kkt_solve_refined_pair(Lp, Li, Lx, D, order, cs, Ap, Arow, Ax, w2_l, W2, rhs1, rhs2, max_steps, rel_tol):
     """:func:`kkt_solve_refined` of two right-hand sides with the same arithmetic on each (the same
     solutions, residuals and passes), their triangular solves sharing one traversal of L while both
     are still being refined.  Returns (v1, v2, triangular solves made, summed over the two)."""
     N = rhs1.shape[0]
+    nr = Lp.shape[0] - 1
+    b1, b2 = _permuted(order, rhs1), _permuted(order, rhs2)
     norm1 = 0.0
     norm2 = 0.0
     for i in range(N):
-        norm1 = max(norm1, abs(rhs1[i]))
-        norm2 = max(norm2, abs(rhs2[i]))
-    sol1 = np.zeros(N)
-    sol2 = np.zeros(N)
-    res1 = rhs1.copy()
-    res2 = rhs2.copy()
-    w1 = np.empty(N)
-    w2 = np.empty(N)
-    trial = np.empty(N)
-    kv = np.empty(N)
-    best1 = np.full(1, np.inf)
-    best2 = np.full(1, np.inf)
-    on1 = True
-    on2 = True
+        norm1 = max(norm1, abs(b1[i]))
+        norm2 = max(norm2, abs(b2[i]))
+    sol1, sol2 = np.zeros(N), np.zeros(N)
+    res1, res2 = b1.copy(), b2.copy()
+    w1, w2 = np.empty(nr), np.empty(nr)
+    trial1, trial2 = np.empty(N), np.empty(N)
+    kv1, kv2 = np.empty(N), np.empty(N)
+    best1 = best2 = np.inf
+    on1 = on2 = True
     passes = 0
     for _ in range(max_steps + 1):
         if not (on1 or on2):
             break
         if on1:
-            for i in range(N):
-                w1[i] = res1[perm[i]]
+            _condense_rhs(nr, cs, res1, w1)
         if on2:
-            for i in range(N):
-                w2[i] = res2[perm[i]]
+            _condense_rhs(nr, cs, res2, w2)
         if on1 and on2:
-            _ldl_solve_pair(N, Lp, Li, Lx, D, w1, w2)
+            _ldl_solve_pair(nr, Lp, Li, Lx, D, w1, w2)
             passes += 2
         elif on1:
-            _ldl_solve_inplace(N, Lp, Li, Lx, D, w1)
+            _ldl_solve_inplace(nr, Lp, Li, Lx, D, w1)
             passes += 1
         else:
-            _ldl_solve_inplace(N, Lp, Li, Lx, D, w2)
+            _ldl_solve_inplace(nr, Lp, Li, Lx, D, w2)
             passes += 1
         if on1:
-            on1 = _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs1, norm1, sol1, res1, w1, trial, kv,
-                               best1, rel_tol)
+            _expand(nr, cs, w1, res1, sol1, trial1)
+            e = _residual(cs, Ap, Arow, Ax, w2_l, W2, b1, trial1, kv1)
+            on1 = e < best1
+            if on1:
+                on1 = e < 0.5 * best1 and e > rel_tol * (1.0 + norm1)
+                sol1, trial1 = trial1, sol1
+                res1, kv1 = kv1, res1
+                best1 = e
         if on2:
-            on2 = _refine_pass(n, perm, Ap, Ai, Ax, m0, n_l, w2_l, W2, rhs2, norm2, sol2, res2, w2, trial, kv,
-                               best2, rel_tol)
-    return sol1, sol2, passes
+            _expand(nr, cs, w2, res2, sol2, trial2)
+            e = _residual(cs, Ap, Arow, Ax, w2_l, W2, b2, trial2, kv2)
+            on2 = e < best2
+            if on2:
+                on2 = e < 0.5 * best2 and e > rel_tol * (1.0 + norm2)
+                sol2, trial2 = trial2, sol2
+                res2, kv2 = kv2, res2
+                best2 = e
+    return _natural(order, sol1), _natural(order, sol2), passes
 
+
+@njit(cache=True)
+def kkt_values(vals, src, n, Ax, m0, w2_l, W2, reg, cl, ct_dst, ct_row, ct_a, ct_b):
+    """The stored entries Kx of K (:class:`hoplib.scp.ipm_kkt.KKTStructure`) at the scaling (w2_l
+    (l,), W2 (k,4,4)) and static regularization reg, and hc (nc,) = w^2 + reg of the condensed rows
+    (cl: their indices among the nonnegative rows).  vals: workspace for the value vector (n
+    variable diagonals, A's entries Ax (CSC order), m0 zero-row diagonals, l nonnegative diagonals,
+    10 upper entries per cone, one 0); Kx = vals[src], plus the condensed rows' terms
+    Ax[ct_a] Ax[ct_b] / hc[ct_row] at ct_dst."""
+    nnz = Ax.shape[0]
+    n_l = w2_l.shape[0]
+    for j in range(n):
+        vals[j] = reg
+    for p in range(nnz):
+        vals[n + p] = Ax[p]
+    o = n + nnz
+    for i in range(m0):
+        vals[o + i] = -reg
+    o += m0
+    for i in range(n_l):
+        vals[o + i] = -(w2_l[i] + reg)
+    o += n_l
+    for c in range(W2.shape[0]):
+        for i in range(4):
+            vals[o] = -(W2[c, i, i] + reg)
+            o += 1
+            for j in range(i + 1, 4):
+                vals[o] = -W2[c, i, j]
+                o += 1
+    vals[o] = 0.0
+    Kx = np.empty(src.shape[0])
+    for t in range(src.shape[0]):
+        Kx[t] = vals[src[t]]
+    hc = np.empty(cl.shape[0])
+    for c in range(cl.shape[0]):
+        hc[c] = w2_l[cl[c]] + reg
+    for t in range(ct_dst.shape[0]):
+        Kx[ct_dst[t]] += Ax[ct_a[t]] * Ax[ct_b[t]] / hc[ct_row[t]]
+    return Kx, hc
