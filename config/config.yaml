@@ -210,6 +210,7 @@ portfolio:                          # multi-start portfolio (beyond the paper): 
   min_separation_km: 3.0            # ... whose control points are at least this far apart
   corridor_km: 1.5                  # corridors: mid-arc points within this distance (single linkage)
   seeds: null                       # seeds that run the candidates (null: every seed)
+  screen_intervals: null            # e.g. 100: screen every candidate at this N, finish each new corridor's best at scp.n_intervals (null: off)
 
 corridor_sweep:                     # beyond the paper (hoplib.multistart): each portfolio corridor over the t_f grid
   enabled: true

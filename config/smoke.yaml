@@ -199,6 +199,7 @@ portfolio:                          # multi-start portfolio (beyond the paper)
   min_separation_km: 3.0
   corridor_km: 1.5
   seeds: null
+  screen_intervals: null            # e.g. 100: screen every candidate at this N, finish each new corridor's best at scp.n_intervals (null: off)
 
 corridor_sweep:                     # beyond the paper (hoplib.multistart): each portfolio corridor over the t_f grid
   enabled: true

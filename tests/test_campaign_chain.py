@@ -480,3 +480,44 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     assert len(done) == 1 + len(mended) and len(pool) == 2 + len(mended)
     if ran < 3:  # it stopped with nothing left to solve
         assert repair_front(setup_, sjob, pool, done, TF_GRID, 3) == ([], 0)
+
+
+def test_portfolio_screen_finishes_a_new_corridor_and_not_the_primarys(setup, tmp_path):
+    """portfolio.screen_intervals: the candidate is solved at the coarse N first.  In a corridor of its own
+    (corridor_km 1e-6) its coarse solution is finished at N, interpolated onto the N grid, and rebuilt
+    from the same start to the same fuel; in the primary's corridor (corridor_km 1e3) it is not solved at N
+    again: a row of status screened with its coarse fuel, not found, no fuel."""
+    from hoplib.multistart.screen import SCREEN_UNITS, SCREENED
+    from hoplib.multistart.starts import rebuild_solution
+    from hoplib.steps.multistart import read_seed, run_files, seed_files
+
+    cfg, job = setup
+    files = _files(tmp_path / "s0")
+    run_chain(job, files, TF_GRID, _chain(cfg))
+    sjob = _study_job(cfg, job)
+    seeds = seed_files([files.selected], [files.warmstart])
+    out = tmp_path / "portfolio.parquet"
+    own = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6,
+           "screen_intervals": N // 2}
+    run_files(sjob, seeds, *_settings(cfg, own), out)
+    df, md = read_parquet(out)
+    assert set(SCREEN_UNITS) <= set(df.columns) and len(df) == 1
+    row = df.iloc[0]
+    assert row["screen_status"] == "converged" and row["status"] != SCREENED and row["screen_by"] == "line"
+    assert row["screen_iterations"] > 0 and row["iterations"] > 0 and row["finish_s"] > 0
+    assert md["screen"]["fine_solves"] == 1 and md["screen"]["coarse_solves"] == 1
+    assert md["screen"]["screen_intervals"] == N // 2 and md["screen"]["n_intervals"] == N
+    sol = rebuild_solution(sjob.setup(), sjob, row, read_seed(seeds[0]), _settings(cfg, own)[1],
+                           _ws(cfg))
+    assert len(sol.r) == N + 1 and sol.fuel_kg == pytest.approx(float(row["fuel_kg"]), abs=1e-9)
+    near = {**own, "corridor_km": 1e3}
+    run_files(sjob, seeds, *_settings(cfg, near), out)
+    df, md = read_parquet(out)
+    row = df.iloc[0]
+    assert row["status"] == SCREENED and not row["found"] and np.isnan(row["fuel_kg"])
+    assert row["screen_by"] == "primary" and row["iterations"] == 0 and row["finish_s"] == 0.0
+    assert md["screen"]["fine_solves"] == 0 and md["screen"]["screened"] == 1
+    # the default: no screen columns, no screen metadata (the rows of the protocol without a screen)
+    run_files(sjob, seeds, *_settings(cfg, {**own, "screen_intervals": None}), out)
+    df, md = read_parquet(out)
+    assert not set(SCREEN_UNITS) & set(df.columns) and "screen" not in md

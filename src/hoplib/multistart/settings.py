@@ -21,7 +21,9 @@ class PortfolioSettings:
     gp_minima (count), sobol_points (design size, a power of 2), sobol_minima (count), min_separation_km
     (control points, km), corridor_km (mid-arc clustering threshold, km), seeds (the seeds whose (mission,
     seed) runs the candidates; None = every seed; every seed's selected hop counts as its ``primary``
-    candidate regardless)."""
+    candidate regardless), screen_intervals (None: every candidate solved at ``scp.n_intervals``; an
+    integer N_c >= 2: every candidate screened at N_c first and only the best of each corridor not yet
+    finished at that t_f solved at ``scp.n_intervals``, :mod:`hoplib.multistart.screen`)."""
 
     enabled: bool
     candidates: tuple[str, ...]
@@ -31,8 +33,12 @@ class PortfolioSettings:
     min_separation_km: float
     corridor_km: float
     seeds: tuple[int, ...] | None
+    screen_intervals: int | None
 
     def __post_init__(self) -> None:
+        n_c = self.screen_intervals
+        if n_c is not None and (isinstance(n_c, bool) or not isinstance(n_c, int) or n_c < 2):
+            raise ConfigError(f"portfolio.screen_intervals must be null or an integer >= 2, got {n_c!r}")
         bad = [c for c in self.candidates if c not in CANDIDATES]
         if bad:
             raise ConfigError(f"portfolio.candidates: unknown {bad}; choose from {list(CANDIDATES)}")

@@ -34,6 +34,7 @@ from hoplib.config import WarmStartSettings
 from hoplib.mission.solve import WarmStartInputs, compute_warmstart, solve_single
 from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.rows import candidate_row
+from hoplib.multistart.screen import run_screened
 from hoplib.multistart.settings import PortfolioSettings
 from hoplib.warmstart import WarmStartLeg, resample_path, snap_to_box
 
@@ -175,11 +176,21 @@ def run_candidates(setup: Any, job: Any, seed_in: SeedStarts, st: PortfolioSetti
     candidate whose start another seed already solved reuses that solve (``shared_from_seed`` names the
     seed; ``wall_s`` is then this seed's own cost, its BO only).  The ``reverse`` candidate runs only when
     ``seed_in.reverse_hop`` is given.  only: solve just the candidate of that name (e.g. ``sobol_2``; the
-    others are not started); solutions: filled with candidate name -> its ``HopSolution`` when given."""
+    others are not started); solutions: filled with candidate name -> its ``HopSolution`` when given.
+    With ``st.screen_intervals`` the candidates are screened at that coarse N first
+    (:func:`hoplib.multistart.screen.run_screened`: rows also of
+    :data:`hoplib.multistart.screen.SCREEN_UNITS`, a screened candidate's row of status ``screened`` and no
+    solution)."""
+    memo = {} if memo is None else memo
+    if st.screen_intervals is not None:
+        rows, sols = run_screened(setup, job, seed_in, _starts(setup, job, seed_in, st, warmstart), st, memo,
+                                  only)
+        if solutions is not None:
+            solutions.update(sols)
+        return rows
     scp, sc, body = job.scp, job.spacecraft, job.body
     seed, tf_h, mid = seed_in.seed, seed_in.tf_h, setup.mission.id
     rows: list[dict] = []
-    memo = {} if memo is None else memo
     for name, make in _starts(setup, job, seed_in, st, warmstart):
         if only is not None and name != only:
             continue

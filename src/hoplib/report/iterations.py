@@ -169,7 +169,10 @@ def write_iteration_table(inputs: Mapping[str, Any], paper: Mapping[str, Any], m
         parts.append(_sweep_rows("t_f sweeps, ablation seed", inputs["paper_sweeps"]))
     for key, study in (("perturbation", "perturbation re-solves"), ("portfolio", "portfolio candidates")):
         if inputs.get(key):
-            parts.append(iteration_rows(study, read_parquet(inputs[key])[0], formulation=""))
+            tab = read_parquet(inputs[key])[0]
+            if "status" in tab:  # a candidate the portfolio's screen kept out was not solved at N
+                tab = tab[tab["status"] != "screened"]
+            parts.append(iteration_rows(study, tab, formulation=""))
     if inputs.get("corridor_sweeps"):
         tab = pd.concat([read_parquet(f)[0] for f in inputs["corridor_sweeps"]], ignore_index=True)
         parts.append(iteration_rows("corridor sweeps", tab, formulation=""))

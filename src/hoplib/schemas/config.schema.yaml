@@ -322,6 +322,11 @@ properties:
         items: {type: integer, minimum: 0}
         uniqueItems: true
         default: null
+      screen_intervals:
+        description: "coarse screen (issue of the 30-minute study): null = every candidate solved at scp.n_intervals (the protocol without a screen); an integer N_c (2 <= N_c < scp.n_intervals, e.g. 100) = every candidate first solved at N_c, grouped into corridors with the hops already finished at that t_f (the seed's selected hop, earlier finishes of the job); a corridor holding one is not solved again, of every other the cheapest converged coarse candidate is finished at scp.n_intervals from its coarse solution interpolated (the next cheapest when that one is not found); the others keep rows of status screened (screen_fuel_kg, never a number downstream)"
+        type: ["integer", "null"]
+        minimum: 2
+        default: null
   corridor_sweep:
     description: "corridor sweeps (beyond the paper; needs portfolio.enabled): every portfolio corridor flown over the whole t_f grid from its cheapest found hop, and the mission's multi-start front (results/portfolio_envelope.parquet)"
     type: object

@@ -29,6 +29,7 @@ from hoplib.multistart.rows import (
     candidate_row,
     primary_row,
 )
+from hoplib.multistart.screen import SCREEN_UNITS, SCREENED, screen_totals
 from hoplib.multistart.settings import CorridorSweepSettings, PortfolioSettings
 from hoplib.multistart.starts import SeedStarts, rebuild_solution, run_candidates
 from hoplib.studies import concat_tables, write_table
@@ -111,8 +112,14 @@ def run_files(job: Any, seeds: Sequence[SeedFiles], warmstart: WarmStartSettings
         seed_in = read_seed(files)
         rows += run_candidates(setup, job, seed_in, st, warmstart, memo)
         done.append(seed_in.seed)
-    write_parquet(pd.DataFrame(rows, columns=list(RUN_UNITS)), out,
-                  {"mission": setup.mission.id, "seeds": done, "solves": len(memo)}, RUN_UNITS)
+    units = dict(RUN_UNITS)
+    meta = {"mission": setup.mission.id, "seeds": done, "solves": len(memo)}
+    if st.screen_intervals is not None:  # the screen's own columns and its cost at each N
+        units.update(SCREEN_UNITS)
+        meta["solves"] = sum(1 for k in memo if k[0] != "finished")
+        meta["screen"] = {**screen_totals(rows), "screen_intervals": int(st.screen_intervals),
+                          "n_intervals": int(job.scp.n_intervals)}
+    write_parquet(pd.DataFrame(rows, columns=list(units)), out, meta, units)
     return rows
 
 
@@ -223,7 +230,9 @@ def _portfolio_summary(runs: Any, corr: Any, best: Any, selection: str,
     return {"portfolio_total_kg": float(best["fuel_kg"].sum()),
             "catalog_total_kg": float(best["catalog_fuel_kg"].sum()),
             "missions": int(len(best)), "all_converged": bool(best["converged"].all()),
-            "corridors": int(len(corr)), "candidate_solves": int((runs["candidate"] != "primary").sum()),
+            "corridors": int(len(corr)), "candidate_solves": int((runs["candidate"] != "primary").sum()
+                                                                 - (runs["status"] == SCREENED).sum()),
+            **({"screened": int((runs["status"] == SCREENED).sum())} if "screen_fuel_kg" in runs else {}),
             "candidate_wall_s": float(runs["wall_s"].sum()),
             "found_by_candidate": {str(k): int(v) for k, v in per_cand["found"].items()},
             "best_by_candidate": {str(k): int(v) for k, v in wins.items()},
@@ -247,7 +256,8 @@ def _write_outputs(outputs: Mapping[str, Any], frames: dict, summ: dict, selecti
     best, corr, runs, env = frames["best"], frames["corr"], frames["runs"], frames.get("env")
     write_parquet(best, outputs["best"], {"summary": summ}, PORTFOLIO_UNITS)
     write_parquet(corr, outputs["corridors"], {"summary": summ}, CORRIDOR_UNITS)
-    write_parquet(runs, outputs["runs"], {"summary": summ}, {**RUN_UNITS, "corridor": ""})
+    write_parquet(runs, outputs["runs"], {"summary": summ},
+                  {**RUN_UNITS, **{k: u for k, u in SCREEN_UNITS.items() if k in runs}, "corridor": ""})
     td = Path(outputs["tables_dir"])
     form = summ["formulation"]
     rule = {"selected_tf": "the cheapest found hop at the seeds' selected t_f",
