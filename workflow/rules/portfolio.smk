@@ -15,7 +15,9 @@ if config["corridor_sweep"]["selection"] == "utopia" and not CORRIDOR_SWEEP:
 rule portfolio_run:
     """The portfolio's candidates of every portfolio seed of one mission at each seed's selected t_f, each
     audited; one process per mission, so a start two seeds share (the line, a BO landing on the same
-    control point) is solved once."""
+    control point) is solved once; with portfolio.screen_intervals each candidate is screened at that
+    coarse N first and only the cheapest of each corridor not yet finished at that t_f is solved at
+    scp.n_intervals (hoplib.multistart.screen)."""
     input:
         selected=expand("results/selected/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
         warmstart=expand("results/warmstart/{{mission}}/seed{seed}.parquet", seed=PORTFOLIO_SEEDS),
