@@ -200,6 +200,7 @@ portfolio:                          # multi-start portfolio (beyond the paper)
   corridor_km: 1.5
   seeds: null
   screen_intervals: null            # e.g. 100: screen every candidate at this N, finish each new corridor's best at scp.n_intervals (null: off)
+  screen_finish: start              # screen: finish from the candidate's warm start (start) | its coarse solution interpolated (coarse)
 
 corridor_sweep:                     # beyond the paper (hoplib.multistart): each portfolio corridor over the t_f grid
   enabled: true

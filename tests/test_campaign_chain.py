@@ -498,7 +498,7 @@ def test_portfolio_screen_finishes_a_new_corridor_and_not_the_primarys(setup, tm
     seeds = seed_files([files.selected], [files.warmstart])
     out = tmp_path / "portfolio.parquet"
     own = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6,
-           "screen_intervals": N // 2}
+           "screen_intervals": N // 2, "screen_finish": "coarse"}
     run_files(sjob, seeds, *_settings(cfg, own), out)
     df, md = read_parquet(out)
     assert set(SCREEN_UNITS) <= set(df.columns) and len(df) == 1
@@ -510,6 +510,13 @@ def test_portfolio_screen_finishes_a_new_corridor_and_not_the_primarys(setup, tm
     sol = rebuild_solution(sjob.setup(), sjob, row, read_seed(seeds[0]), _settings(cfg, own)[1],
                            _ws(cfg))
     assert len(sol.r) == N + 1 and sol.fuel_kg == pytest.approx(float(row["fuel_kg"]), abs=1e-9)
+    # finished from its own warm start: the very row of the protocol without a screen
+    run_files(sjob, seeds, *_settings(cfg, {**own, "screen_finish": "start"}), out)
+    started, _ = read_parquet(out)
+    run_files(sjob, seeds, *_settings(cfg, {**own, "screen_intervals": None}), out)
+    plain, _ = read_parquet(out)
+    cols = ["status", "fuel_kg", "iterations", "found", "mid_x", "mid_y", "mid_z", "audit_cruise_km"]
+    assert started[cols].equals(plain[cols])
     near = {**own, "corridor_km": 1e3}
     run_files(sjob, seeds, *_settings(cfg, near), out)
     df, md = read_parquet(out)

@@ -77,9 +77,17 @@ def test_schema_and_settings_refuse_a_bad_screen(bad, config):
         PortfolioSettings.from_config({**config["portfolio"], "screen_intervals": bad})
 
 
+def test_settings_refuse_an_unknown_finish(config):
+    with pytest.raises(ConfigError, match="screen_finish"):
+        load_config(overrides={"portfolio": {"screen_finish": "interpolated"}})
+    with pytest.raises(ConfigError, match="screen_finish"):
+        PortfolioSettings.from_config({**config["portfolio"], "screen_finish": "warm"})
+
+
 def test_the_screen_is_off_by_default(config):
     assert config["portfolio"]["screen_intervals"] is None
-    assert PortfolioSettings.from_config(config["portfolio"]).screen_intervals is None
+    st = PortfolioSettings.from_config(config["portfolio"])
+    assert st.screen_intervals is None and st.screen_finish == "start"
     smoke = load_config(REPO / "config" / "smoke.yaml")
     assert smoke["portfolio"]["screen_intervals"] is None
     on = load_config(overrides={"portfolio": {"screen_intervals": 100}})

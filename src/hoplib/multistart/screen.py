@@ -6,10 +6,13 @@ grouped into corridors by their mid-arc points (single linkage at ``portfolio.co
 :func:`hoplib.multistart.corridors.corridors`) together with the hops already finished at N at this t_f:
 the seed's selected hop (``primary``) and, in the same job, every hop finished before at the same t_f.  A
 corridor that holds a finished hop is not solved again; of every other corridor, its cheapest converged
-coarse candidate is finished at N, warm-started by interpolating the coarse solution onto the N grid
-(:func:`refine_reference`); when that finish is not found (converged and passed by its audit), the next
-cheapest converged coarse candidate of the corridor is finished.  Every other candidate keeps a row of
-status ``screened`` (no fuel, not found) with its coarse fuel in ``screen_fuel_kg``.  Units: km, s, kg.
+coarse candidate is finished at N (``portfolio.screen_finish``: ``start``, from the candidate's own warm
+start, the very solve the protocol without a screen makes; ``coarse``, warm-started by interpolating the
+coarse solution onto the N grid, :func:`refine_reference`: fewer iterations at N, but on the paper config's
+M02 it settled 16 g above the direct solve in the same corridor); when that finish is not found (converged
+and passed by its audit), the next cheapest converged coarse candidate of the corridor is finished.  Every
+other candidate keeps a row of status ``screened`` (no fuel, not found) with its coarse fuel in
+``screen_fuel_kg``.  Units: km, s, kg.
 """
 
 from __future__ import annotations
@@ -178,13 +181,18 @@ def _coarse_phase(setup: Any, job: Any, seed_in: Any, starts: Sequence[tuple[str
     return out
 
 
-def _finish_one(setup: Any, job: Any, cand: Screened, seed_in: Any, memo: dict) -> tuple[Any, float, int]:
+def _finish_one(setup: Any, job: Any, cand: Screened, seed_in: Any, memo: dict,
+                mode: str) -> tuple[Any, float, int]:
     """(solution at N, seconds here (0: shared), the seed whose finish it reuses (-1: none)) of a candidate
-    (memo key ``("finish", start key, t_f key)``)."""
+    (memo key ``("finish", start key, t_f key)``), from its warm start (mode ``start``) or its coarse
+    solution (``coarse``, :func:`finish`)."""
     key = ("finish", cand.w.start_key(), TimeGrid.key(seed_in.tf_h))
     src = memo.get(key)
     t0 = time.perf_counter()
-    if src is None:
+    if src is None and mode == "start":
+        memo[key] = (seed_in.seed, solve_single(setup, cand.w, seed_in.tf_h, job.scp, job.spacecraft,
+                                                job.body, seed_in.seed))
+    elif src is None:
         memo[key] = (seed_in.seed, finish(setup, job, cand.coarse, seed_in.tf_h, seed_in.seed,
                                           f"{cand.w.init}+screen"))
     own = src is None
@@ -215,7 +223,7 @@ def run_screened(setup: Any, job: Any, seed_in: Any, starts: Sequence[tuple[str,
     fine: dict[int, tuple[Any, float, int]] = {}
     for q in queues:
         for i in q:
-            fine[i] = _finish_one(setup, job, cands[i][0], seed_in, memo)
+            fine[i] = _finish_one(setup, job, cands[i][0], seed_in, memo, st.screen_finish)
             if is_found(fine[i][0]):
                 done.append((seed, cands[i][0].name, mid_arc(fine[i][0].r)))
                 by.update({j: cands[i][0].name for j in q})

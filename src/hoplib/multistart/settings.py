@@ -10,9 +10,10 @@ from typing import Any
 from hoplib.config import ConfigError, settings_from_config
 from hoplib.multistart.rows import CANDIDATES
 
-__all__ = ["SELECTIONS", "PortfolioSettings", "CorridorSweepSettings"]
+__all__ = ["SELECTIONS", "SCREEN_FINISH", "PortfolioSettings", "CorridorSweepSettings"]
 
 SELECTIONS = ("selected_tf", "utopia")
+SCREEN_FINISH = ("start", "coarse")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,7 +24,9 @@ class PortfolioSettings:
     seed) runs the candidates; None = every seed; every seed's selected hop counts as its ``primary``
     candidate regardless), screen_intervals (None: every candidate solved at ``scp.n_intervals``; an
     integer N_c >= 2: every candidate screened at N_c first and only the best of each corridor not yet
-    finished at that t_f solved at ``scp.n_intervals``, :mod:`hoplib.multistart.screen`)."""
+    finished at that t_f solved at ``scp.n_intervals``, :mod:`hoplib.multistart.screen`), screen_finish (the
+    start of that solve: ``start``, the candidate's own warm start, as without the screen; ``coarse``, its
+    coarse solution interpolated onto the grid)."""
 
     enabled: bool
     candidates: tuple[str, ...]
@@ -34,11 +37,15 @@ class PortfolioSettings:
     corridor_km: float
     seeds: tuple[int, ...] | None
     screen_intervals: int | None
+    screen_finish: str
 
     def __post_init__(self) -> None:
         n_c = self.screen_intervals
         if n_c is not None and (isinstance(n_c, bool) or not isinstance(n_c, int) or n_c < 2):
             raise ConfigError(f"portfolio.screen_intervals must be null or an integer >= 2, got {n_c!r}")
+        if self.screen_finish not in SCREEN_FINISH:
+            raise ConfigError(f"portfolio.screen_finish must be one of {list(SCREEN_FINISH)}, got "
+                              f"{self.screen_finish!r}")
         bad = [c for c in self.candidates if c not in CANDIDATES]
         if bad:
             raise ConfigError(f"portfolio.candidates: unknown {bad}; choose from {list(CANDIDATES)}")

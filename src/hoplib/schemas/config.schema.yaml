@@ -323,10 +323,11 @@ properties:
         uniqueItems: true
         default: null
       screen_intervals:
-        description: "coarse screen (issue of the 30-minute study): null = every candidate solved at scp.n_intervals (the protocol without a screen); an integer N_c (2 <= N_c < scp.n_intervals, e.g. 100) = every candidate first solved at N_c, grouped into corridors with the hops already finished at that t_f (the seed's selected hop, earlier finishes of the job); a corridor holding one is not solved again, of every other the cheapest converged coarse candidate is finished at scp.n_intervals from its coarse solution interpolated (the next cheapest when that one is not found); the others keep rows of status screened (screen_fuel_kg, never a number downstream)"
+        description: "coarse screen (issue of the 30-minute study): null = every candidate solved at scp.n_intervals (the protocol without a screen); an integer N_c (2 <= N_c < scp.n_intervals, e.g. 100) = every candidate first solved at N_c, grouped into corridors with the hops already finished at that t_f (the seed's selected hop, earlier finishes of the job); a corridor holding one is not solved again, of every other the cheapest converged coarse candidate is finished at scp.n_intervals (screen_finish; the next cheapest when that one is not found); the others keep rows of status screened (screen_fuel_kg, never a number downstream)"
         type: ["integer", "null"]
         minimum: 2
         default: null
+      screen_finish: {type: string, enum: [start, coarse], default: start, description: "with screen_intervals: the start of a corridor's solve at scp.n_intervals. start = the candidate's own warm start (the row is the unscreened protocol's solve of that candidate); coarse = its coarse solution interpolated onto the fine grid (cubic Hermite positions and velocities, linear log-mass: fewer iterations, but it can settle in a dearer optimum of the same corridor)"}
   corridor_sweep:
     description: "corridor sweeps (beyond the paper; needs portfolio.enabled): every portfolio corridor flown over the whole t_f grid from its cheapest found hop, and the mission's multi-start front (results/portfolio_envelope.parquet)"
     type: object
