@@ -528,3 +528,30 @@ def test_portfolio_screen_finishes_a_new_corridor_and_not_the_primarys(setup, tm
     run_files(sjob, seeds, *_settings(cfg, {**own, "screen_intervals": None}), out)
     df, md = read_parquet(out)
     assert not set(SCREEN_UNITS) & set(df.columns) and "screen" not in md
+
+
+def test_portfolio_screen_does_not_solve_again_a_corridor_another_seed_finished(setup, tmp_path):
+    """Two seeds of one mission at the same selected t_f: seed 0 finishes the straight line's corridor at N
+    (corridor_km 1e-6: a corridor of its own); seed 1's line, the same start, reuses seed 0's coarse solve and
+    lands in that corridor, already finished at this t_f: it is not solved at N again (screened, by seed 0's
+    line), and the job solved one coarse and one fine hop in all."""
+    from hoplib.multistart.screen import SCREENED
+    from hoplib.steps.multistart import run_files, seed_files
+
+    cfg, job = setup
+    sections = _chain(cfg)
+    files = {s: _files(tmp_path / f"s{s}") for s in (0, 1)}
+    run_chain(job, files[0], TF_GRID, sections)
+    _nudged_warmstart(files[0].warmstart, files[1].warmstart, 1, 0.0)
+    run_mission(job, {1: files[1]}, TF_GRID, sections, warm_start=False)
+    pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6,
+            "screen_intervals": N // 2}
+    out = tmp_path / "portfolio.parquet"
+    seeds = seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)])
+    run_files(_study_job(cfg, job), seeds, *_settings(cfg, pcfg), out)
+    df, md = read_parquet(out)
+    assert list(df["seed"]) == [0, 1] and df.loc[0, "found"] and df.loc[0, "screen_by"] == "line"
+    assert df.loc[1, "status"] == SCREENED and df.loc[1, "screen_by"] == "seed 0 line"
+    assert list(df["shared_from_seed"]) == [-1, 0]
+    assert df.loc[1, "screen_fuel_kg"] == df.loc[0, "screen_fuel_kg"]
+    assert md["screen"]["coarse_solves"] == 1 and md["screen"]["fine_solves"] == 1 and md["solves"] == 2

@@ -205,7 +205,8 @@ def run_screened(setup: Any, job: Any, seed_in: Any, starts: Sequence[tuple[str,
     ``starts`` ((name, function making its warm start)) of one (mission, seed) with the screen at
     ``st.screen_intervals`` (module doc), and the N solutions by candidate name.  Arguments as
     :func:`hoplib.multistart.starts.run_candidates`; memo also holds, per t_f key, the hops finished at N in
-    this job (``("finished", t_f key)``: (seed, name, mid-arc point km)).  only: that candidate alone,
+    this job (``("finished", t_f key)``: (seed, name, mid-arc point km), a finished candidate's coarse and
+    fine points both).  only: that candidate alone,
     finished from its coarse solve whatever its corridor
     (:func:`hoplib.multistart.starts.rebuild_solution`)."""
     seed, tf_h, mission = seed_in.seed, seed_in.tf_h, setup.mission.id
@@ -224,8 +225,8 @@ def run_screened(setup: Any, job: Any, seed_in: Any, starts: Sequence[tuple[str,
     for q in queues:
         for i in q:
             fine[i] = _finish_one(setup, job, cands[i][0], seed_in, memo, st.screen_finish)
-            if is_found(fine[i][0]):
-                done.append((seed, cands[i][0].name, mid_arc(fine[i][0].r)))
+            if is_found(fine[i][0]):  # the corridor is known by its coarse and its finished mid-arc point
+                done += [(seed, cands[i][0].name, mid_arc(s.r)) for s in (cands[i][0].coarse, fine[i][0])]
                 by.update({j: cands[i][0].name for j in q})
                 break
     rows, sols = [], {}
