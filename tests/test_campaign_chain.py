@@ -555,3 +555,35 @@ def test_portfolio_screen_does_not_solve_again_a_corridor_another_seed_finished(
     assert list(df["shared_from_seed"]) == [-1, 0]
     assert df.loc[1, "screen_fuel_kg"] == df.loc[0, "screen_fuel_kg"]
     assert md["screen"]["coarse_solves"] == 1 and md["screen"]["fine_solves"] == 1 and md["solves"] == 2
+
+
+def test_screened_portfolio_feeds_the_same_sweeps_and_catalog(setup, tmp_path):
+    """With the screen on (finish from the warm start), a candidate that opens a corridor of its own is the
+    protocol's own solve: the corridor sweep flies it to the same rows and the aggregate gives the same
+    best-of-portfolio catalog and corridors as without the screen; the aggregate's run table keeps the
+    screen's columns."""
+    from hoplib.multistart.screen import SCREEN_UNITS
+    from hoplib.multistart.settings import CorridorSweepSettings
+    from hoplib.steps.multistart import aggregate_files, run_files, seed_files, sweep_files
+
+    cfg, job = setup
+    files, sjob, pcfg, run = _line_portfolio(cfg, job, tmp_path)
+    screened = tmp_path / "screened.parquet"
+    spcfg = {**pcfg, "screen_intervals": N // 2}
+    run_files(sjob, seed_files([files.selected], [files.warmstart]), *_settings(cfg, spcfg), screened)
+    cs = CorridorSweepSettings.from_config({**cfg["corridor_sweep"], "paper_starts": False,
+                                            "repair_rounds": 0, "selection": "selected_tf"})
+    out = {}
+    for name, rf, p in (("plain", run, pcfg), ("screened", screened, spcfg)):
+        sw = tmp_path / f"sweep_{name}.parquet"
+        sweep_files(sjob, rf, _seeds(files), *_settings(cfg, p), TF_GRID, sw, _no_extra())
+        d = tmp_path / name
+        outputs = {"best": d / "best.parquet", "corridors": d / "corr.parquet", "runs": d / "runs.parquet",
+                   "envelope": d / "env.parquet", "tables_dir": d / "tables"}
+        aggregate_files([rf], [files.selected], _settings(cfg, p)[1], outputs, [sw], cs,
+                        (job.spacecraft.m_wet_kg, job.spacecraft.m_dry_kg))
+        out[name] = {k: read_parquet(outputs[k])[0] for k in ("best", "corridors", "envelope", "runs")}
+        out[name]["sweep"] = read_parquet(sw)[0].drop(columns="wall_s")
+    for k in ("best", "corridors", "envelope", "sweep"):
+        assert out["plain"][k].equals(out["screened"][k]), k
+    assert set(SCREEN_UNITS) <= set(out["screened"]["runs"].columns)
