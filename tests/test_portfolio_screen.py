@@ -42,7 +42,7 @@ def _hop(mid, fuel, converged=True):
     """A 3-node path whose mid-arc point is ``mid`` (km), its coarse fuel (kg) and convergence."""
     mid = np.asarray(mid, float)
     return SimpleNamespace(r=np.array([[-10.0, 0, 0], mid, [10.0, 0, 0]]), fuel_kg=fuel,
-                           converged=converged)
+                           status="converged" if converged else "stalled")
 
 
 def test_screen_plan_finishes_the_cheapest_of_each_corridor_not_yet_finished():
@@ -58,6 +58,10 @@ def test_screen_plan_finishes_the_cheapest_of_each_corridor_not_yet_finished():
     # no anchor: every corridor with a converged candidate is finished from its cheapest
     _, queues, held = screen_plan(hops, [], 1.0)
     assert held == {} and queues == [[1, 0], [3, 2]]
+    # a coarse solve that passed the convergence tests but not the coarse audit still opens its corridor
+    hops[5].status = "unsafe"
+    _, queues, _ = screen_plan(hops, [("primary", np.zeros(3))], 1.0)
+    assert queues == [[3, 2], [5]]
     assert screen_plan([], [], 1.0)[1] == []
 
 

@@ -4,15 +4,19 @@ With the screen on, every candidate of a (mission, seed) is first solved at the 
 and settings, the warm start resampled on the coarse grid).  The coarse solutions, converged or not, are
 grouped into corridors by their mid-arc points (single linkage at ``portfolio.corridor_km``, as
 :func:`hoplib.multistart.corridors.corridors`) together with the hops already finished at N at this t_f:
-the seed's selected hop (``primary``) and, in the same job, every hop finished before at the same t_f.  A
-corridor that holds a finished hop is not solved again; of every other corridor, its cheapest converged
-coarse candidate is finished at N (``portfolio.screen_finish``: ``start``, from the candidate's own warm
-start, the very solve the protocol without a screen makes; ``coarse``, warm-started by interpolating the
-coarse solution onto the N grid, :func:`refine_reference`: fewer iterations at N, but on the paper config's
-M02 it settled 16 g above the direct solve in the same corridor); when that finish is not found (converged
-and passed by its audit), the next cheapest converged coarse candidate of the corridor is finished.  Every
-other candidate keeps a row of status ``screened`` (no fuel, not found) with its coarse fuel in
-``screen_fuel_kg``.  Units: km, s, kg.
+the seed's selected hop (``primary``) and, in the same job, every hop finished before at the same t_f.
+
+A corridor that holds a finished hop is not solved again.  Of every other corridor, its cheapest converged
+coarse candidate (the SCP's convergence tests passed, the coarse audit aside: :data:`COARSE_CONVERGED`) is
+finished at N, from (``portfolio.screen_finish``):
+
+- ``start``: the candidate's own warm start, the very solve the protocol without a screen makes;
+- ``coarse``: its coarse solution interpolated onto the N grid (:func:`refine_reference`): fewer
+  iterations at N, but on the paper config's M02 it settled 16 g above the direct solve, same corridor.
+
+When that finish is not found (converged and passed by its audit), the next cheapest converged coarse
+candidate of the corridor is finished.  Every other candidate keeps a row of status ``screened`` (no fuel,
+not found) with its coarse fuel in ``screen_fuel_kg``.  Units: km, s, kg.
 """
 
 from __future__ import annotations
@@ -33,14 +37,19 @@ from hoplib.mission.timegrid import TimeGrid
 from hoplib.multistart.rows import candidate_row, primary_row
 from hoplib.scp import Reference, solve_hop
 
-__all__ = ["SCREEN_UNITS", "SCREENED", "Screened", "refine_reference", "coarse_scp", "solve_coarse",
-           "finish", "screen_plan", "run_screened", "screen_columns", "screened_row", "screen_totals"]
+__all__ = ["SCREEN_UNITS", "SCREENED", "COARSE_CONVERGED", "Screened", "refine_reference", "coarse_scp",
+           "solve_coarse", "finish", "screen_plan", "run_screened", "screen_columns", "screened_row",
+           "screen_totals"]
 
 #: the columns a screened run file has beside :data:`hoplib.multistart.rows.RUN_UNITS`
 SCREEN_UNITS = {"screen_fuel_kg": "kg", "screen_status": "", "screen_iterations": "1", "screen_s": "s",
                 "screen_corridor": "", "screen_by": "", "finish_s": "s"}
 #: the status of a candidate the screen did not finish at N (never a number downstream)
 SCREENED = "screened"
+#: coarse statuses that passed the SCP's convergence tests: the audit at the coarse N (its clearance and
+#: replay) may fail where the solve at N passes it (paper config M19: most coarse solves "unsafe", and the
+#: line's corridor had no other), so a coarse solve needs to have converged, not to have passed its audit
+COARSE_CONVERGED = ("converged", "unsafe", "unflyable")
 
 
 @dataclasses.dataclass
@@ -102,7 +111,8 @@ def screen_plan(coarse: Sequence[Any], anchors: Sequence[tuple[str, np.ndarray]]
                 corridor_km: float) -> tuple[np.ndarray, list[list[int]], dict[int, str]]:
     """The screen's decision for one (mission, seed, t_f).
 
-    coarse: the coarse solutions (``r`` (n,3) km, ``fuel_kg`` kg, ``converged``) of the candidates;
+    coarse: the coarse solutions (``r`` (n,3) km, ``fuel_kg`` kg, ``status``) of the candidates, a
+    candidate counting as converged when its status is one of :data:`COARSE_CONVERGED`;
     anchors: (label, mid-arc point (3,) km) of every hop already finished at N at this t_f.  Returns
     (labels (len(coarse),) the candidates' corridors, per corridor with no anchor the indices of its
     converged candidates in increasing coarse fuel (the order they are finished in), and per anchored
@@ -117,7 +127,7 @@ def screen_plan(coarse: Sequence[Any], anchors: Sequence[tuple[str, np.ndarray]]
         held.setdefault(int(c), name)
     queues = []
     for c in sorted(set(int(x) for x in lab[:n]) - set(held)):
-        idx = [i for i in range(n) if lab[i] == c and bool(coarse[i].converged)]
+        idx = [i for i in range(n) if lab[i] == c and str(coarse[i].status) in COARSE_CONVERGED]
         if idx:
             queues.append(sorted(idx, key=lambda i: (float(coarse[i].fuel_kg), i)))
     return lab[:n], queues, held
