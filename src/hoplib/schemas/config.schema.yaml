@@ -323,7 +323,7 @@ properties:
         uniqueItems: true
         default: null
       screen_intervals:
-        description: "coarse screen (issue of the 30-minute study): null = every candidate solved at scp.n_intervals (the protocol without a screen); an integer N_c (2 <= N_c < scp.n_intervals, e.g. 100) = every candidate first solved at N_c, grouped into corridors with the hops already finished at that t_f (the seed's selected hop, earlier finishes of the job); a corridor holding one is not solved again, of every other the cheapest converged coarse candidate is finished at scp.n_intervals (screen_finish; the next cheapest when that one is not found); the others keep rows of status screened (screen_fuel_kg, never a number downstream)"
+        description: "coarse screen: null = every candidate solved at scp.n_intervals (the protocol without a screen); an integer N_c (2 <= N_c < scp.n_intervals, e.g. 100) = every candidate first solved at N_c, grouped into corridors with the hops already finished at that t_f (the seed's selected hop, earlier finishes of the job); a corridor holding one is not solved again, of every other the cheapest converged coarse candidate is finished at scp.n_intervals (screen_finish; the next cheapest when that one is not found); the others keep rows of status screened (screen_fuel_kg, never a number downstream)"
         type: ["integer", "null"]
         minimum: 2
         default: null
