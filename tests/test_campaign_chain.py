@@ -524,6 +524,13 @@ def test_portfolio_screen_finishes_a_new_corridor_and_not_the_primarys(setup, tm
     assert row["status"] == SCREENED and not row["found"] and np.isnan(row["fuel_kg"])
     assert row["screen_by"] == "primary" and row["iterations"] == 0 and row["finish_s"] == 0.0
     assert md["screen"]["fine_solves"] == 0 and md["screen"]["screened"] == 1
+    # the iteration table counts no screened row as a solve
+    from hoplib.report.iterations import write_iteration_table
+
+    paper = {"iterations_median": 4.0, "iterations_mean": 5.2, "iterations_max": 19, "at_cap_pct": 1.8,
+             "sweep_solves": 1800}
+    it = write_iteration_table({"sweeps": files.sweep, "portfolio": out}, paper, 25, tmp_path / "it.md")
+    assert "portfolio candidates" not in set(it["study"]) and len(it) == len(files.sweep)
     # the default: no screen columns, no screen metadata (the rows of the protocol without a screen)
     run_files(sjob, seeds, *_settings(cfg, {**own, "screen_intervals": None}), out)
     df, md = read_parquet(out)
