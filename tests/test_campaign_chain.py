@@ -480,3 +480,117 @@ def test_repair_front_carries_each_front_hop_to_its_neighbouring_times(setup, tm
     assert len(done) == 1 + len(mended) and len(pool) == 2 + len(mended)
     if ran < 3:  # it stopped with nothing left to solve
         assert repair_front(setup_, sjob, pool, done, TF_GRID, 3) == ([], 0)
+
+
+def test_portfolio_screen_finishes_a_new_corridor_and_not_the_primarys(setup, tmp_path):
+    """portfolio.screen_intervals: the candidate is solved at the coarse N first.  In a corridor of its own
+    (corridor_km 1e-6) its coarse solution is finished at N, interpolated onto the N grid, and rebuilt
+    from the same start to the same fuel; in the primary's corridor (corridor_km 1e3) it is not solved at N
+    again: a row of status screened with its coarse fuel, not found, no fuel."""
+    from hoplib.multistart.screen import SCREEN_UNITS, SCREENED
+    from hoplib.multistart.starts import rebuild_solution
+    from hoplib.steps.multistart import read_seed, run_files, seed_files
+
+    cfg, job = setup
+    files = _files(tmp_path / "s0")
+    run_chain(job, files, TF_GRID, _chain(cfg))
+    sjob = _study_job(cfg, job)
+    seeds = seed_files([files.selected], [files.warmstart])
+    out = tmp_path / "portfolio.parquet"
+    own = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6,
+           "screen_intervals": N // 2, "screen_finish": "coarse"}
+    run_files(sjob, seeds, *_settings(cfg, own), out)
+    df, md = read_parquet(out)
+    assert set(SCREEN_UNITS) <= set(df.columns) and len(df) == 1
+    row = df.iloc[0]
+    assert row["screen_status"] == "converged" and row["status"] != SCREENED and row["screen_by"] == "line"
+    assert row["screen_iterations"] > 0 and row["iterations"] > 0 and row["finish_s"] > 0
+    assert md["screen"]["fine_solves"] == 1 and md["screen"]["coarse_solves"] == 1
+    assert md["screen"]["screen_intervals"] == N // 2 and md["screen"]["n_intervals"] == N
+    sol = rebuild_solution(sjob.setup(), sjob, row, read_seed(seeds[0]), _settings(cfg, own)[1],
+                           _ws(cfg))
+    assert len(sol.r) == N + 1 and sol.fuel_kg == pytest.approx(float(row["fuel_kg"]), abs=1e-9)
+    # finished from its own warm start: the very row of the protocol without a screen
+    run_files(sjob, seeds, *_settings(cfg, {**own, "screen_finish": "start"}), out)
+    started, _ = read_parquet(out)
+    run_files(sjob, seeds, *_settings(cfg, {**own, "screen_intervals": None}), out)
+    plain, _ = read_parquet(out)
+    cols = ["status", "fuel_kg", "iterations", "found", "mid_x", "mid_y", "mid_z", "audit_cruise_km"]
+    assert started[cols].equals(plain[cols])
+    near = {**own, "corridor_km": 1e3}
+    run_files(sjob, seeds, *_settings(cfg, near), out)
+    df, md = read_parquet(out)
+    row = df.iloc[0]
+    assert row["status"] == SCREENED and not row["found"] and np.isnan(row["fuel_kg"])
+    assert row["screen_by"] == "primary" and row["iterations"] == 0 and row["finish_s"] == 0.0
+    assert md["screen"]["fine_solves"] == 0 and md["screen"]["screened"] == 1
+    # the iteration table counts no screened row as a solve
+    from hoplib.report.iterations import write_iteration_table
+
+    paper = {"iterations_median": 4.0, "iterations_mean": 5.2, "iterations_max": 19, "at_cap_pct": 1.8,
+             "sweep_solves": 1800}
+    it = write_iteration_table({"sweeps": files.sweep, "portfolio": out}, paper, 25, tmp_path / "it.md")
+    assert "portfolio candidates" not in set(it["study"]) and len(it) == len(files.sweep)
+    # the default: no screen columns, no screen metadata (the rows of the protocol without a screen)
+    run_files(sjob, seeds, *_settings(cfg, {**own, "screen_intervals": None}), out)
+    df, md = read_parquet(out)
+    assert not set(SCREEN_UNITS) & set(df.columns) and "screen" not in md
+
+
+def test_portfolio_screen_does_not_solve_again_a_corridor_another_seed_finished(setup, tmp_path):
+    """Two seeds of one mission at the same selected t_f: seed 0 finishes the straight line's corridor at N
+    (corridor_km 1e-6: a corridor of its own); seed 1's line, the same start, reuses seed 0's coarse solve and
+    lands in that corridor, already finished at this t_f: it is not solved at N again (screened, by seed 0's
+    line), and the job solved one coarse and one fine hop in all."""
+    from hoplib.multistart.screen import SCREENED
+    from hoplib.steps.multistart import run_files, seed_files
+
+    cfg, job = setup
+    sections = _chain(cfg)
+    files = {s: _files(tmp_path / f"s{s}") for s in (0, 1)}
+    run_chain(job, files[0], TF_GRID, sections)
+    _nudged_warmstart(files[0].warmstart, files[1].warmstart, 1, 0.0)
+    run_mission(job, {1: files[1]}, TF_GRID, sections, warm_start=False)
+    pcfg = {**cfg["portfolio"], "candidates": ["line"], "seeds": None, "corridor_km": 1e-6,
+            "screen_intervals": N // 2}
+    out = tmp_path / "portfolio.parquet"
+    seeds = seed_files([files[s].selected for s in (0, 1)], [files[s].warmstart for s in (0, 1)])
+    run_files(_study_job(cfg, job), seeds, *_settings(cfg, pcfg), out)
+    df, md = read_parquet(out)
+    assert list(df["seed"]) == [0, 1] and df.loc[0, "found"] and df.loc[0, "screen_by"] == "line"
+    assert df.loc[1, "status"] == SCREENED and df.loc[1, "screen_by"] == "seed 0 line"
+    assert list(df["shared_from_seed"]) == [-1, 0]
+    assert df.loc[1, "screen_fuel_kg"] == df.loc[0, "screen_fuel_kg"]
+    assert md["screen"]["coarse_solves"] == 1 and md["screen"]["fine_solves"] == 1 and md["solves"] == 2
+
+
+def test_screened_portfolio_feeds_the_same_sweeps_and_catalog(setup, tmp_path):
+    """With the screen on (finish from the warm start), a candidate that opens a corridor of its own is the
+    protocol's own solve: the corridor sweep flies it to the same rows and the aggregate gives the same
+    best-of-portfolio catalog and corridors as without the screen; the aggregate's run table keeps the
+    screen's columns."""
+    from hoplib.multistart.screen import SCREEN_UNITS
+    from hoplib.multistart.settings import CorridorSweepSettings
+    from hoplib.steps.multistart import aggregate_files, run_files, seed_files, sweep_files
+
+    cfg, job = setup
+    files, sjob, pcfg, run = _line_portfolio(cfg, job, tmp_path)
+    screened = tmp_path / "screened.parquet"
+    spcfg = {**pcfg, "screen_intervals": N // 2}
+    run_files(sjob, seed_files([files.selected], [files.warmstart]), *_settings(cfg, spcfg), screened)
+    cs = CorridorSweepSettings.from_config({**cfg["corridor_sweep"], "paper_starts": False,
+                                            "repair_rounds": 0, "selection": "selected_tf"})
+    out = {}
+    for name, rf, p in (("plain", run, pcfg), ("screened", screened, spcfg)):
+        sw = tmp_path / f"sweep_{name}.parquet"
+        sweep_files(sjob, rf, _seeds(files), *_settings(cfg, p), TF_GRID, sw, _no_extra())
+        d = tmp_path / name
+        outputs = {"best": d / "best.parquet", "corridors": d / "corr.parquet", "runs": d / "runs.parquet",
+                   "envelope": d / "env.parquet", "tables_dir": d / "tables"}
+        aggregate_files([rf], [files.selected], _settings(cfg, p)[1], outputs, [sw], cs,
+                        (job.spacecraft.m_wet_kg, job.spacecraft.m_dry_kg))
+        out[name] = {k: read_parquet(outputs[k])[0] for k in ("best", "corridors", "envelope", "runs")}
+        out[name]["sweep"] = read_parquet(sw)[0].drop(columns="wall_s")
+    for k in ("best", "corridors", "envelope", "sweep"):
+        assert out["plain"][k].equals(out["screened"][k]), k
+    assert set(SCREEN_UNITS) <= set(out["screened"]["runs"].columns)
