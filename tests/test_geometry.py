@@ -269,6 +269,26 @@ def test_index_kept_on_disk_is_the_built_one(shape, tmp_path, monkeypatch):
         assert np.asarray(a).dtype == np.asarray(b).dtype and np.array_equal(a, b)
 
 
+def test_surface_index_cache_keeps_one_file_per_mesh_and_grid(tmp_path, monkeypatch):
+    """A changed building code (another key for the same mesh and grid) replaces the stored index
+    instead of adding one more file; another grid of the same mesh is kept beside it."""
+    from hoplib.models import geometry, index_cache
+
+    shape = _tetra()
+    monkeypatch.setattr(index_cache, "CACHE_DIR", tmp_path)
+    monkeypatch.setattr(geometry, "_CACHE_MIN_FACES", 1)
+    SurfaceIndex(shape, grid_cells=16)
+    SurfaceIndex(shape, grid_cells=8)
+    first = sorted(p.name for p in tmp_path.glob("surface_index-*.npz"))
+    assert len(first) == 2
+    monkeypatch.setattr(geometry, "_source_text", lambda: "another version of the building code")
+    SurfaceIndex(shape, grid_cells=16)
+    after = sorted(p.name for p in tmp_path.glob("surface_index-*.npz"))
+    assert len(after) == 2 and len(set(after) - set(first)) == 1
+    mesh16 = index_cache.index_key(geometry._content_key(shape), 16, "x").split("-")[0]
+    assert len([n for n in after if n.startswith(f"surface_index-{mesh16}-")]) == 1
+
+
 def _tetra() -> Shape:
     v = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]]) * 0.7
     f = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]], np.int64)

@@ -4,9 +4,11 @@ Building the index of a large mesh (its BVH and the grid of exact signed distanc
 centres) costs seconds in every process that queries the mesh; the arrays depend only on the mesh, the
 grid resolution and the code that builds them.  They are kept, like numba's compiled kernels, in the
 package's ``__pycache__`` folder, one ``.npz`` file per key: the mesh content, the grid resolution and the
-source of the building module, with the numpy and numba versions.  A folder that cannot be written, or a
-file that cannot be read, only means the index is built again.  The loaded arrays are the built ones, bit
-for bit.
+source of the building module, with the numpy and numba versions.  A file name starts with the mesh and
+grid part of its key, so storing an index removes the files of the same mesh and grid made by other code
+or versions (the folder holds one index per mesh and grid, not one per edit).  A folder that cannot be
+written, or a file that cannot be read, only means the index is built again.  The loaded arrays are the
+built ones, bit for bit.
 """
 
 from __future__ import annotations
@@ -25,14 +27,20 @@ __all__ = ["index_key", "load_index", "store_index", "CACHE_DIR"]
 CACHE_DIR = Path(__file__).resolve().parent / "__pycache__"
 
 
-def index_key(content_key: str, grid_cells: int, source: str) -> str:
-    """The cache key of one index: the mesh ``content_key``, ``grid_cells`` and the building module's
-    ``source`` text, with the numpy and numba versions."""
-    h = hashlib.blake2b(digest_size=16)
-    for part in (content_key, str(int(grid_cells)), source, np.__version__, numba.__version__):
+def _digest(parts: tuple[str, ...], size: int) -> str:
+    h = hashlib.blake2b(digest_size=size)
+    for part in parts:
         h.update(part.encode())
         h.update(b"\0")
     return h.hexdigest()
+
+
+def index_key(content_key: str, grid_cells: int, source: str) -> str:
+    """The cache key of one index, ``<mesh>-<build>``: the mesh part from the mesh ``content_key`` and
+    ``grid_cells``, the build part from those with the building module's ``source`` text and the numpy
+    and numba versions."""
+    mesh = (content_key, str(int(grid_cells)))
+    return f"{_digest(mesh, 8)}-{_digest(mesh + (source, np.__version__, numba.__version__), 16)}"
 
 
 def _path(key: str) -> Path:
@@ -52,8 +60,8 @@ def load_index(key: str) -> dict[str, np.ndarray] | None:
 
 
 def store_index(key: str, arrays: dict[str, np.ndarray]) -> None:
-    """Store ``arrays`` under ``key`` (written to a temporary file, then renamed into place); any
-    failure is ignored."""
+    """Store ``arrays`` under ``key`` (written to a temporary file, then renamed into place) and remove
+    the files of the same mesh and grid under other keys; any failure is ignored."""
     try:
         CACHE_DIR.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=CACHE_DIR, suffix=".tmp")
@@ -64,5 +72,9 @@ def store_index(key: str, arrays: dict[str, np.ndarray]) -> None:
         finally:
             if os.path.exists(tmp):
                 os.unlink(tmp)
+        mesh = key.split("-", 1)[0]
+        for old in CACHE_DIR.glob(f"surface_index-{mesh}-*.npz"):
+            if old != _path(key):
+                old.unlink(missing_ok=True)
     except OSError:
         pass
