@@ -142,6 +142,8 @@ perturbation:                       # paper Sec. IV-D
   n_targets: 10
   offset_km: 0.015
   trust_km: 1.0
+  first_reference: shifted          # first reference of a re-solve: the nominal hop moved by the ballistic variation that
+                                    # reaches the displaced target (shifted), or the nominal hop itself (nominal: the paper's protocol)
 
 montecarlo:                         # paper Sec. IV-D
   runs: 500

@@ -41,3 +41,65 @@ def test_bad_input():
         tangent_offsets(np.array([[1.0, 0, 0], [0, 1.0, 0]]), np.zeros(3), -1.0)
     with pytest.raises(ValueError, match="n_targets"):
         perturbation_angles("M01", 0, 0)
+
+
+@pytest.fixture(scope="module")
+def nominal_m01(shape, config):
+    """M01 (P1 -> P2) at 1.5 h from the straight line, N = 60, exact polyhedral gravity, safe formulation on
+    the mesh under test: (trajectory, set-up, job) as :func:`perturb_solution` takes them."""
+    from types import SimpleNamespace
+
+    from hoplib.config import BodyParams, SCPSettings, Spacecraft
+    from hoplib.io import Trajectory
+    from hoplib.models.body import mission_catalog
+    from hoplib.models.gravity.polyhedron import PolyhedralGravity
+    from hoplib.scp import HopModels, HopProblem, Reference, solve_hop
+
+    sc = Spacecraft.from_config(config["spacecraft"])
+    st = SCPSettings.from_config(config["scp"])
+    bp = BodyParams.from_config(config["body"])
+    m = mission_catalog(shape, config["sites_km"], config["missions"], bp.mu_km3_s2, bp.mean_radius_km)["M01"]
+    models = HopModels(PolyhedralGravity(shape, bp.density_kg_m3), shape)
+    n = 60
+    prob = HopProblem.build((m.origin.position, m.origin.normal, m.target.position, m.target.normal),
+                            5400.0, n, sc, bp.omega_rad_s, "M01", 0)
+    line = m.origin.position + np.linspace(0.0, 1.0, n + 1)[:, None] * (m.target.position - m.origin.position)
+    sol = solve_hop(prob, Reference(line, init="line"), models, st)
+    assert sol.converged
+    traj = Trajectory(sol.t, sol.r, sol.v, sol.m, sol.T, sol.u, sol.sigma, np.zeros(n + 1),
+                      np.ones(n + 1, bool), {"mission": "M01", "seed": 0, "fuel_kg": sol.fuel_kg})
+    setup = SimpleNamespace(mission=m, formulation=st.formulation, models=models)
+    job = SimpleNamespace(spacecraft=sc, omega_rad_s=bp.omega_rad_s, scp=st)
+    return traj, setup, job
+
+
+def test_shifted_first_reference_converges_in_fewer_iterations_to_the_same_fuel(nominal_m01):
+    """A re-solve from the nominal hop shifted toward the displaced target (the ballistic variation of
+    :func:`shifted_reference`) converges in at most the nominal-reference re-solve's iterations, at most 2,
+    to the same fuel within 0.05 g, and the shifted reference ends exactly on the displaced target."""
+    from hoplib.config import PerturbationSettings
+    from hoplib.studies.perturbation import perturb_solution, shifted_reference
+
+    traj, setup, job = nominal_m01
+    base = {"n_targets": 3, "offset_km": 0.015, "trust_km": 1.0}
+    old = perturb_solution(traj, setup, job, PerturbationSettings(**base, first_reference="nominal"))
+    new = perturb_solution(traj, setup, job, PerturbationSettings(**base, first_reference="shifted"))
+    for a, b in zip(old, new, strict=True):
+        assert a["converged"] and b["converged"], (a["error"], b["error"])
+        assert b["iterations"] <= min(a["iterations"], 2)
+        assert abs(a["dfuel_g"] - b["dfuel_g"]) < 0.05
+    assert sum(b["iterations"] for b in new) < sum(a["iterations"] for a in old)
+    # the shift itself: origin fixed, arrival moved by the full offset
+    d = np.array([0.01, -0.005, 0.002])
+    jac = np.asarray(setup.models.gravity.field(traj.r)[1])
+    r, v = shifted_reference(traj.r, traj.v, traj.t, d, jac, job.omega_rad_s)
+    np.testing.assert_allclose(r[0], traj.r[0], atol=1e-15)
+    np.testing.assert_allclose(r[-1] - traj.r[-1], d, atol=1e-12)
+    assert v.shape == traj.v.shape and np.linalg.norm(v[0] - traj.v[0]) > 0
+
+
+def test_first_reference_is_checked():
+    from hoplib.config import ConfigError, PerturbationSettings
+
+    with pytest.raises(ConfigError, match="first_reference"):
+        PerturbationSettings(n_targets=1, offset_km=0.015, trust_km=1.0, first_reference="line")

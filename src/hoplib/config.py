@@ -349,13 +349,21 @@ class AblationSettings(_FromConfig):
 @dataclasses.dataclass(frozen=True)
 class PerturbationSettings(_FromConfig):
     """Target perturbation study (config ``perturbation``): targets per trajectory, offset km, trust radius
-    km."""
+    km, and the first reference of every re-solve ("nominal": the nominal hop, the paper's protocol;
+    "shifted": the nominal hop moved toward the displaced target,
+    :func:`hoplib.studies.perturbation.shifted_reference`)."""
 
     SECTION = "perturbation"
 
     n_targets: int
     offset_km: float
     trust_km: float
+    first_reference: str
+
+    def __post_init__(self) -> None:
+        if self.first_reference not in ("nominal", "shifted"):
+            raise ConfigError("perturbation.first_reference must be nominal or shifted, "
+                              f"got {self.first_reference!r}")
 
 
 #: the top-level keys of the campaign itself (sites, missions, seeds, the t_f grid, partial reruns)

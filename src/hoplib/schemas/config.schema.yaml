@@ -192,6 +192,10 @@ properties:
       n_targets: {type: integer, minimum: 1, default: 10}
       offset_km: {type: number, exclusiveMinimum: 0, default: 0.015}
       trust_km: {type: number, exclusiveMinimum: 0, default: 1.0}
+      first_reference:
+        enum: [nominal, shifted]
+        default: shifted
+        description: "first reference of a re-solve: the nominal hop (the paper's protocol) or the nominal hop moved by the ballistic variation (departure velocity change) that reaches the displaced target"
   montecarlo:
     type: object
     default: {}

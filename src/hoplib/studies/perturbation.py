@@ -3,8 +3,13 @@
     r_f' = r_f + dr (b1 cos(theta) + b2 sin(theta)),  theta ~ U(0, 2 pi),
 
 with {b1, b2} the target site's tangent basis, each re-optimized by a mini-SCP from the nominal
-solution with the trust region held at ``trust_km`` (initial and maximum).  Reports convergence, the
-fuel deviation from the nominal and whether the perturbed solution left the nominal corridor
+solution with the trust region held at ``trust_km`` (initial and maximum).  The first reference
+(``first_reference``) is the nominal hop itself (the paper's protocol, "nominal") or the nominal hop
+shifted toward the displaced target by the ballistic variation that moves its arrival by r_f' - r_f
+("shifted", :func:`shifted_reference`): the first subproblem is then linearized about nodes within metres
+of the answer, so its iterate can pass the 10 m position test, where from the nominal hop the first step
+moves the arrival nodes by the whole offset and a second subproblem is needed to confirm it.  Reports
+convergence, the fuel deviation from the nominal and whether the perturbed solution left the nominal corridor
 (mid-arc distance above the basin threshold of :mod:`hoplib.studies.seeds`).
 
 Randomness: theta for (mission, seed) from ``Generator(PCG64(SeedSequence(seed,
@@ -26,8 +31,8 @@ from hoplib.dynamics.tracker import mission_number
 from hoplib.mission.basins import DEFAULT_BASIN_KM, mid_arc
 from hoplib.studies import run_failure
 
-__all__ = ["tangent_offsets", "perturbation_angles", "perturb_solution", "summarize_perturbations",
-           "PERTURB_UNITS", "SUMMARY_UNITS"]
+__all__ = ["tangent_offsets", "perturbation_angles", "shifted_reference", "perturb_solution",
+           "summarize_perturbations", "PERTURB_UNITS", "SUMMARY_UNITS"]
 
 _STREAM = 1_000_003
 
@@ -53,6 +58,36 @@ def tangent_offsets(basis: np.ndarray, theta: np.ndarray, offset_km: float) -> n
     return offset_km * (np.cos(th)[:, None] * B[0] + np.sin(th)[:, None] * B[1])
 
 
+def shifted_reference(r_km: np.ndarray, v_kms: np.ndarray, t_s: np.ndarray, shift_km: np.ndarray,
+                      gravity_jacobian: np.ndarray, omega_rad_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """(r (N+1,3) km, v (N+1,3) km/s): the hop (nodes ``r_km``, velocities ``v_kms``, times ``t_s`` (N+1,) s)
+    moved toward a target displaced by ``shift_km`` (3,) km, x_k + dx(t_k), dx = (dr, dv) the ballistic
+    variation about the hop that leaves the origin in place and reaches the displaced target at t_N (a
+    change of departure velocity only):
+    dx' = A(t) dx, A = [[0, I], [J + omega^2 diag(1, 1, 0), 2 omega [[0, 1, 0], [-1, 0, 0], [0, 0, 0]]]]
+    in the body frame rotating at ``omega_rad_s`` rad/s about +z, ``gravity_jacobian`` (N+1,3,3) 1/s^2 the
+    gravity gradient at the nodes (averaged over each interval), transition matrices by exact
+    exponentials per interval; dx(t_k) = Phi_[r,v]v(t_k) Phi_rv(t_N)^-1 shift."""
+    from scipy.linalg import expm
+
+    r = np.asarray(r_km, float)
+    t = np.asarray(t_s, float)
+    J = np.asarray(gravity_jacobian, float)
+    w = float(omega_rad_s)
+    A = np.zeros((6, 6))
+    A[0:3, 3:6] = np.eye(3)
+    A[3, 4], A[4, 3] = 2.0 * w, -2.0 * w
+    phi = np.eye(6)
+    xv = [phi[:, 3:6].copy()]
+    for k in range(len(t) - 1):
+        A[3:6, 0:3] = 0.5 * (J[k] + J[k + 1]) + np.diag([w * w, w * w, 0.0])
+        phi = expm(A * (t[k + 1] - t[k])) @ phi
+        xv.append(phi[:, 3:6].copy())
+    dv0 = np.linalg.solve(xv[-1][0:3], np.asarray(shift_km, float).reshape(3))
+    dx = np.einsum("kij,j->ki", np.array(xv), dv0)
+    return r + dx[:, 0:3], np.asarray(v_kms, float) + dx[:, 3:6]
+
+
 def perturb_solution(traj, setup, job, settings: PerturbationSettings,
                      basin_km: float = DEFAULT_BASIN_KM) -> list[dict]:
     """Re-optimize ``traj`` (a :class:`hoplib.studies.Trajectory`, its meta giving mission/seed) for
@@ -61,7 +96,8 @@ def perturb_solution(traj, setup, job, settings: PerturbationSettings,
     clearance surface).
 
     job: :class:`hoplib.studies.job.StudyJob` (its spacecraft, scp and body slices); settings: the
-    ``perturbation`` settings (n_targets; offset_km, trust_km in km); basin_km km.
+    ``perturbation`` settings (n_targets; offset_km, trust_km in km; first_reference "nominal" | "shifted");
+    basin_km km.
     Returns one dict per target: k, theta_rad, offset_km (realized), converged, status, iterations,
     fuel_kg, dfuel_g (perturbed - nominal), corridor_shift_km (mid-arc distance), corridor_change,
     min_clearance_m (cruise nodes, exact), error (empty; for a re-optimization that raised: status
@@ -80,6 +116,7 @@ def perturb_solution(traj, setup, job, settings: PerturbationSettings,
     cfg = dataclasses.replace(job.scp, trust_max_km=float(trust_km),
                               trust_min_km=min(float(job.scp.trust_min_km), float(trust_km)))
     nominal_mid = mid_arc(traj.r)
+    jac = np.asarray(setup.models.gravity.field(traj.r)[1]) if settings.first_reference == "shifted" else None
     rows = []
     for k, (th, d) in enumerate(zip(theta, offs, strict=True)):
         row = {"mission": mid, "seed": int(seed), "k": k, "theta_rad": float(th),
@@ -90,7 +127,9 @@ def perturb_solution(traj, setup, job, settings: PerturbationSettings,
                 rf = closest_points(setup.models.clearance, rf[None])[0][0]
             sites = (mission.origin.position, mission.origin.normal, rf, mission.target.normal)
             prob = HopProblem.build(sites, traj.tf_s, len(traj.r) - 1, spacecraft, omega, mid, seed)
-            sol = solve_hop(prob, Reference(traj.r, None, np.log(traj.m), "perturbation", float(trust_km)),
+            r_ref, v_ref = (traj.r, None) if settings.first_reference == "nominal" else shifted_reference(
+                traj.r, traj.v, traj.t, rf - mission.target.position, jac, omega)
+            sol = solve_hop(prob, Reference(r_ref, v_ref, np.log(traj.m), "perturbation", float(trust_km)),
                             setup.models, cfg)
         except Exception as exc:  # one failed re-optimization is a row with its reason, not a lost job
             rows.append({**row, **_FAILED, "error": run_failure(exc)})
