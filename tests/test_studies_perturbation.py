@@ -88,6 +88,7 @@ def test_shifted_first_reference_converges_in_fewer_iterations_to_the_same_fuel(
         assert a["converged"] and b["converged"], (a["error"], b["error"])
         assert b["iterations"] <= min(a["iterations"], 2)
         assert abs(a["dfuel_g"] - b["dfuel_g"]) < 0.05
+        assert b["first_move_m"] < a["first_move_m"]
     assert sum(b["iterations"] for b in new) < sum(a["iterations"] for a in old)
     # the shift itself: origin fixed, arrival moved by the full offset
     d = np.array([0.01, -0.005, 0.002])

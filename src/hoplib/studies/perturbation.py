@@ -100,8 +100,10 @@ def perturb_solution(traj, setup, job, settings: PerturbationSettings,
     basin_km km.
     Returns one dict per target: k, theta_rad, offset_km (realized), converged, status, iterations,
     fuel_kg, dfuel_g (perturbed - nominal), corridor_shift_km (mid-arc distance), corridor_change,
-    min_clearance_m (cruise nodes, exact), error (empty; for a re-optimization that raised: status
-    "error", the reason here and NaN results).
+    min_clearance_m (cruise nodes, exact), first_move_m (the first iterate's largest node move, m: about the
+    offset from the nominal reference, metres from the shifted one; at trust_km the nominal hop was not
+    stationary for its own problem and the re-solve is still descending from it), error (empty; for a
+    re-optimization that raised: status "error", the reason here and NaN results).
     """
     from hoplib.models.geometry import closest_points
     from hoplib.scp import HopProblem, Reference, solve_hop
@@ -144,6 +146,7 @@ def perturb_solution(traj, setup, job, settings: PerturbationSettings,
             "min_clearance_m": float(sol.min_clearance_cruise_km) * 1e3, "error": "",
             "audit_min_clearance_m": float(sol.audit.get("audit_min_flown_cruise_km", float("nan"))) * 1e3,
             "formulation": str(sol.formulation),
+            "first_move_m": float(sol.log[0].get("dr_max_km", math.nan)) * 1e3 if sol.log else math.nan,
         })
         rows.append(row)
     return rows
@@ -152,13 +155,15 @@ def perturb_solution(traj, setup, job, settings: PerturbationSettings,
 #: the columns of a re-optimization that raised (its reason goes to ``error``)
 _FAILED = {"converged": False, "status": "error", "iterations": 0, "fuel_kg": float("nan"),
            "dfuel_g": float("nan"), "corridor_shift_km": float("nan"), "corridor_change": False,
-           "min_clearance_m": float("nan"), "audit_min_clearance_m": float("nan"), "formulation": ""}
+           "min_clearance_m": float("nan"), "audit_min_clearance_m": float("nan"), "formulation": "",
+           "first_move_m": float("nan")}
 
 
 PERTURB_UNITS = {"mission": "", "seed": "", "k": "1", "theta_rad": "rad", "offset_km": "km", "converged": "",
                  "status": "", "iterations": "1", "fuel_kg": "kg", "dfuel_g": "g", "corridor_shift_km": "km",
                  "corridor_change": "", "min_clearance_m": "m", "error": "",
-                 "audit_min_clearance_m": "m (dense flown, audit shape)", "formulation": ""}
+                 "audit_min_clearance_m": "m (dense flown, audit shape)", "formulation": "",
+                 "first_move_m": "m (largest node move of the first iteration)"}
 
 SUMMARY_UNITS = {"mission": "", "seed": "", "targets": "1", "converged": "1", "iterations_mean": "1",
                  "dfuel_max_g": "g", "dfuel_mean_g": "g", "corridor_changes": "1",
