@@ -86,6 +86,7 @@ def test_shifted_first_reference_converges_in_fewer_iterations_to_the_same_fuel(
     new = perturb_solution(traj, setup, job, PerturbationSettings(**base, first_reference="shifted"))
     for a, b in zip(old, new, strict=True):
         assert a["converged"] and b["converged"], (a["error"], b["error"])
+        assert (a["first_reference"], b["first_reference"]) == ("nominal", "shifted")  # rows name it
         assert b["iterations"] <= min(a["iterations"], 2)
         assert abs(a["dfuel_g"] - b["dfuel_g"]) < 0.05
         assert b["first_move_m"] < a["first_move_m"]

@@ -122,7 +122,7 @@ def perturb_solution(traj, setup, job, settings: PerturbationSettings,
     rows = []
     for k, (th, d) in enumerate(zip(theta, offs, strict=True)):
         row = {"mission": mid, "seed": int(seed), "k": k, "theta_rad": float(th),
-               "offset_km": float(np.linalg.norm(d))}
+               "offset_km": float(np.linalg.norm(d)), "first_reference": str(settings.first_reference)}
         try:
             rf = mission.target.position + d
             if setup.formulation == "safe":
@@ -163,7 +163,8 @@ PERTURB_UNITS = {"mission": "", "seed": "", "k": "1", "theta_rad": "rad", "offse
                  "status": "", "iterations": "1", "fuel_kg": "kg", "dfuel_g": "g", "corridor_shift_km": "km",
                  "corridor_change": "", "min_clearance_m": "m", "error": "",
                  "audit_min_clearance_m": "m (dense flown, audit shape)", "formulation": "",
-                 "first_move_m": "m (largest node move of the first iteration)"}
+                 "first_move_m": "m (largest node move of the first iteration)",
+                 "first_reference": "(perturbation.first_reference: shifted | nominal, the paper's protocol)"}
 
 SUMMARY_UNITS = {"mission": "", "seed": "", "targets": "1", "converged": "1", "iterations_mean": "1",
                  "dfuel_max_g": "g", "dfuel_mean_g": "g", "corridor_changes": "1",
@@ -238,7 +239,11 @@ def aggregate_files(files, out, out_runs, tables_dir, paper: dict | None = None)
     write_parquet(per, out, {"summary": summ}, SUMMARY_UNITS)
     write_parquet(runs, out_runs, {"summary": summ}, PERTURB_UNITS)
     td = Path(tables_dir)
-    write_table(per, td / "perturbation", title="Target perturbation per (mission, seed) (Sec. IV-D)")
+    made_by = "; ".join(f"{col}: {', '.join(sorted({str(v) for v in runs[col] if str(v)}))}"
+                        for col in ("formulation", "first_reference") if col in runs)
+    made_by = made_by or "protocol not recorded"
+    write_table(per, td / "perturbation",
+                title=f"Target perturbation per (mission, seed) (Sec. IV-D; {made_by})")
     write_table(comparison_table(summ, (paper or {}).get("perturbation", {})), td / "perturbation_summary",
                 title="Target perturbation beside the paper")
     return summ
