@@ -129,8 +129,9 @@ scp:                                # paper Sec. III-B
   scvx_merit_weights: [0.01, 0.1]   # scvx merit: fuel (ln m) + w_d x dynamics defect + w_c x clearance violation
   keep_active_points: false         # an adaptive clearance point once near binding stays in the set (safe)
   scvx_stop_rel: 0.0               # scvx: also converged when the predicted merit decrease <= this x |merit| (0: off)
-  glide_membership: position        # nodes carrying the glide cones (safe): position | entered | frozen | reach
+  glide_membership: position        # nodes carrying the glide cones (safe): position | entered | frozen | reach | band
   glide_reach_km: 0.8               # reach: at most this trust radius (km) is added to glide_radius_km
+  glide_band_km: 0.05               # band: a node enters within glide_radius_km, stays within glide_radius_km + this (km)
 
 selection:
   method: utopia                    # d_k = sqrt(t^2 + w_m (1 - m)^2), w_m = m_wet / (m_wet - m_dry)

@@ -281,6 +281,7 @@ class SCPSettings(_FromConfig):
     glide_membership: str
     audit_glide_tol_km: float
     glide_reach_km: float
+    glide_band_km: float
 
 
 @dataclasses.dataclass(frozen=True)

@@ -55,7 +55,7 @@ _log = logging.getLogger("hoplib.scp")
 __all__ = ["SCPState", "HopSolver", "solve_hop", "dynamics_defect", "node_move", "trust_update",
            "passes_tests", "contraction_cap", "ratio_update", "nonlinear_merit", "dynamics_residuals",
            "clearance_violation", "clearance_violation_at", "active_taus", "linear_merit", "MERIT_EPS",
-           "merit_stationary", "glide_violation", "reach_masks", "with_glide_set"]
+           "merit_stationary", "glide_violation", "reach_masks", "band_masks", "with_glide_set"]
 
 
 @dataclasses.dataclass
@@ -121,6 +121,18 @@ def reach_masks(rbar: np.ndarray, p: HopProblem, f: Formulation, radius_km: floa
     min(radius_km, ``f.glide_reach_km``) of the site.  The set shrinks with the radius, to the nodes
     within the region (plus ``tol_position_km``-sized steps) at convergence."""
     return glide_masks(rbar, p, f.glide_radius_km + min(float(radius_km), f.glide_reach_km))
+
+
+def band_masks(rbar: np.ndarray, p: HopProblem, f: Formulation, prev: tuple | None) -> tuple:
+    """Glide membership "band" (a hysteresis band): (origin, target) (N+1,) bool masks of the nodes of
+    ``rbar`` (km) within glide_radius_km of the site, and of those in ``prev`` (the previous subproblem's
+    set; None: none) still within glide_radius_km + ``f.glide_band_km``.  A node on the radius's edge
+    then does not flip in and out of the set from one iterate to the next."""
+    g0, gf = glide_masks(rbar, p, f.glide_radius_km)
+    if prev is None:
+        return g0, gf
+    s0, sf = glide_masks(rbar, p, f.glide_radius_km + f.glide_band_km)
+    return g0 | (prev[0] & s0), gf | (prev[1] & sf)
 
 
 def with_glide_set(d: SubproblemData, held: tuple[np.ndarray, np.ndarray]) -> SubproblemData:
@@ -346,12 +358,16 @@ class HopSolver:
         """"contraction" rule: the (origin, target) node masks that carry the glide cones in the
         subproblem about ``state.ref`` of trust radius ``radius`` km (``f.glide_membership``; None: by
         position, the default).  "entered" accumulates the reference's by-position sets over the
-        iterates (every reference of this rule is an iterate), "frozen" keeps the first one's."""
+        iterates (every reference of this rule is an iterate), "frozen" keeps the first one's, "band"
+        keeps a node of the previous subproblem's set within the band (:func:`band_masks`)."""
         f, p = self.f, self.problem
         if f.glide_membership == "position":
             return None
         if f.glide_membership == "reach":
             return reach_masks(state.ref["rbar"], p, f, radius)
+        if f.glide_membership == "band":
+            state.glide_held = band_masks(state.ref["rbar"], p, f, state.glide_held)
+            return state.glide_held
         g0, gf = glide_masks(state.ref["rbar"], p, f.glide_radius_km)
         if state.glide_held is None:
             state.glide_held = (g0, gf)
@@ -381,6 +397,8 @@ class HopSolver:
         elif f.glide_membership == "entered":
             g0, gf = glide_masks(new["rbar"], p, f.glide_radius_km)
             held = (d.glide0 | g0, d.glidef | gf)
+        elif f.glide_membership == "band":
+            held = band_masks(new["rbar"], p, f, (d.glide0, d.glidef))
         return new, build_data(p, f, new, self.models.clearance, radius, kept_new, held), kept_new
 
     def _record(self, rec: dict, d: SubproblemData, x: dict, new: dict) -> None:

@@ -28,7 +28,7 @@ __all__ = ["Formulation", "FORMULATIONS", "TRUST_RULES", "GLIDE_MEMBERSHIP"]
 
 FORMULATIONS = ("safe", "paper")
 TRUST_RULES = ("contraction", "scvx")
-GLIDE_MEMBERSHIP = ("position", "entered", "frozen", "reach")
+GLIDE_MEMBERSHIP = ("position", "entered", "frozen", "reach", "band")
 
 
 def _get(obj: Any, name: str) -> Any:
@@ -98,8 +98,9 @@ class Formulation:
     scvx_trust: tuple[float, float, float] = (0.5, 2.0, 0.001)  # shrink, grow, min radius km
     scvx_weights: tuple[float, float] = (0.01, 0.1)  # merit weights: dynamics defect, clearance km
     keep_active_points: bool = False
-    glide_membership: str = "position"  # "position" | "entered" | "frozen" | "reach": nodes with glide cones
+    glide_membership: str = "position"  # position | entered | frozen | reach | band: nodes with cones
     glide_reach_km: float = 0.8  # "reach": the largest trust radius km added to the glide radius
+    glide_band_km: float = 0.05  # "band": a node in the set stays within glide radius + this km
     scvx_stop_rel: float = 0.0  # stationarity test: predicted merit decrease / |merit| (0: off)
     audit_glide_tol_km: float = 0.001  # audit: largest glide-cone violation of a node in a glide region
 
@@ -144,4 +145,5 @@ class Formulation:
             scvx_stop_rel=float(g("scvx_stop_rel")),
             glide_membership=_membership(g("glide_membership")),
             audit_glide_tol_km=float(g("audit_glide_tol_km")), glide_reach_km=float(g("glide_reach_km")),
+            glide_band_km=float(g("glide_band_km")),
         )
