@@ -143,6 +143,7 @@ scp:                                # paper Sec. III-B
   glide_membership: position        # nodes carrying the glide cones (safe): position | entered | frozen | reach | band
   glide_reach_km: 0.8               # reach: at most this trust radius (km) is added to glide_radius_km
   glide_band_km: 0.05               # band: a node enters within glide_radius_km, stays within glide_radius_km + this (km)
+  glide_band_start: 1               # band: from this SCP iteration on (earlier ones by position)
 
 selection:
   method: utopia                    # d_k = sqrt(t^2 + w_m (1 - m)^2), w_m = m_wet / (m_wet - m_dry)

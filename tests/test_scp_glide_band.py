@@ -58,3 +58,18 @@ def test_band_membership_and_width_reach_the_formulation(config):
     st = SCPSettings.from_config({**config["scp"], "glide_membership": "band", "glide_band_km": 0.02})
     f = Formulation.from_settings(st)
     assert f.glide_membership == "band" and f.glide_band_km == 0.02
+
+
+def test_band_start_gates_the_hold_under_the_contraction_rule(config):
+    """Reference: before iteration glide_band_start the set is by position (the previous one is not
+    held), from it on the previous set's nodes within the band stay."""
+    from hoplib.scp.loop import HopSolver
+
+    p, f, rbar = _setup()
+    f = types.SimpleNamespace(glide_membership="band", glide_radius_km=RADIUS_KM, glide_band_km=BAND_KM,
+                              glide_band_start=3)
+    solver = types.SimpleNamespace(f=f, problem=p)
+    prev = (np.array([True, True, False, False]), np.array([False, False, False, True]))
+    for iteration, held in ((2, False), (3, True)):
+        state = types.SimpleNamespace(ref={"rbar": rbar}, glide_held=prev, iteration=iteration)
+        assert bool(HopSolver._held(solver, state, 0.1)[0][1]) is held

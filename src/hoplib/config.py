@@ -282,6 +282,7 @@ class SCPSettings(_FromConfig):
     audit_glide_tol_km: float
     glide_reach_km: float
     glide_band_km: float
+    glide_band_start: int
 
 
 @dataclasses.dataclass(frozen=True)

@@ -320,7 +320,7 @@ class HopSolver:
                 state.infeasible_km = max(state.infeasible_km, radius)
             state.delta = self._failed_radius(status, radius)
             return rec, None
-        new, d_new, kept = self._candidate(d, x, state.kept_taus, radius)
+        new, d_new, kept = self._candidate(d, x, state.kept_taus, radius, state.iteration)
         # judged on the subproblem's own clearance points (those its prediction is about); the accepted
         # candidate's merit as the next reference is on the points re-found about it
         clr_d = clearance_violation_at(self.models.clearance, d, x["r"], new["vbar"], p.dt_s, f.d_safe_km)
@@ -359,14 +359,16 @@ class HopSolver:
         subproblem about ``state.ref`` of trust radius ``radius`` km (``f.glide_membership``; None: by
         position, the default).  "entered" accumulates the reference's by-position sets over the
         iterates (every reference of this rule is an iterate), "frozen" keeps the first one's, "band"
-        keeps a node of the previous subproblem's set within the band (:func:`band_masks`)."""
+        keeps a node of the previous subproblem's set within the band (:func:`band_masks`; from iteration
+        ``f.glide_band_start`` on, by position before)."""
         f, p = self.f, self.problem
         if f.glide_membership == "position":
             return None
         if f.glide_membership == "reach":
             return reach_masks(state.ref["rbar"], p, f, radius)
         if f.glide_membership == "band":
-            state.glide_held = band_masks(state.ref["rbar"], p, f, state.glide_held)
+            prev = state.glide_held if state.iteration >= f.glide_band_start else None
+            state.glide_held = band_masks(state.ref["rbar"], p, f, prev)
             return state.glide_held
         g0, gf = glide_masks(state.ref["rbar"], p, f.glide_radius_km)
         if state.glide_held is None:
@@ -384,9 +386,10 @@ class HopSolver:
             return min(self.f.trust[2], radius * grow)
         return max(t_min, radius * shrink)
 
-    def _candidate(self, d: SubproblemData, x: dict, kept: np.ndarray | None,
-                   radius: float) -> tuple[dict, SubproblemData, np.ndarray | None]:
-        """(reference dict, subproblem data, kept fractions) about a subproblem solution ``x``."""
+    def _candidate(self, d: SubproblemData, x: dict, kept: np.ndarray | None, radius: float,
+                   iteration: int = 0) -> tuple[dict, SubproblemData, np.ndarray | None]:
+        """(reference dict, subproblem data, kept fractions) about a subproblem solution ``x`` (of the
+        given iteration: the "band" holds ``d``'s glide set for the next one from ``glide_band_start``)."""
         p, f = self.problem, self.f
         new = self.sample(x["r"].copy(), x["v"] * (1.0 / p.t0_s))
         new["zbar"] = x["z"].copy()
@@ -398,7 +401,8 @@ class HopSolver:
             g0, gf = glide_masks(new["rbar"], p, f.glide_radius_km)
             held = (d.glide0 | g0, d.glidef | gf)
         elif f.glide_membership == "band":
-            held = band_masks(new["rbar"], p, f, (d.glide0, d.glidef))
+            held = band_masks(new["rbar"], p, f, (d.glide0, d.glidef) if iteration + 1 >= f.glide_band_start
+                              else None)
         return new, build_data(p, f, new, self.models.clearance, radius, kept_new, held), kept_new
 
     def _record(self, rec: dict, d: SubproblemData, x: dict, new: dict) -> None:

@@ -101,6 +101,7 @@ class Formulation:
     glide_membership: str = "position"  # position | entered | frozen | reach | band: nodes with cones
     glide_reach_km: float = 0.8  # "reach": the largest trust radius km added to the glide radius
     glide_band_km: float = 0.05  # "band": a node in the set stays within glide radius + this km
+    glide_band_start: int = 1  # "band": first iteration that holds the previous set (by position before)
     scvx_stop_rel: float = 0.0  # stationarity test: predicted merit decrease / |merit| (0: off)
     audit_glide_tol_km: float = 0.001  # audit: largest glide-cone violation of a node in a glide region
 
@@ -145,5 +146,5 @@ class Formulation:
             scvx_stop_rel=float(g("scvx_stop_rel")),
             glide_membership=_membership(g("glide_membership")),
             audit_glide_tol_km=float(g("audit_glide_tol_km")), glide_reach_km=float(g("glide_reach_km")),
-            glide_band_km=float(g("glide_band_km")),
+            glide_band_km=float(g("glide_band_km")), glide_band_start=int(g("glide_band_start")),
         )
