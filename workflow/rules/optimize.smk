@@ -58,6 +58,7 @@ rule catalog:
         "logs/catalog.log",
     benchmark:
         "benchmarks/catalog.tsv"
+    priority: PRIORITY["tour"]
     threads: 1
     resources:
         mem_mb=2000,

@@ -40,6 +40,7 @@ rule portfolio_run:
         "logs/portfolio/{mission}.log",
     benchmark:
         "benchmarks/portfolio/{mission}.tsv"
+    priority: PRIORITY["chain"]
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),
@@ -84,6 +85,7 @@ rule corridor_sweep:
         "logs/corridor_sweep/{mission}.log",
     benchmark:
         "benchmarks/corridor_sweep/{mission}.tsv"
+    priority: PRIORITY["chain"]
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),
