@@ -176,10 +176,3 @@ def iteration_inputs(wildcards):
         if CORRIDOR_SWEEP:
             files["corridor_sweeps"] = expand("results/portfolio_sweep/{mission}.parquet", mission=MISSIONS)
     return files
-
-# Scheduling (local runs): of the jobs that are ready, Snakemake's greedy scheduler starts the highest priority
-# first, then the largest inputs.  The longest chains get the highest: optimize -> catalog -> tour (the longest
-# single job of a campaign's tail), then optimize -> portfolio_run / paper_optimize -> corridor_sweep, then the
-# perturbation re-solves; the shorter study jobs fill the other cores.  Priorities order jobs, they change no
-# output.
-PRIORITY = {"tour": 30, "chain": 20, "study": 10}

@@ -58,7 +58,6 @@ rule catalog:
         "logs/catalog.log",
     benchmark:
         "benchmarks/catalog.tsv"
-    priority: PRIORITY["tour"]
     threads: 1
     resources:
         mem_mb=2000,

@@ -40,7 +40,6 @@ rule portfolio_run:
         "logs/portfolio/{mission}.log",
     benchmark:
         "benchmarks/portfolio/{mission}.tsv"
-    priority: PRIORITY["chain"]
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),
@@ -85,7 +84,6 @@ rule corridor_sweep:
         "logs/corridor_sweep/{mission}.log",
     benchmark:
         "benchmarks/corridor_sweep/{mission}.tsv"
-    priority: PRIORITY["chain"]
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),

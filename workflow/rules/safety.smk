@@ -33,7 +33,6 @@ rule paper_optimize:
         "logs/paper_optimize/{mission}/seed{seed}.log",
     benchmark:
         "benchmarks/paper_optimize/{mission}/seed{seed}.tsv"
-    priority: PRIORITY["chain"]
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),

@@ -214,7 +214,6 @@ rule perturbation_run:
         "logs/perturbation/{mission}.log",
     benchmark:
         "benchmarks/perturbation/{mission}.tsv"
-    priority: PRIORITY["study"]
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),

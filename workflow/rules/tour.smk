@@ -61,7 +61,6 @@ rule tour:
         "logs/tour.log",
     benchmark:
         "benchmarks/tour.tsv"
-    priority: PRIORITY["tour"]
     threads: 1
     resources:
         mem_mb=grid_mem_mb(),
