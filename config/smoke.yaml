@@ -112,6 +112,8 @@ scp:                                # paper Sec. III-B
   contraction_start: 6              # from iteration 6, a node move that does not shrink caps the trust radius (safe)
   contraction_ratio: 0.9            # ... "shrink": below 0.9 x the previous iteration's largest node move
   contraction_factor: 0.5           # ... and the cap then halves every iteration
+  contraction_release: step         # a capped subproblem that is infeasible releases the cap one step (step) or whole (full)
+  contraction_progress_kg: null     # e.g. 1.0e-3: an iterate 1 g below the solve's lowest fuel releases the cap (null: off)
   polish_passes: 1
   audit_margin_km: 0.001            # converged only if cruise clearance >= d_safe - 1 m on data.audit_shape
   audit_glide_tol_km: 0.001         # ... and every glide-region node lies within 1 m of its glide cone
@@ -129,6 +131,8 @@ scp:                                # paper Sec. III-B
   scvx_merit_weights: [0.01, 0.1]   # scvx merit: fuel (ln m) + w_d x dynamics defect + w_c x clearance violation
   keep_active_points: false         # an adaptive clearance point once near binding stays in the set (safe)
   scvx_stop_rel: 0.0               # scvx: also converged when the predicted merit decrease <= this x |merit| (0: off)
+  tol_fuel_kg: null                 # e.g. 1.0e-4: contraction rule also converged when the fuel moves <= this (null: off)
+  tol_fuel_move_km: 0.1             # ... with a largest node move of at most this
   glide_membership: position        # nodes carrying the glide cones (safe): position | entered | frozen | reach | band
   glide_reach_km: 0.8               # reach: at most this trust radius (km) is added to glide_radius_km
   glide_band_km: 0.05               # band: a node enters within glide_radius_km, stays within glide_radius_km + this (km)

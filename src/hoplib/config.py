@@ -262,6 +262,8 @@ class SCPSettings(_FromConfig):
     contraction_start: int
     contraction_ratio: float
     contraction_factor: float
+    contraction_release: str
+    contraction_progress_kg: float | None
     polish_passes: int
     audit_margin_km: float
     replay_tol_km: float
@@ -278,6 +280,8 @@ class SCPSettings(_FromConfig):
     scvx_merit_weights: tuple
     keep_active_points: bool
     scvx_stop_rel: float
+    tol_fuel_kg: float | None
+    tol_fuel_move_km: float
     glide_membership: str
     audit_glide_tol_km: float
     glide_reach_km: float

@@ -43,7 +43,9 @@ from hoplib.scp.trust import (
     clearance_violation_at,
     contraction_cap,
     dynamics_residuals,
+    fuel_stationary,
     linear_merit,
+    makes_progress,
     merit_stationary,
     nonlinear_merit,
     ratio_update,
@@ -55,7 +57,8 @@ _log = logging.getLogger("hoplib.scp")
 __all__ = ["SCPState", "HopSolver", "solve_hop", "dynamics_defect", "node_move", "trust_update",
            "passes_tests", "contraction_cap", "ratio_update", "nonlinear_merit", "dynamics_residuals",
            "clearance_violation", "clearance_violation_at", "active_taus", "linear_merit", "MERIT_EPS",
-           "merit_stationary", "glide_violation", "reach_masks", "band_masks", "with_glide_set"]
+           "merit_stationary", "fuel_stationary", "makes_progress", "glide_violation", "reach_masks",
+           "band_masks", "with_glide_set"]
 
 
 @dataclasses.dataclass
@@ -67,7 +70,9 @@ class SCPState:
     subproblem data about the reference (data) and the reference's merit (merit, scaled units; NaN
     while the reference is not an iterate); kept_taus (N,): per interval the fraction of a kept
     clearance point (NaN: none; ``keep_active_points``); infeasible_km: the largest trust radius km at
-    which a subproblem about the current reference was infeasible (0: none)."""
+    which a subproblem about the current reference was infeasible (0: none); last: the record of the last
+    successful contraction-rule iterate (:func:`fuel_stationary`); best_fuel_kg: the lowest fuel kg of
+    its iterates within the virtual-control and slack tolerances (:func:`makes_progress`)."""
 
     ref: dict
     delta: float
@@ -82,6 +87,8 @@ class SCPState:
     kept_taus: np.ndarray | None = None
     infeasible_km: float = 0.0
     glide_held: tuple | None = None
+    last: dict | None = None
+    best_fuel_kg: float = math.inf
 
 
 # ------------------------------------------------------------------------------------ rules
@@ -258,8 +265,10 @@ class HopSolver:
             rec.update({k: math.nan for k in _NAN_FIELDS}, total_s=time.perf_counter() - t_it)
             if math.isfinite(state.move_cap):
                 # the contraction cap made the subproblem infeasible (e.g. a node that entered a glide
-                # region outside its cone): release it a step, the reference stays
-                state.move_cap = state.move_cap / f.contraction_factor
+                # region outside its cone): release it a step ("step") or whole ("full"), the reference
+                # stays
+                state.move_cap = (math.inf if f.contraction_release == "full"
+                                  else state.move_cap / f.contraction_factor)
             else:
                 state.delta = max(f.trust[1], state.delta * f.trust[3])
             return rec, None
@@ -283,11 +292,18 @@ class HopSolver:
             state.delta = min(max(state.delta, f.trust[1]), f.trust[2])
         state.prev_defect = defect
         if not polish:
-            state.move_cap = contraction_cap(state.move_cap, rec["dr_max_km"], state.prev_move,
-                                             state.iteration, f)
+            if makes_progress(rec, state.best_fuel_kg, f):
+                state.move_cap = math.inf
+            else:
+                state.move_cap = contraction_cap(state.move_cap, rec["dr_max_km"], state.prev_move,
+                                                 state.iteration, f)
             state.prev_move = rec["dr_max_km"]
         rec["total_s"] = time.perf_counter() - t_it
-        return rec, passes_tests(rec, f)
+        rec["fuel_stationary"] = fuel_stationary(rec, state.last, f)
+        if rec["max_nu"] < f.tol[1] and rec["max_s"] < f.tol[2]:
+            state.best_fuel_kg = min(state.best_fuel_kg, rec["fuel_kg"])
+        state.last = rec
+        return rec, bool(passes_tests(rec, f) or rec["fuel_stationary"])
 
     def step_scvx(self, state: SCPState, polish: bool = False) -> tuple[dict, bool | None]:
         """One iteration of the "scvx" trust rule: solve the subproblem about the reference, build the

@@ -57,6 +57,13 @@ def _rho(values: Any) -> tuple[float, float, float]:
     return r0, r1, r2
 
 
+def _choice(key: str, value: Any, allowed: tuple[str, ...]) -> str:
+    """``scp.<key>`` checked against ``allowed``."""
+    if value not in allowed:
+        raise ValueError(f"scp.{key} must be one of {allowed}, got {value!r}")
+    return str(value)
+
+
 def _membership(name: Any) -> str:
     """``scp.glide_membership`` checked against :data:`GLIDE_MEMBERSHIP`."""
     if name not in GLIDE_MEMBERSHIP:
@@ -104,6 +111,10 @@ class Formulation:
     glide_band_start: int = 1  # "band": first iteration that holds the previous set (by position before)
     scvx_stop_rel: float = 0.0  # stationarity test: predicted merit decrease / |merit| (0: off)
     audit_glide_tol_km: float = 0.001  # audit: largest glide-cone violation of a node in a glide region
+    tol_fuel_kg: float = 0.0  # fuel-stationarity test of the contraction rule, kg (0: off)
+    tol_fuel_move_km: float = 0.1  # ... and the largest node move of such an iterate at most this, km
+    contraction_release: str = "step"  # a capped subproblem that is infeasible: cap / factor | no cap
+    contraction_progress_kg: float = 0.0  # a descent by more than this, kg, releases the cap (0: off)
 
     @classmethod
     def from_settings(cls, st: SCPSettings) -> Formulation:
@@ -144,6 +155,10 @@ class Formulation:
             scvx_weights=tuple(float(w) for w in g("scvx_merit_weights")),
             keep_active_points=False if paper else bool(g("keep_active_points")),
             scvx_stop_rel=float(g("scvx_stop_rel")),
+            tol_fuel_kg=0.0 if paper else float(g("tol_fuel_kg") or 0.0),
+            tol_fuel_move_km=float(g("tol_fuel_move_km")),
+            contraction_release=_choice("contraction_release", g("contraction_release"), ("step", "full")),
+            contraction_progress_kg=0.0 if paper else float(g("contraction_progress_kg") or 0.0),
             glide_membership=_membership(g("glide_membership")),
             audit_glide_tol_km=float(g("audit_glide_tol_km")), glide_reach_km=float(g("glide_reach_km")),
             glide_band_km=float(g("glide_band_km")), glide_band_start=int(g("glide_band_start")),

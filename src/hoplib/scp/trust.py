@@ -2,7 +2,8 @@
 (:func:`trust_update`) with the safe formulation's contraction cap (:func:`contraction_cap`), and the
 SCvx ratio test (``scp.trust_rule: scvx``, :func:`ratio_update`) on the exact-penalty merit
 :func:`nonlinear_merit` against the subproblem's linearized merit :func:`linear_merit`, with its
-stationarity test :func:`merit_stationary`.  Radii and moves in km; merits in scaled units.
+stationarity test :func:`merit_stationary`; the contraction rule's fuel-stationarity test
+:func:`fuel_stationary`.  Radii and moves in km; merits in scaled units.
 """
 
 from __future__ import annotations
@@ -42,6 +43,32 @@ def merit_stationary(rec: dict, f: Formulation) -> bool:
                 and rec.get("glide_violation_km", math.inf) <= tol_s)
 
 
+def fuel_stationary(rec: dict, prev: dict | None, f: Formulation) -> bool:
+    """Fuel-stationarity test of a contraction-rule iterate ``rec`` (``f.tol_fuel_kg`` > 0) against the
+    previous successful one ``prev`` (records of :meth:`hoplib.scp.loop.HopSolver.step`): its fuel
+    (kg) within ``tol_fuel_kg`` of the previous iterate's, the same number of glide-set nodes, its
+    largest node move at most ``tol_fuel_move_km`` (the linearization error of the dynamics, quadratic
+    in the move, stays small: the open-loop replay of M01 at 3.0 h missed by 3.8 m when a solve was
+    stopped after a 125 m move, 1.5 m after a 77 m one), the virtual control and slack below their
+    tolerances and an "optimal" solve.  A fuel-optimal hop's nodes can slide along a flat valley of the
+    fuel (a bang-bang switch, a coast arc) with a largest move that shrinks only linearly, and under an
+    engaged contraction cap the moves only follow the cap down; this ends the solve where the fuel has
+    stopped moving.  Without a cap the defect-driven radius is at least ``trust_min_km`` (0.5 km), so
+    the subproblem found no hop cheaper by the tolerance within five times the move; under a cap the
+    descent left is the one the cap truncates (slower than ``contraction_progress_kg`` per iteration,
+    :func:`makes_progress`).  Not for polish passes; the audit gate still judges the iterate."""
+    tol = f.tol_fuel_kg
+    if tol <= 0.0 or prev is None or rec.get("polish") or rec.get("solver_status") != "optimal":
+        return False
+    fuel, fuel_prev = rec.get("fuel_kg", math.nan), prev.get("fuel_kg", math.nan)
+    if not (math.isfinite(fuel) and math.isfinite(fuel_prev)):
+        return False
+    _, tol_nu, tol_s = f.tol
+    return bool(abs(fuel - fuel_prev) <= tol and rec["n_glide"] == prev.get("n_glide")
+                and rec["dr_max_km"] <= f.tol_fuel_move_km
+                and rec["max_nu"] < tol_nu and rec["max_s"] < tol_s)
+
+
 def trust_update(delta: float, defect: float, prev_defect: float, f: Formulation) -> float:
     """Next trust radius, km: shrink when the defect did not decrease, else grow; clipped."""
     _, t_min, t_max, shrink, grow = f.trust
@@ -62,6 +89,24 @@ def contraction_cap(cap: float, move: float, prev_move: float, iteration: int, f
     if math.isinf(cap) and move < f.contraction_ratio * prev_move:
         return cap
     return f.contraction_factor * min(cap, move)
+
+
+def makes_progress(rec: dict, best_fuel_kg: float, f: Formulation) -> bool:
+    """Whether a contraction-rule iterate ``rec`` descends (``f.contraction_progress_kg`` > 0): its fuel
+    (kg) below the lowest of the earlier iterates (``best_fuel_kg``) by more than
+    ``contraction_progress_kg``, with the virtual control and the slack below their tolerances.  Such an
+    iterate does not engage the contraction cap, and releases it if engaged: a long descent (a trajectory
+    that slides around a bump of the surface, one re-linearized half-space at a time, with node moves
+    that do not shrink while the fuel falls by grams per iteration) is not an oscillation, and a cap that
+    halves under it stops the descent short of the minimum.  Every release lowers the lowest fuel by
+    more than the threshold, so the cap cannot be released and engaged for ever."""
+    thr = f.contraction_progress_kg
+    if thr <= 0.0 or rec.get("polish") or not math.isfinite(best_fuel_kg):
+        return False
+    _, tol_nu, tol_s = f.tol
+    fuel = rec.get("fuel_kg", math.nan)
+    return bool(math.isfinite(fuel) and fuel < best_fuel_kg - thr
+                and rec["max_nu"] < tol_nu and rec["max_s"] < tol_s)
 
 
 def ratio_update(delta: float, actual: float, predicted: float, f: Formulation,
