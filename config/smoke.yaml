@@ -132,7 +132,7 @@ scp:                                # paper Sec. III-B
   keep_active_points: false         # an adaptive clearance point once near binding stays in the set (safe)
   scvx_stop_rel: 0.0               # scvx: also converged when the predicted merit decrease <= this x |merit| (0: off)
   tol_fuel_kg: null                 # e.g. 1.0e-4: contraction rule also converged when the fuel moves <= this (null: off)
-  tol_fuel_move_km: 0.1             # ... with a largest node move of at most this
+  tol_fuel_move_km: 0.03            # ... with a largest node move of at most this (km)
   glide_membership: position        # nodes carrying the glide cones (safe): position | entered | frozen | reach | band
   glide_reach_km: 0.8               # reach: at most this trust radius (km) is added to glide_radius_km
   glide_band_km: 0.05               # band: a node enters within glide_radius_km, stays within glide_radius_km + this (km)

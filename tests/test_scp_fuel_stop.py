@@ -28,8 +28,8 @@ def formulation(config):
 
 
 def _rec(**kw) -> dict:
-    """An iterate's record: 1.6 kg, 12 glide nodes, a 50 m largest move in a 15 km radius, feasible."""
-    rec = {"fuel_kg": 1.6, "n_glide": 12, "dr_max_km": 0.05, "trust_km": 15.0, "max_nu": 1e-12,
+    """An iterate's record: 1.6 kg, 12 glide nodes, a 20 m largest move in a 15 km radius, feasible."""
+    rec = {"fuel_kg": 1.6, "n_glide": 12, "dr_max_km": 0.02, "trust_km": 15.0, "max_nu": 1e-12,
            "max_s": 0.0, "solver_status": "optimal", "polish": False}
     rec.update(kw)
     return rec

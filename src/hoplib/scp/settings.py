@@ -112,7 +112,7 @@ class Formulation:
     scvx_stop_rel: float = 0.0  # stationarity test: predicted merit decrease / |merit| (0: off)
     audit_glide_tol_km: float = 0.001  # audit: largest glide-cone violation of a node in a glide region
     tol_fuel_kg: float = 0.0  # fuel-stationarity test of the contraction rule, kg (0: off)
-    tol_fuel_move_km: float = 0.1  # ... and the largest node move of such an iterate at most this, km
+    tol_fuel_move_km: float = 0.03  # ... and the largest node move of such an iterate at most this, km
     contraction_release: str = "step"  # a capped subproblem that is infeasible: cap / factor | no cap
     contraction_progress_kg: float = 0.0  # a descent by more than this, kg, releases the cap (0: off)
 
