@@ -325,3 +325,38 @@ def test_condensed_and_full_newton_systems_solve_alike(captured):
             assert abs(q @ b.x - q @ a.x) <= 1e-8 * max(1.0, abs(q @ a.x))
             if c_status == "optimal":
                 assert abs(q @ b.x - c["objective"]) <= 1e-6 * max(1.0, abs(c["objective"]))
+
+
+def test_refinement_tolerance_far_and_near():
+    """The refined solves stop at refine_far_tol while mu >= refine_far_mu (the first iterations),
+    then at min(refine_cap, refine_mu mu), at least refine_tol; refine_far_mu inf: the second rule
+    throughout."""
+    from hoplib.scp.ipm import refinement_tol
+
+    st = IPMSettings()
+    assert refinement_tol(st, 1e3) == refinement_tol(st, st.refine_far_mu) == st.refine_far_tol
+    assert refinement_tol(st, 0.5 * st.refine_far_mu) == st.refine_cap
+    assert refinement_tol(st, 1e-7) == pytest.approx(st.refine_mu * 1e-7)
+    assert refinement_tol(st, 1e-15) == st.refine_tol
+    assert refinement_tol(dataclasses.replace(st, refine_far_mu=np.inf), 1e3) == st.refine_cap
+
+
+def test_loose_refinement_far_from_the_optimum_keeps_the_answers(captured):
+    """Reference: the method refining at min(refine_cap, refine_mu mu) throughout (refine_far_mu
+    inf).  With the looser refinement of the first iterations (the default) every captured subproblem
+    ends with the same status, the objective within 1e-6 relative, in fewer triangular solves over
+    all of them."""
+    passes = [0, 0]
+    for _name, fams, w, d in captured:
+        lay = layout_of(d)
+        asm = assemble(fams, lay, d)
+        q = lay.objective(*w)
+        args = (asm.A, asm.b, q, cone_rows(asm), lay, d.m)
+        a = solve_socp(*args, settings=IPMSettings(refine_far_mu=np.inf))
+        b = solve_socp(*args)
+        passes[0] += a.n_passes
+        passes[1] += b.n_passes
+        assert a.status == b.status
+        if b.status == "optimal":
+            assert abs(q @ b.x - q @ a.x) <= 1e-6 * max(1.0, abs(q @ a.x))
+    assert passes[1] < passes[0]

@@ -49,7 +49,7 @@ from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_values, ldl_numeric_static
 from hoplib.scp.ipm_residuals import embedding_residuals
 from hoplib.scp.ipm_step import newton_step
 
-__all__ = ["IPMSettings", "IPMResult", "NewtonSystem", "solve_socp", "equilibrate"]
+__all__ = ["IPMSettings", "IPMResult", "NewtonSystem", "solve_socp", "equilibrate", "refinement_tol"]
 
 
 @dataclasses.dataclass
@@ -67,7 +67,12 @@ class IPMSettings:
     already at a residual of min(refine_cap, refine_mu mu) (1 + |rhs|_inf), when that is above
     refine_tol: an inexact Newton step while the point is far from the optimum, the full accuracy
     near it; refine_mu 0: refine_tol throughout; a cap of 1e-8 let the first subproblem of M13 at
-    N = 600 take 78 iterations instead of 45);
+    N = 600 take 78 iterations instead of 45); in the first iterations, while mu >= refine_far_mu,
+    at refine_far_tol instead (there, with the embedding's point far from the optimum's scale, a
+    refinement pass gained only a factor 2 to 4, and the iterations of mu >= 1e-3 took 8.6 passes
+    against 3 to 7 after them; with 1e-7 from mu = 0.1 on the 75 captured subproblems of the solver
+    benchmark: 4.8 passes per iteration instead of 6.5, 4 % more iterations, the same statuses;
+    refine_far_mu np.inf: the rule above throughout; see :func:`refinement_tol`);
     equilibrate_iters: Ruiz passes (0: none); step_fraction: fraction of the largest step to the
     cone boundary; retry_reg_factor: static regularization of the second run after a numerical
     error (1: no second run); condense: eliminate the nonnegative rows of one or two entries from
@@ -93,6 +98,8 @@ class IPMSettings:
     step_fraction: float = 0.99
     retry_reg_factor: float = 10.0
     condense: bool = True
+    refine_far_mu: float = 0.1
+    refine_far_tol: float = 1e-7
     verbose: bool = False
 
 
@@ -203,6 +210,15 @@ class NewtonSystem:
         self.n_passes += passes
         self.solve_s += time.perf_counter() - t
         return dx, dz, ds, dtau, dk, alpha
+
+
+def refinement_tol(st: IPMSettings, mu: float) -> float:
+    """The relative residual at which the refined solves of an iteration of complementarity mu
+    (equilibrated units) stop (:class:`IPMSettings`: refine_far_tol while mu >= refine_far_mu, then
+    min(refine_cap, refine_mu mu), at least refine_tol)."""
+    if mu >= st.refine_far_mu:
+        return st.refine_far_tol
+    return max(st.refine_tol, min(st.refine_cap, st.refine_mu * mu))
 
 
 def _shift_into_cone(v: np.ndarray, m0: int, l: int) -> np.ndarray:
@@ -342,7 +358,7 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         w_l, W, Wi, lam_l, lam_q = nt_scaling(sl, zl, sq, zq)
         mu = (sl @ zl + float(np.sum(sq * zq)) + tau * kappa) / deg
         W2 = soc_square(W)
-        nt.tol = max(st.refine_tol, min(st.refine_cap, st.refine_mu * mu))
+        nt.tol = refinement_tol(st, mu)
         nt.factor(w_l * w_l, W2)
         scaling = (w_l, W, Wi, lam_l, lam_q)
         dx, dz, ds, dtau, dk, alpha = nt.step(scaling, (s, z, tau, kappa), (rx, rz, rt), mu)
