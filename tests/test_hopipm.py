@@ -360,3 +360,56 @@ def test_loose_refinement_far_from_the_optimum_keeps_the_answers(captured):
         if b.status == "optimal":
             assert abs(q @ b.x - q @ a.x) <= 1e-6 * max(1.0, abs(q @ a.x))
     assert passes[1] < passes[0]
+
+
+def test_compiled_iteration_helpers():
+    """Reference: the numpy expressions they replace in the iteration loop.  scaling_at gives
+    nt_scaling's scaling and W'W, advance the step with s = 0 on the zero rows, finite_direction
+    False on a NaN entry; the triangular solves (the diagonal fused into the forward pass) give the
+    dense solve of L D L'."""
+    from hoplib.scp.ipm_cones import nt_scaling, soc_square
+    from hoplib.scp.ipm_ldl import ldl_numeric_static, ldl_pattern, ldl_solve, ldl_symbolic
+    from hoplib.scp.ipm_step import advance, finite_direction, scaling_at
+
+    rng = np.random.default_rng(5)
+    m0, n_l, k = 3, 5, 4
+    m = m0 + n_l + 4 * k
+
+    def point():
+        v = rng.uniform(0.1, 1.0, m)
+        q = v[m0 + n_l:].reshape(k, 4)
+        q[:, 0] = np.linalg.norm(q[:, 1:], axis=1) + rng.uniform(0.1, 1.0, k)
+        return v
+
+    s, z = point(), point()
+    got = scaling_at(s, z, m0, n_l)
+    want = nt_scaling(s[m0:m0 + n_l], z[m0:m0 + n_l], s[m0 + n_l:].reshape(k, 4), z[m0 + n_l:].reshape(k, 4))
+    for a, b in zip(got[:5], want, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(got[5], want[0] ** 2)
+    np.testing.assert_array_equal(got[6], soc_square(want[1]))
+    x, dx = rng.standard_normal(7), rng.standard_normal(7)
+    ds, dz = rng.standard_normal(m), rng.standard_normal(m)
+    want_x, want_s, want_z = x + 0.3 * dx, s + 0.3 * ds, z + 0.3 * dz
+    want_s[:m0] = 0.0
+    advance(x, s, z, dx, ds, dz, 0.3, m0)
+    for a, b in ((x, want_x), (s, want_s), (z, want_z)):
+        np.testing.assert_array_equal(a, b)
+    assert finite_direction(dx, dz, 0.1, 0.2)
+    dz[2] = np.nan
+    assert not finite_direction(dx, dz, 0.1, 0.2)
+    assert not finite_direction(dx, np.zeros(m), np.inf, 0.0)
+    n_var, n_row = 30, 20
+    A = sp.random(n_row, n_var, density=0.2, random_state=rng, format="csc")
+    K = sp.bmat([[sp.eye(n_var) * 1e-2, A.T], [A, -sp.diags(rng.uniform(0.1, 2.0, n_row))]]).tocsc()
+    U = sp.triu(K).tocsc()
+    U.sort_indices()
+    N = n_var + n_row
+    Kp, Ki = U.indptr.astype(np.int64), U.indices.astype(np.int64)
+    parent, Lp = ldl_symbolic(N, Kp, Ki)
+    Li, Rp, Rc, Rq = ldl_pattern(N, Kp, Ki, parent, Lp)
+    signs = np.r_[np.ones(n_var), -np.ones(n_row)]
+    Lx, D, _ = ldl_numeric_static(N, Kp, Ki, U.data, Lp, Li, Rp, Rc, Rq, signs, 1e-13, 2e-7)
+    rhs = rng.standard_normal(N)
+    np.testing.assert_allclose(ldl_solve(N, Lp, Li, Lx, D, rhs), np.linalg.solve(K.toarray(), rhs), rtol=1e-9,
+                               atol=1e-9)

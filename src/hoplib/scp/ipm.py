@@ -39,15 +39,13 @@ import scipy.sparse as sp
 
 from hoplib.scp.families import Layout
 from hoplib.scp.ipm_cones import (
-    nt_scaling,
     ruiz,
     soc_min_eig,
-    soc_square,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
 from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_values, ldl_numeric_static
 from hoplib.scp.ipm_residuals import embedding_residuals
-from hoplib.scp.ipm_step import newton_step
+from hoplib.scp.ipm_step import advance, finite_direction, newton_step, scaling_at
 
 __all__ = ["IPMSettings", "IPMResult", "NewtonSystem", "solve_socp", "equilibrate", "refinement_tol"]
 
@@ -325,7 +323,6 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
     bs, qs = E * b, D * q
     ks = kkt_structure(As, m0, l, k, lay, m_interior, st.condense)
     nt = NewtonSystem(As, ks, (m0, l, k), st, qs, bs)
-    deg = l + k + 1
     nb, nq = np.abs(b).max(initial=0.0), np.abs(q).max(initial=0.0)
 
     x, s, z = _initial_point(nt, qs, bs)
@@ -353,23 +350,20 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         if it == st.max_iter:
             break
         # Nesterov–Todd scaling
-        sl, zl = s[m0:m0 + l], z[m0:m0 + l]
-        sq, zq = s[m0 + l:].reshape(-1, 4), z[m0 + l:].reshape(-1, 4)
-        w_l, W, Wi, lam_l, lam_q = nt_scaling(sl, zl, sq, zq)
-        mu = (sl @ zl + float(np.sum(sq * zq)) + tau * kappa) / deg
-        W2 = soc_square(W)
+        w_l, W, Wi, lam_l, lam_q, w2_l, W2 = scaling_at(s, z, m0, l)
+        sq, zq = s[m0 + l:], z[m0 + l:]
+        mu = (s[m0:m0 + l] @ z[m0:m0 + l] + float(np.sum(sq * zq)) + tau * kappa) / (l + k + 1)
         nt.tol = refinement_tol(st, mu)
-        nt.factor(w_l * w_l, W2)
+        nt.factor(w2_l, W2)
         scaling = (w_l, W, Wi, lam_l, lam_q)
         dx, dz, ds, dtau, dk, alpha = nt.step(scaling, (s, z, tau, kappa), (rx, rz, rt), mu)
-        if not (np.isfinite(dx).all() and np.isfinite(dz).all() and math.isfinite(dtau + dk)):
+        if not finite_direction(dx, dz, dtau, dk):
             status = "numerical_error"
             break
         if not math.isfinite(alpha) or alpha < 1e-10:
             status = "insufficient_progress"
             break
-        x, s, z = x + alpha * dx, s + alpha * ds, z + alpha * dz
-        s[:m0] = 0.0
+        advance(x, s, z, dx, ds, dz, alpha, m0)  # in place: best_inacc holds copies
         tau, kappa = tau + alpha * dtau, kappa + alpha * dk
     seconds = time.perf_counter() - t0
     if status == "infeasible":

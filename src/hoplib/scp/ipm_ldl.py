@@ -193,13 +193,13 @@ def ldl_solve(n, Lp, Li, Lx, D, b):
 
 @njit(cache=True)
 def _ldl_solve_inplace(n, Lp, Li, Lx, D, x):
-    """x <- (L D L^T)^{-1} x."""
+    """x <- (L D L^T)^{-1} x: the forward solve with the diagonal's division fused into it (x[j] is
+    final once column j is done), then the backward solve."""
     for j in range(n):
         xj = x[j]
         for p in range(Lp[j], Lp[j + 1]):
             x[Li[p]] -= Lx[p] * xj
-    for j in range(n):
-        x[j] /= D[j]
+        x[j] = xj / D[j]
     for j in range(n - 1, -1, -1):
         acc = x[j]
         for p in range(Lp[j], Lp[j + 1]):
@@ -337,9 +337,8 @@ def _ldl_solve_pair(n, Lp, Li, Lx, D, x, y):
             lx = Lx[p]
             x[li] -= lx * xj
             y[li] -= lx * yj
-    for j in range(n):
-        x[j] /= D[j]
-        y[j] /= D[j]
+        x[j] = xj / D[j]
+        y[j] = yj / D[j]
     for j in range(n - 1, -1, -1):
         ax = x[j]
         ay = y[j]

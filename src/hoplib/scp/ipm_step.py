@@ -14,10 +14,54 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from hoplib.scp.ipm_cones import jordan_product, jordan_solve, nonneg_step, soc_apply, soc_step
+from hoplib.scp.ipm_cones import (
+    jordan_product,
+    jordan_solve,
+    nonneg_step,
+    nt_scaling,
+    soc_apply,
+    soc_square,
+    soc_step,
+)
 from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_solve_refined_pair
 
-__all__ = ["newton_step"]
+__all__ = ["newton_step", "scaling_at", "finite_direction", "advance"]
+
+
+@njit(cache=True)
+def scaling_at(s, z, m0, l):
+    """The NT scaling at (s, z) interior on the inequality rows (:func:`nt_scaling`: w_l, W, W^{-1},
+    lam_l, lam_q) and W'W (w2_l (l,) = w_l^2, W2 (k,4,4)): returns (w_l, W, Wi, lam_l, lam_q, w2_l,
+    W2)."""
+    k = (s.shape[0] - m0 - l) // 4
+    sq = np.ascontiguousarray(s[m0 + l:]).reshape(k, 4)
+    zq = np.ascontiguousarray(z[m0 + l:]).reshape(k, 4)
+    w_l, W, Wi, lam_l, lam_q = nt_scaling(s[m0:m0 + l], z[m0:m0 + l], sq, zq)
+    return w_l, W, Wi, lam_l, lam_q, w_l * w_l, soc_square(W)
+
+
+@njit(cache=True)
+def finite_direction(dx, dz, dtau, dk):
+    """Whether every entry of the direction (dx, dz, dtau, dkappa) is finite."""
+    for v in dx:
+        if not np.isfinite(v):
+            return False
+    for v in dz:
+        if not np.isfinite(v):
+            return False
+    return bool(np.isfinite(dtau + dk))
+
+
+@njit(cache=True)
+def advance(x, s, z, dx, ds, dz, alpha, m0):
+    """In place: (x, s, z) += alpha (dx, ds, dz), then s = 0 on the m0 zero rows."""
+    for j in range(x.shape[0]):
+        x[j] += alpha * dx[j]
+    for i in range(s.shape[0]):
+        s[i] += alpha * ds[i]
+        z[i] += alpha * dz[i]
+    for i in range(m0):
+        s[i] = 0.0
 
 
 @njit(cache=True)
