@@ -413,3 +413,22 @@ def test_compiled_iteration_helpers():
     rhs = rng.standard_normal(N)
     np.testing.assert_allclose(ldl_solve(N, Lp, Li, Lx, D, rhs), np.linalg.solve(K.toarray(), rhs), rtol=1e-9,
                                atol=1e-9)
+
+
+def test_refactoring_writes_every_scaled_entry(captured):
+    """Reference: a Newton system made fresh for the second scaling.  The entries of K that are A's
+    are written once, when the system is made; factoring again for another scaling rewrites all the
+    others (diagonals, cone blocks, condensed terms), so that the values and the factor are the fresh
+    system's, bit for bit."""
+    _name, fams, _w, d = captured[0]
+    lay = layout_of(d)
+    asm = assemble(fams, lay, d)
+    A = sp.csc_matrix(asm.A)
+    A.sort_indices()
+    cones = cone_rows(asm)
+    _, used, _, _ = _newton_pair(A, cones, lay, d.m, np.random.default_rng(1), IPMSettings())
+    _, fresh, w2_l, W2 = _newton_pair(A, cones, lay, d.m, np.random.default_rng(2), IPMSettings())
+    used.factor(w2_l, W2)
+    np.testing.assert_array_equal(used.Kx, fresh.Kx)
+    np.testing.assert_array_equal(used.D, fresh.D)
+    np.testing.assert_array_equal(used.Lx, fresh.Lx)

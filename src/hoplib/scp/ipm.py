@@ -43,7 +43,7 @@ from hoplib.scp.ipm_cones import (
     soc_min_eig,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
-from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_values, ldl_numeric_static
+from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_values, kkt_values_init, ldl_numeric_static
 from hoplib.scp.ipm_residuals import embedding_residuals
 from hoplib.scp.ipm_step import advance, finite_direction, newton_step, scaling_at
 
@@ -147,6 +147,7 @@ class NewtonSystem:
         self.ks, self.m0, self.l, self.k, self.st = ks, m0, l, k, st
         self.N = len(ks.perm)  # the factored system's size
         self.vals = np.empty(ks.n + As.nnz + m0 + l + 10 * k + 1)  # workspace of kkt_values
+        self.Kx, self.dyn = kkt_values_init(self.vals, ks.src, ks.n, As.data)  # A's entries once
         self.Cx = As.data[ks.Cq]
         self.cl = ks.crow - m0  # the condensed rows among the nonnegative ones
         self.tol = st.refine_tol
@@ -167,8 +168,8 @@ class NewtonSystem:
         self.Li = ks.Li
         for grow in (1.0, 1e2, 1e4):
             reg = self.st.static_reg * grow
-            self.Kx, self.hc = kkt_values(self.vals, ks.src, ks.n, self.A.data, self.m0, w2_l, W2, reg,
-                                          self.cl, ks.ct_dst, ks.ct_row, ks.ct_a, ks.ct_b)
+            self.hc = kkt_values(self.vals, self.Kx, self.dyn, ks.src, ks.n, self.A.nnz, self.m0, w2_l, W2,
+                                 reg, self.cl, ks.ct_dst, ks.ct_row, ks.ct_a, ks.ct_b, self.A.data)
             self.cs = (ks.ipos, ks.Cp, ks.Cj, self.Cx, self.hc, ks.lpos, ks.qpos)
             self.Lx, self.D, nr = ldl_numeric_static(self.N, ks.Kp, ks.Ki, self.Kx, ks.Lp, ks.Li, ks.Rp,
                                                      ks.Rc, ks.Rq, ks.signs, self.st.dyn_eps,

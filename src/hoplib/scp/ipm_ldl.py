@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["ldl_symbolic", "ldl_pattern", "ldl_numeric", "ldl_numeric_static", "ldl_solve",
-           "kkt_solve_refined", "kkt_solve_refined_pair", "kkt_values"]
+           "kkt_solve_refined", "kkt_solve_refined_pair", "kkt_values", "kkt_values_init"]
 
 
 @njit(cache=True)
@@ -410,19 +410,18 @@ def kkt_solve_refined_pair(Lp, Li, Lx, D, order, cs, Ap, Arow, Ax, w2_l, W2, rhs
 
 
 @njit(cache=True)
-def kkt_values(vals, src, n, Ax, m0, w2_l, W2, reg, cl, ct_dst, ct_row, ct_a, ct_b):
+def kkt_values(vals, Kx, dyn, src, n, nnz, m0, w2_l, W2, reg, cl, ct_dst, ct_row, ct_a, ct_b, Ax):
     """The stored entries Kx of K (:class:`hoplib.scp.ipm_kkt.KKTStructure`) at the scaling (w2_l
-    (l,), W2 (k,4,4)) and static regularization reg, and hc (nc,) = w^2 + reg of the condensed rows
-    (cl: their indices among the nonnegative rows).  vals: workspace for the value vector (n
-    variable diagonals, A's entries Ax (CSC order), m0 zero-row diagonals, l nonnegative diagonals,
-    10 upper entries per cone, one 0); Kx = vals[src], plus the condensed rows' terms
-    Ax[ct_a] Ax[ct_b] / hc[ct_row] at ct_dst."""
-    nnz = Ax.shape[0]
+    (l,), W2 (k,4,4)) and static regularization reg, written in place at the positions dyn (those of
+    the entries that are not A's: A's entries stay from the first call, :func:`kkt_values_init`), and
+    hc (nc,) = w^2 + reg of the condensed rows (cl: their indices among the nonnegative rows), returned.
+    vals: workspace for the value vector (n variable diagonals, A's nnz entries (CSC order; left as they
+    are), m0 zero-row diagonals, l nonnegative diagonals, 10 upper entries per cone, one 0);
+    Kx[dyn] = vals[src[dyn]], plus the condensed rows' terms Ax[ct_a] Ax[ct_b] / hc[ct_row] at ct_dst
+    (all among dyn: entries between variables)."""
     n_l = w2_l.shape[0]
     for j in range(n):
         vals[j] = reg
-    for p in range(nnz):
-        vals[n + p] = Ax[p]
     o = n + nnz
     for i in range(m0):
         vals[o + i] = -reg
@@ -438,12 +437,36 @@ def kkt_values(vals, src, n, Ax, m0, w2_l, W2, reg, cl, ct_dst, ct_row, ct_a, ct
                 vals[o] = -W2[c, i, j]
                 o += 1
     vals[o] = 0.0
-    Kx = np.empty(src.shape[0])
-    for t in range(src.shape[0]):
-        Kx[t] = vals[src[t]]
+    for t in range(dyn.shape[0]):
+        p = dyn[t]
+        Kx[p] = vals[src[p]]
     hc = np.empty(cl.shape[0])
     for c in range(cl.shape[0]):
         hc[c] = w2_l[cl[c]] + reg
     for t in range(ct_dst.shape[0]):
         Kx[ct_dst[t]] += Ax[ct_a[t]] * Ax[ct_b[t]] / hc[ct_row[t]]
-    return Kx, hc
+    return hc
+
+
+@njit(cache=True)
+def kkt_values_init(vals, src, n, Ax):
+    """The workspace of :func:`kkt_values` with A's entries Ax in place (vals[n:n+nnz]), the stored
+    entries Kx of K with A's entries at theirs (the others are written by :func:`kkt_values`), and
+    dyn, the positions of those others (the entries whose src is not among A's)."""
+    nnz = Ax.shape[0]
+    for p in range(nnz):
+        vals[n + p] = Ax[p]
+    Kx = np.zeros(src.shape[0])
+    c = 0
+    for t in range(src.shape[0]):
+        if n <= src[t] < n + nnz:
+            Kx[t] = vals[src[t]]
+        else:
+            c += 1
+    dyn = np.empty(c, np.int64)
+    c = 0
+    for t in range(src.shape[0]):
+        if not (n <= src[t] < n + nnz):
+            dyn[c] = t
+            c += 1
+    return Kx, dyn
