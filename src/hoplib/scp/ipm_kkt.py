@@ -188,10 +188,11 @@ def _condensed_terms(n: int, crow: np.ndarray, Cp: np.ndarray, Cj: np.ndarray, C
     if len(two) == 0:
         return np.zeros((0, 2), np.int64), diag.astype(np.int64)
     p1 = Cp[two]
-    pair_cols = np.stack([Cj[p1], Cj[p1 + 1]], axis=1)
-    pairs, inv = np.unique(pair_cols, axis=0, return_inverse=True)
+    # the distinct pairs in lexicographic order, by the key j1 n + j2 (a sort of integers, not of rows)
+    keys, inv = np.unique(Cj[p1].astype(np.int64) * n + Cj[p1 + 1], return_inverse=True)
+    pairs = np.stack([keys // n, keys % n], axis=1)
     off = np.stack([n + inv.reshape(-1), two, Cq[p1], Cq[p1 + 1]], axis=1)
-    return pairs.reshape(-1, 2), np.concatenate([diag, off.reshape(-1, 4)]).astype(np.int64)
+    return pairs, np.concatenate([diag, off.reshape(-1, 4)]).astype(np.int64)
 
 
 def kkt_structure(A: sp.csc_matrix, m_zero: int, n_nonneg: int, n_soc: int, lay: Layout | None,
