@@ -325,3 +325,110 @@ def test_condensed_and_full_newton_systems_solve_alike(captured):
             assert abs(q @ b.x - q @ a.x) <= 1e-8 * max(1.0, abs(q @ a.x))
             if c_status == "optimal":
                 assert abs(q @ b.x - c["objective"]) <= 1e-6 * max(1.0, abs(c["objective"]))
+
+
+def test_refinement_tolerance_far_and_near():
+    """The refined solves stop at refine_far_tol while mu >= refine_far_mu (the first iterations),
+    then at min(refine_cap, refine_mu mu), at least refine_tol; refine_far_mu inf: the second rule
+    throughout."""
+    from hoplib.scp.ipm import refinement_tol
+
+    st = IPMSettings()
+    assert refinement_tol(st, 1e3) == refinement_tol(st, st.refine_far_mu) == st.refine_far_tol
+    assert refinement_tol(st, 0.5 * st.refine_far_mu) == st.refine_cap
+    assert refinement_tol(st, 1e-7) == pytest.approx(st.refine_mu * 1e-7)
+    assert refinement_tol(st, 1e-15) == st.refine_tol
+    assert refinement_tol(dataclasses.replace(st, refine_far_mu=np.inf), 1e3) == st.refine_cap
+
+
+def test_loose_refinement_far_from_the_optimum_keeps_the_answers(captured):
+    """Reference: the method refining at min(refine_cap, refine_mu mu) throughout (refine_far_mu
+    inf).  With the looser refinement of the first iterations (the default) every captured subproblem
+    ends with the same status, the objective within 1e-6 relative, in fewer triangular solves over
+    all of them."""
+    passes = [0, 0]
+    for _name, fams, w, d in captured:
+        lay = layout_of(d)
+        asm = assemble(fams, lay, d)
+        q = lay.objective(*w)
+        args = (asm.A, asm.b, q, cone_rows(asm), lay, d.m)
+        a = solve_socp(*args, settings=IPMSettings(refine_far_mu=np.inf))
+        b = solve_socp(*args)
+        passes[0] += a.n_passes
+        passes[1] += b.n_passes
+        assert a.status == b.status
+        if b.status == "optimal":
+            assert abs(q @ b.x - q @ a.x) <= 1e-6 * max(1.0, abs(q @ a.x))
+    assert passes[1] < passes[0]
+
+
+def test_compiled_iteration_helpers():
+    """Reference: the numpy expressions they replace in the iteration loop.  scaling_at gives
+    nt_scaling's scaling and W'W, advance the step with s = 0 on the zero rows, finite_direction
+    False on a NaN entry; the triangular solves (the diagonal fused into the forward pass) give the
+    dense solve of L D L'."""
+    from hoplib.scp.ipm_cones import nt_scaling, soc_square
+    from hoplib.scp.ipm_ldl import ldl_numeric_static, ldl_pattern, ldl_solve, ldl_symbolic
+    from hoplib.scp.ipm_step import advance, finite_direction, scaling_at
+
+    rng = np.random.default_rng(5)
+    m0, n_l, k = 3, 5, 4
+    m = m0 + n_l + 4 * k
+
+    def point():
+        v = rng.uniform(0.1, 1.0, m)
+        q = v[m0 + n_l:].reshape(k, 4)
+        q[:, 0] = np.linalg.norm(q[:, 1:], axis=1) + rng.uniform(0.1, 1.0, k)
+        return v
+
+    s, z = point(), point()
+    got = scaling_at(s, z, m0, n_l)
+    want = nt_scaling(s[m0:m0 + n_l], z[m0:m0 + n_l], s[m0 + n_l:].reshape(k, 4), z[m0 + n_l:].reshape(k, 4))
+    for a, b in zip(got[:5], want, strict=True):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(got[5], want[0] ** 2)
+    np.testing.assert_array_equal(got[6], soc_square(want[1]))
+    x, dx = rng.standard_normal(7), rng.standard_normal(7)
+    ds, dz = rng.standard_normal(m), rng.standard_normal(m)
+    want_x, want_s, want_z = x + 0.3 * dx, s + 0.3 * ds, z + 0.3 * dz
+    want_s[:m0] = 0.0
+    advance(x, s, z, dx, ds, dz, 0.3, m0)
+    for a, b in ((x, want_x), (s, want_s), (z, want_z)):
+        np.testing.assert_array_equal(a, b)
+    assert finite_direction(dx, dz, 0.1, 0.2)
+    dz[2] = np.nan
+    assert not finite_direction(dx, dz, 0.1, 0.2)
+    assert not finite_direction(dx, np.zeros(m), np.inf, 0.0)
+    n_var, n_row = 30, 20
+    A = sp.random(n_row, n_var, density=0.2, random_state=rng, format="csc")
+    K = sp.bmat([[sp.eye(n_var) * 1e-2, A.T], [A, -sp.diags(rng.uniform(0.1, 2.0, n_row))]]).tocsc()
+    U = sp.triu(K).tocsc()
+    U.sort_indices()
+    N = n_var + n_row
+    Kp, Ki = U.indptr.astype(np.int64), U.indices.astype(np.int64)
+    parent, Lp = ldl_symbolic(N, Kp, Ki)
+    Li, Rp, Rc, Rq = ldl_pattern(N, Kp, Ki, parent, Lp)
+    signs = np.r_[np.ones(n_var), -np.ones(n_row)]
+    Lx, D, _ = ldl_numeric_static(N, Kp, Ki, U.data, Lp, Li, Rp, Rc, Rq, signs, 1e-13, 2e-7)
+    rhs = rng.standard_normal(N)
+    np.testing.assert_allclose(ldl_solve(N, Lp, Li, Lx, D, rhs), np.linalg.solve(K.toarray(), rhs), rtol=1e-9,
+                               atol=1e-9)
+
+
+def test_refactoring_writes_every_scaled_entry(captured):
+    """Reference: a Newton system made fresh for the second scaling.  The entries of K that are A's
+    are written once, when the system is made; factoring again for another scaling rewrites all the
+    others (diagonals, cone blocks, condensed terms), so that the values and the factor are the fresh
+    system's, bit for bit."""
+    _name, fams, _w, d = captured[0]
+    lay = layout_of(d)
+    asm = assemble(fams, lay, d)
+    A = sp.csc_matrix(asm.A)
+    A.sort_indices()
+    cones = cone_rows(asm)
+    _, used, _, _ = _newton_pair(A, cones, lay, d.m, np.random.default_rng(1), IPMSettings())
+    _, fresh, w2_l, W2 = _newton_pair(A, cones, lay, d.m, np.random.default_rng(2), IPMSettings())
+    used.factor(w2_l, W2)
+    np.testing.assert_array_equal(used.Kx, fresh.Kx)
+    np.testing.assert_array_equal(used.D, fresh.D)
+    np.testing.assert_array_equal(used.Lx, fresh.Lx)

@@ -39,17 +39,15 @@ import scipy.sparse as sp
 
 from hoplib.scp.families import Layout
 from hoplib.scp.ipm_cones import (
-    nt_scaling,
     ruiz,
     soc_min_eig,
-    soc_square,
 )
 from hoplib.scp.ipm_kkt import KKTStructure, kkt_structure
-from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_values, ldl_numeric_static
+from hoplib.scp.ipm_ldl import kkt_solve_refined, kkt_values, kkt_values_init, ldl_numeric_static
 from hoplib.scp.ipm_residuals import embedding_residuals
-from hoplib.scp.ipm_step import newton_step
+from hoplib.scp.ipm_step import advance, finite_direction, newton_step, scaling_at
 
-__all__ = ["IPMSettings", "IPMResult", "NewtonSystem", "solve_socp", "equilibrate"]
+__all__ = ["IPMSettings", "IPMResult", "NewtonSystem", "solve_socp", "equilibrate", "refinement_tol"]
 
 
 @dataclasses.dataclass
@@ -67,7 +65,12 @@ class IPMSettings:
     already at a residual of min(refine_cap, refine_mu mu) (1 + |rhs|_inf), when that is above
     refine_tol: an inexact Newton step while the point is far from the optimum, the full accuracy
     near it; refine_mu 0: refine_tol throughout; a cap of 1e-8 let the first subproblem of M13 at
-    N = 600 take 78 iterations instead of 45);
+    N = 600 take 78 iterations instead of 45); in the first iterations, while mu >= refine_far_mu,
+    at refine_far_tol instead (there, with the embedding's point far from the optimum's scale, a
+    refinement pass gained only a factor 2 to 4, and the iterations of mu >= 1e-3 took 8.6 passes
+    against 3 to 7 after them; with 1e-7 from mu = 0.1 on the 75 captured subproblems of the solver
+    benchmark: 4.8 passes per iteration instead of 6.5, 4 % more iterations, the same statuses;
+    refine_far_mu np.inf: the rule above throughout; see :func:`refinement_tol`);
     equilibrate_iters: Ruiz passes (0: none); step_fraction: fraction of the largest step to the
     cone boundary; retry_reg_factor: static regularization of the second run after a numerical
     error (1: no second run); condense: eliminate the nonnegative rows of one or two entries from
@@ -93,6 +96,8 @@ class IPMSettings:
     step_fraction: float = 0.99
     retry_reg_factor: float = 10.0
     condense: bool = True
+    refine_far_mu: float = 0.1
+    refine_far_tol: float = 1e-7
     verbose: bool = False
 
 
@@ -142,6 +147,7 @@ class NewtonSystem:
         self.ks, self.m0, self.l, self.k, self.st = ks, m0, l, k, st
         self.N = len(ks.perm)  # the factored system's size
         self.vals = np.empty(ks.n + As.nnz + m0 + l + 10 * k + 1)  # workspace of kkt_values
+        self.Kx, self.dyn = kkt_values_init(self.vals, ks.src, ks.n, As.data)  # A's entries once
         self.Cx = As.data[ks.Cq]
         self.cl = ks.crow - m0  # the condensed rows among the nonnegative ones
         self.tol = st.refine_tol
@@ -162,8 +168,8 @@ class NewtonSystem:
         self.Li = ks.Li
         for grow in (1.0, 1e2, 1e4):
             reg = self.st.static_reg * grow
-            self.Kx, self.hc = kkt_values(self.vals, ks.src, ks.n, self.A.data, self.m0, w2_l, W2, reg,
-                                          self.cl, ks.ct_dst, ks.ct_row, ks.ct_a, ks.ct_b)
+            self.hc = kkt_values(self.vals, self.Kx, self.dyn, ks.src, ks.n, self.A.nnz, self.m0, w2_l, W2,
+                                 reg, self.cl, ks.ct_dst, ks.ct_row, ks.ct_a, ks.ct_b, self.A.data)
             self.cs = (ks.ipos, ks.Cp, ks.Cj, self.Cx, self.hc, ks.lpos, ks.qpos)
             self.Lx, self.D, nr = ldl_numeric_static(self.N, ks.Kp, ks.Ki, self.Kx, ks.Lp, ks.Li, ks.Rp,
                                                      ks.Rc, ks.Rq, ks.signs, self.st.dyn_eps,
@@ -203,6 +209,15 @@ class NewtonSystem:
         self.n_passes += passes
         self.solve_s += time.perf_counter() - t
         return dx, dz, ds, dtau, dk, alpha
+
+
+def refinement_tol(st: IPMSettings, mu: float) -> float:
+    """The relative residual at which the refined solves of an iteration of complementarity mu
+    (equilibrated units) stop (:class:`IPMSettings`: refine_far_tol while mu >= refine_far_mu, then
+    min(refine_cap, refine_mu mu), at least refine_tol)."""
+    if mu >= st.refine_far_mu:
+        return st.refine_far_tol
+    return max(st.refine_tol, min(st.refine_cap, st.refine_mu * mu))
 
 
 def _shift_into_cone(v: np.ndarray, m0: int, l: int) -> np.ndarray:
@@ -309,7 +324,6 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
     bs, qs = E * b, D * q
     ks = kkt_structure(As, m0, l, k, lay, m_interior, st.condense)
     nt = NewtonSystem(As, ks, (m0, l, k), st, qs, bs)
-    deg = l + k + 1
     nb, nq = np.abs(b).max(initial=0.0), np.abs(q).max(initial=0.0)
 
     x, s, z = _initial_point(nt, qs, bs)
@@ -337,23 +351,20 @@ def _solve_once(A: sp.csc_matrix, b: np.ndarray, q: np.ndarray, m0: int, n_nonne
         if it == st.max_iter:
             break
         # Nesterov–Todd scaling
-        sl, zl = s[m0:m0 + l], z[m0:m0 + l]
-        sq, zq = s[m0 + l:].reshape(-1, 4), z[m0 + l:].reshape(-1, 4)
-        w_l, W, Wi, lam_l, lam_q = nt_scaling(sl, zl, sq, zq)
-        mu = (sl @ zl + float(np.sum(sq * zq)) + tau * kappa) / deg
-        W2 = soc_square(W)
-        nt.tol = max(st.refine_tol, min(st.refine_cap, st.refine_mu * mu))
-        nt.factor(w_l * w_l, W2)
+        w_l, W, Wi, lam_l, lam_q, w2_l, W2 = scaling_at(s, z, m0, l)
+        sq, zq = s[m0 + l:], z[m0 + l:]
+        mu = (s[m0:m0 + l] @ z[m0:m0 + l] + float(np.sum(sq * zq)) + tau * kappa) / (l + k + 1)
+        nt.tol = refinement_tol(st, mu)
+        nt.factor(w2_l, W2)
         scaling = (w_l, W, Wi, lam_l, lam_q)
         dx, dz, ds, dtau, dk, alpha = nt.step(scaling, (s, z, tau, kappa), (rx, rz, rt), mu)
-        if not (np.isfinite(dx).all() and np.isfinite(dz).all() and math.isfinite(dtau + dk)):
+        if not finite_direction(dx, dz, dtau, dk):
             status = "numerical_error"
             break
         if not math.isfinite(alpha) or alpha < 1e-10:
             status = "insufficient_progress"
             break
-        x, s, z = x + alpha * dx, s + alpha * ds, z + alpha * dz
-        s[:m0] = 0.0
+        advance(x, s, z, dx, ds, dz, alpha, m0)  # in place: best_inacc holds copies
         tau, kappa = tau + alpha * dtau, kappa + alpha * dk
     seconds = time.perf_counter() - t0
     if status == "infeasible":
