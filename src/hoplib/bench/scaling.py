@@ -591,7 +591,8 @@ def main(argv: list[str] | None = None) -> int:
     head = (f"# Scaling benchmark{' (--quick)' if a.quick else ''}\n\n"
             f"All times measured in one run (wall s) and given as ratios to the baseline of the same run; "
             "exponent: least-squares slope of log time against log size.  Gravity: "
-            f"{ctx.gdesc}; audit shape {ctx.cfg['data']['audit_shape']}.  Untimed warm-up {warm:.1f} s; "
+            f"{ctx.gdesc}; audit shape {ctx.cfg['data']['audit_shape']}; conic solver "
+            f"{ctx.cfg['scp']['conic_solver']}.  Untimed warm-up {warm:.1f} s; "
             f"whole run {time.perf_counter() - t0:.0f} s; 1-minute load average {load0:.2f} at the start, "
             f"{os.getloadavg()[0]:.2f} at the end, on {os.cpu_count()} cores.")
     text = "\n\n".join([head, *parts]) + "\n"
