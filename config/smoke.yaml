@@ -122,7 +122,7 @@ scp:                                # paper Sec. III-B
   audit_samples: 8                  # dense audit points per interval
   replay_substeps: 2                # RK4 steps per interval of the audit replay
   site_normal_radius_km: 0.25       # site normals on the clearance shape: facets within this radius
-  conic_solver: clarabel            # clarabel | hopipm | qoco: solver of the SCP subproblems (hoplib bench solvers compares them)
+  conic_solver: hopipm              # hopipm | clarabel | qoco: solver of the SCP subproblems (clarabel: the reference and the fallback; hoplib bench solvers compares them)
   trust_rule: contraction           # contraction | scvx: merit-function ratio test (safe formulation; README "the trust rule")
   scvx_rho: [0.0, 0.25, 0.7]        # scvx: reject below rho0, shrink below rho1, grow above rho2
   scvx_shrink: 0.5

@@ -73,8 +73,10 @@ def chain(tmp_path_factory):
     sites = {"A": shape.vertices[a].tolist(), "B": shape.vertices[b].tolist()}
     sc, body = Spacecraft.from_config(cfg["spacecraft"]), BodyParams.from_config(cfg["body"])
     ms = mission_from_sites(shape, {"id": "M01", "origin": "A", "target": "B", "sites_km": sites}, body)
-    # the paper formulation: this test is about how a failure travels, not about the safety audit
-    scp = dataclasses.replace(SCPSettings.from_config(cfg["scp"]), formulation="paper")
+    # the paper formulation: this test is about how a failure travels, not about the safety audit;
+    # Clarabel, whose max_iter the injection sets (hopipm hands a stopped subproblem to its fallback)
+    scp = dataclasses.replace(SCPSettings.from_config(cfg["scp"]), formulation="paper",
+                              conic_solver="clarabel")
     ws = compute_warmstart(shape, gravity, ms, 0, "line", TF_GRID[0],
                            WarmStartInputs(WarmStartSettings.from_config(cfg["warmstart"]), sc, body))
 

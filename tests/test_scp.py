@@ -247,9 +247,10 @@ def test_foh_discretization_against_expm_and_ode():
 
 def test_deterministic_and_failures_recorded(setup):
     """Reference: identical inputs give bit-identical outputs; a solver stopped after 2 interior-point
-    iterations is recorded, the trust region shrinks, and the run ends as "solver_failed"."""
+    iterations is recorded, the trust region shrinks, and the run ends as "solver_failed" (Clarabel: hopipm
+    would hand the subproblem to its Clarabel fallback)."""
     m = setup["cat"]["M08"]
-    st = dataclasses.replace(setup["st"], max_iterations=3)
+    st = dataclasses.replace(setup["st"], max_iterations=3, conic_solver="clarabel")
     prob, ref = _problem(setup, m, 1.5, 24), Reference(_line(m, 24))
     a = solve_hop(prob, ref, setup["models"], st, audit=False)
     b = solve_hop(prob, ref, setup["models"], st, audit=False)

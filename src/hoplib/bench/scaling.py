@@ -5,7 +5,7 @@ time as a ratio to its baseline measured in the same run, with the growth expone
 log time against log size, :func:`growth_exponent`):
 
 1. against the number of intervals N = 100, 200, 300, 600 (baseline N = 300, ``scp.n_intervals``): one SCP
-   iteration (``HopSolver.step``: linearization + Clarabel solve, from the straight-line reference; median
+   iteration (``HopSolver.step``: linearization + the config's conic solve, from the straight line; median
    of repeats) and the whole ``solve_hop`` (iterations and in-solve median iteration reported) of the
    missions from a straight line at the flight times of :data:`hoplib.bench.scp.TF_H`; safe formulation,
    and the paper formulation for comparison;
@@ -408,7 +408,8 @@ def _part_intervals(ctx: _Ctx, plan: Plan) -> str:
             series[f"{form}: {mid} in-solve median iteration"] = meds
     text = scaling_table("N", N_SIZES, series, N_BASE, notes)
     return (f"## 1. Against the number of intervals N (baseline N = {N_BASE})\n\n"
-            "One iteration: `HopSolver.step` (linearization + Clarabel solve) from the straight-line "
+            f"One iteration: `HopSolver.step` (linearization + {ctx.cfg['scp']['conic_solver']} solve) "
+            "from the straight-line "
             "reference, each repeat from a fresh state after an untimed call, the repeats taken in rounds "
             "over the sizes.  `solve_hop`: the whole solve "
             "from the straight line (iterations, audits, polish), 'it' = SCP iterations; in-solve median: "
