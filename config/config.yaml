@@ -125,7 +125,7 @@ scp:                                # paper Sec. III-B
   contraction_factor: 0.5           # ... and the cap then halves every iteration
   contraction_release: step         # a capped subproblem that is infeasible releases the cap one step (step) or whole (full)
   contraction_progress_kg: null     # e.g. 1.0e-3: an iterate 1 g below the solve's lowest fuel releases the cap (null: off)
-  polish_passes: 1
+  polish_passes: 0                  # safe: re-linearized passes after convergence (the paper formulation always makes its one)
   audit_margin_km: 0.001            # converged only if cruise clearance >= d_safe - 1 m on data.audit_shape
   audit_glide_tol_km: 0.001         # ... and every glide-region node lies within 1 m of its glide cone
   replay_tol_km: 0.02               # ... and the open-loop replay on exact gravity ends within 20 m

@@ -141,7 +141,7 @@ class Formulation:
             position_test="rms_frobenius" if paper else "max_node", gate=not paper,
             contraction_start=0 if paper else int(g("contraction_start")),
             contraction_ratio=float(g("contraction_ratio")),
-            contraction_factor=float(g("contraction_factor")), polish_passes=int(g("polish_passes")),
+            contraction_factor=float(g("contraction_factor")), polish_passes=1 if paper else int(g("polish_passes")),
             trust=(float(g("trust_init_km")), float(g("trust_min_km")), float(g("trust_max_km")),
                    float(g("trust_shrink")), float(g("trust_grow"))),
             tol=(float(g("tol_position_km")), float(g("tol_virtual")), float(g("tol_slack_km"))),
