@@ -4,12 +4,21 @@ Poisson's equation, the point-mass far field, and finite differences."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from hoplib.bench.gravity import surface_points
 from hoplib.models.body import G_KM3_KG_S2, Shape
-from hoplib.models.gravity.polyhedron import PolyhedralGravity, field_scalar, point_accel, point_field
+from hoplib.models.gravity.polyhedron import (
+    PolyhedralGravity,
+    field_scalar,
+    point_accel,
+    point_field,
+    vatan2,
+    vlog,
+)
 
 RHO = 2670.0
 
@@ -102,6 +111,49 @@ def test_single_point_kernel_matches_batched(shape, grav):
     np.testing.assert_allclose(go, g2[5], rtol=1e-13)
     np.testing.assert_allclose(Jo, J2[5], rtol=1e-12, atol=1e-14 * np.abs(Jo).max())
     assert u == pytest.approx(U2[5], rel=1e-13)
+
+
+def test_batched_matches_point_kernel_near_the_surface(shape, grav):
+    """Reference: the single-point kernel (relative vectors, the C library's log/atan2) point by point on
+    hop-like points 50 m to 3 km up, on mesh vertices (the mission sites) and inside: U, g and the solid-angle
+    sum to rounding, J too off the vertices (on a vertex J diverges and the two kernels keep different finite
+    parts)."""
+    rng = np.random.default_rng(14)
+    f = rng.integers(0, len(shape.faces), 50)
+    w = rng.dirichlet(np.ones(3), 50)
+    inside = np.einsum("ni,nij->nj", w, shape.face_vertices[f]) - 0.1 * shape.face_normals[f]
+    P = np.vstack([surface_points(shape, 300, 0.05, 3.0, seed=15), shape.vertices[::40], inside])
+    nv = len(shape.vertices[::40])
+    U1, g1, J1, W1 = grav.evaluate(P)
+    g2, J2 = np.empty(3), np.empty((3, 3))
+    for i, p in enumerate(P):
+        u2 = point_field(*grav.kernel_args, *p, g2, J2)
+        assert abs(U1[i] - u2) <= 1e-12 * abs(u2)
+        assert np.linalg.norm(g1[i] - g2) <= 1e-12 * np.linalg.norm(g2)
+        if not 300 <= i < 300 + nv:
+            assert np.linalg.norm(J1[i] - J2) <= 1e-12 * np.linalg.norm(J2)
+    assert np.all(np.abs(W1[-50:] - 4 * np.pi) < 1e-12)
+    assert np.all(np.abs(W1[:300]) < 1e-12)
+
+
+def test_branch_free_log_and_atan2_to_the_ulp():
+    """Reference: math.log and math.atan2.  The batched kernel's own log and atan2 are within 2 ulp of them
+    over the kernel's arguments: log of 1 + 1e-13 .. 1e12 and of [0.7, 1.5]; atan2 in all four quadrants,
+    |y/x| from 1e-10 to 1e10, and x = +-0."""
+    rng = np.random.default_rng(16)
+    q = np.concatenate([1 + np.exp(rng.uniform(np.log(1e-13), 0, 2000)), np.exp(rng.uniform(0, 28, 2000)),
+                        rng.uniform(0.7, 1.5, 2000), [1.0, 2.0, 0.5, np.sqrt(2.0)]])
+    for x in q:
+        ref = math.log(x)
+        assert abs(vlog(x) - ref) <= 2 * np.spacing(abs(ref)), x
+    assert vlog(1.0) == 0.0
+    y = rng.normal(size=4000) * np.exp(rng.uniform(-12, 12, 4000))
+    x = rng.normal(size=4000) * np.exp(rng.uniform(-12, 12, 4000))
+    y = np.concatenate([y, [1.0, -1.0, 2.0, -3.0, 1.0, -1.0]])
+    x = np.concatenate([x, [0.0, 0.0, -0.0, -0.0, 1.0, -1.0]])
+    for a, b in zip(y, x, strict=True):
+        ref = math.atan2(a, b)
+        assert abs(vatan2(a, b) - ref) <= 2 * np.spacing(abs(ref)), (a, b)
 
 
 def test_acceleration_kernel_is_the_point_kernels_g(shape, grav):

@@ -23,7 +23,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.extending import intrinsic
 
 from hoplib.models.body import G_KM3_KG_S2, Shape
 
@@ -326,6 +328,94 @@ def batch_coefficients(verts, faces, edges, E, normals):
     return (np.ascontiguousarray(CE), np.ascontiguousarray(CF), np.ascontiguousarray(EG))
 
 
+# Branch-free log and atan2 for the batched kernel: no library call, so that LLVM vectorizes the edge and
+# face loops across the batch's points.  Both are within about one unit in the last place of the correctly
+# rounded value (polynomial error below 0.01 ulp; the rest is the rounding of the argument reduction), so the
+# field differs from one evaluated with the C library's log/atan2 at the rounding level only.  Coefficients:
+# Chebyshev fits (50-digit arithmetic) of (atan(z)/z - 1)/z^2 on z^2 in [0, tan^2(pi/8)] and of
+# (2 atanh(s)/s - 2)/s^2 on s^2 in [0, ((sqrt 2 - 1)/(sqrt 2 + 1))^2].
+_A0, _A1, _A2, _A3, _A4, _A5, _A6, _A7, _A8, _A9, _A10, _A11 = (
+    -0.3333333333333333, 0.19999999999999804, -0.14285714285659828, 0.11111111105155447,
+    -0.09090908753500877, 0.07692296375032143, -0.06666424885738255, 0.05878928997834775,
+    -0.05230454270650244, 0.04551593220626549, -0.034570561981427744, 0.016285756855221028)
+_L0, _L1, _L2, _L3, _L4, _L5, _L6, _L7 = (
+    0.6666666666666666, 0.4000000000000088, 0.28571428570803614, 0.22222222391713917,
+    0.18181795640132906, 0.15386239702814658, 0.13268773138656886, 0.13086626147840102)
+_TAN_PI_8 = 0.41421356237309503
+_SQRT2 = 1.4142135623730951
+_LN2_HI = 0.6931471803691238  # 32 significant bits: e * _LN2_HI is exact for |e| < 2^20
+_LN2_LO = 1.9082149292705877e-10
+# multiples of pi/4 as a rounded value and its remainder
+_PI_4_HI, _PI_4_LO = 0.7853981633974483, 3.061616997868383e-17
+_PI_2_HI, _PI_2_LO = 1.5707963267948966, 6.123233995736766e-17
+_PI3_4_HI, _PI3_4_LO = 2.356194490192345, 9.184850993605148e-17
+_PI_HI, _PI_LO = 3.141592653589793, 1.2246467991473532e-16
+_MANT = (1 << 52) - 1
+_ONE_BITS = 1023 << 52
+
+
+@intrinsic
+def _bits(typingctx, x):
+    """The IEEE-754 bits of a float64 as an int64 (a register bitcast)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _from_bits(typingctx, i):
+    """The float64 whose IEEE-754 bits are the int64 i (a register bitcast)."""
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+    return types.float64(types.int64), codegen
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def vlog(q):
+    """Natural log of a positive normal float64 q (dimensionless), branch-free; about 1 ulp."""
+    b = _bits(q)
+    e = (b >> 52) - 1023
+    m = _from_bits((b & _MANT) | _ONE_BITS)  # q = m 2^e, m in [1, 2)
+    big = m > _SQRT2
+    m = 0.5 * m if big else m  # m in [sqrt(1/2), sqrt 2)
+    dk = float(e + 1) if big else float(e)
+    f = m - 1.0  # exact
+    s = f / (2.0 + f)
+    z = s * s
+    p = _L0 + z * (_L1 + z * (_L2 + z * (_L3 + z * (_L4 + z * (_L5 + z * (_L6 + z * _L7))))))
+    hfsq = 0.5 * f * f
+    # log(1 + f) = 2 atanh(s) = f - hfsq + s (hfsq + z p)
+    return dk * _LN2_HI + (f - (hfsq - (s * (hfsq + z * p) + dk * _LN2_LO)))
+
+
+@njit(cache=True, fastmath=False, error_model="numpy")
+def vatan2(y, x):
+    """atan2(y, x) in (-pi, pi], rad, branch-free, for y != 0 (the face kernel's case); about 1 ulp."""
+    ax = abs(x)
+    ay = abs(y)
+    swap = ay > ax
+    hi = ay if swap else ax
+    lo = ax if swap else ay
+    big = lo > _TAN_PI_8 * hi
+    # z = t or (t - 1)/(t + 1) with t = lo/hi, so that |z| <= tan(pi/8); atan(t) = atan(z) + (pi/4 if big)
+    z = (lo - hi) / (lo + hi) if big else lo / hi
+    z2 = z * z
+    p = _A0 + z2 * (_A1 + z2 * (_A2 + z2 * (_A3 + z2 * (_A4 + z2 * (_A5 + z2 * (
+        _A6 + z2 * (_A7 + z2 * (_A8 + z2 * (_A9 + z2 * (_A10 + z2 * _A11))))))))))
+    a = z + z * (z2 * p)
+    # the angle of (|x|, |y|) is off + atan(z) (off - atan(z) if swap); x < 0 mirrors it to pi - angle
+    neg = x < 0.0
+    a = -a if swap != neg else a
+    if big:
+        ohi = _PI3_4_HI if neg else _PI_4_HI
+        olo = _PI3_4_LO if neg else _PI_4_LO
+    else:
+        ohi = _PI_2_HI if swap else (_PI_HI if neg else 0.0)
+        olo = _PI_2_LO if swap else (_PI_LO if neg else 0.0)
+    r = ohi + (a + olo)
+    return -r if y < 0.0 else r
+
+
 _B = 16  # points per vectorised batch
 
 
@@ -395,7 +485,7 @@ def _batch(verts, faces, edges, EG, CE, CF, grho, P, i0, i1, U, g, J, W):
             pa = ra + t1 if t1 >= 0.0 else d2 / (ra - t1)
             pb = rb - t2 if t2 <= 0.0 else d2 / (rb + t2)
             den = pa + pb
-            le = math.log((ra + rb + el) / den) if den > tol else 0.0
+            le = vlog((ra + rb + el) / den if den > tol else 1.0)  # vlog(1) = +0
             se[0, b] += c0 * le
             se[1, b] += c1 * le
             se[2, b] += c2 * le
@@ -443,7 +533,7 @@ def _batch(verts, faces, edges, EG, CE, CF, grho, P, i0, i1, U, g, J, W):
                 + r2 * (x3 * x1 + y3 * y1 + z3 * z1)
                 + r3 * (x1 * x2 + y1 * y2 + z1 * z2)
             )
-            w = 2.0 * math.atan2(num, dn) if abs(num) > _FACE_TOL * r123 else 0.0
+            w = 2.0 * vatan2(num, dn) if abs(num) > _FACE_TOL * r123 else 0.0
             ws[b] += w
             sf[0, b] += c0 * w
             sf[1, b] += c1 * w
