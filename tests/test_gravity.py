@@ -114,7 +114,7 @@ def test_single_point_kernel_matches_batched(shape, grav):
 
 
 def test_batched_matches_point_kernel_near_the_surface(shape, grav):
-    """Reference: the single-point kernel (relative vectors, the C library's log/atan2) point by point on
+    """Reference: the single-point kernel (relative vectors instead of the expanded form) point by point on
     hop-like points 50 m to 3 km up, on mesh vertices (the mission sites) and inside: U, g and the solid-angle
     sum to rounding, J too off the vertices (on a vertex J diverges and the two kernels keep different finite
     parts)."""
@@ -166,6 +166,7 @@ def test_acceleration_kernel_is_the_point_kernels_g(shape, grav):
         point_field(*grav.kernel_args, *p, g1, J1)
         point_accel(*grav.kernel_args, *p, g2, J2)
         assert np.array_equal(g1, g2)
+    assert np.all(J2 == 0.0)  # the gradient argument is left as it is
 
 
 def test_poisson_laplace(shape, grav):

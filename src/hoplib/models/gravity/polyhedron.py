@@ -70,9 +70,17 @@ def polyhedron_dyads(shape: Shape) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return edges, np.ascontiguousarray(E), np.ascontiguousarray(n)
 
 
+_KB = 128  # edges or faces per block of the single-point kernel
+
+
 @njit(cache=True, fastmath=False, error_model="numpy")
-def _point(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out):
-    """Potential, acceleration and gravity gradient at one point; returns (U, sum of solid angles)."""
+def _point(verts, faces, edges, E, normals, grho, x, y, z, full, g_out, J_out):
+    """Acceleration g_out (3,) km/s^2 at (x, y, z) km and, if full, the gravity gradient J_out (3,3) 1/s^2;
+    returns (U km^2/s^2, sum of solid angles sr), both 0 unless full.
+
+    The sums run edge by edge, then face by face, in mesh order.  The terms are computed _KB edges or faces
+    at a time: the block's vertex vectors, dyads and normals are first gathered into the rows of A, so that
+    the branch-free arithmetic (vlog, vatan2) runs on contiguous rows and vectorizes; T holds the terms."""
     nv = verts.shape[0]
     rv = np.empty((nv, 4))
     for i in range(nv):
@@ -83,123 +91,136 @@ def _point(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out):
         rv[i, 1] = dy
         rv[i, 2] = dz
         rv[i, 3] = math.sqrt(dx * dx + dy * dy + dz * dz)
-    gx = 0.0
-    gy = 0.0
-    gz = 0.0
-    jxx = 0.0
-    jyy = 0.0
-    jzz = 0.0
-    jxy = 0.0
-    jxz = 0.0
-    jyz = 0.0
-    u = 0.0
-    for k in range(edges.shape[0]):
-        i1 = edges[k, 0]
-        i2 = edges[k, 1]
-        ax = rv[i1, 0]
-        ay = rv[i1, 1]
-        az = rv[i1, 2]
-        ra = rv[i1, 3]
-        ex = rv[i2, 0] - ax
-        ey = rv[i2, 1] - ay
-        ez = rv[i2, 2] - az
-        el = math.sqrt(ex * ex + ey * ey + ez * ez)
-        rb = rv[i2, 3]
-        # den = ra + rb - el evaluated without cancellation: (ra + t1) + (rb - t2), t = r.u
-        t1 = (ax * ex + ay * ey + az * ez) / el
-        t2 = t1 + el
-        cx = ay * ez - az * ey
-        cy = az * ex - ax * ez
-        cz = ax * ey - ay * ex
-        d2 = (cx * cx + cy * cy + cz * cz) / (el * el)  # squared distance to the edge line
-        if t1 >= 0.0:
-            pa = ra + t1
-        else:
-            pa = d2 / (ra - t1) if ra - t1 > 0.0 else 0.0
-        if t2 <= 0.0:
-            pb = rb - t2
-        else:
-            pb = d2 / (rb + t2) if rb + t2 > 0.0 else 0.0
-        den = pa + pb
-        if den <= _EDGE_TOL * el:
-            continue  # on the edge segment: E_e r_e L_e -> 0; finite part of J
-        le = math.log((ra + rb + el) / den)
-        exx = E[k, 0]
-        eyy = E[k, 1]
-        ezz = E[k, 2]
-        exy = E[k, 3]
-        exz = E[k, 4]
-        eyz = E[k, 5]
-        erx = exx * ax + exy * ay + exz * az
-        ery = exy * ax + eyy * ay + eyz * az
-        erz = exz * ax + eyz * ay + ezz * az
-        u += (ax * erx + ay * ery + az * erz) * le
-        gx += erx * le
-        gy += ery * le
-        gz += erz * le
-        jxx += exx * le
-        jyy += eyy * le
-        jzz += ezz * le
-        jxy += exy * le
-        jxz += exz * le
-        jyz += eyz * le
-    wsum = 0.0
-    for f in range(faces.shape[0]):
-        i1 = faces[f, 0]
-        i2 = faces[f, 1]
-        i3 = faces[f, 2]
-        x1 = rv[i1, 0]
-        y1 = rv[i1, 1]
-        z1 = rv[i1, 2]
-        x2 = rv[i2, 0]
-        y2 = rv[i2, 1]
-        z2 = rv[i2, 2]
-        x3 = rv[i3, 0]
-        y3 = rv[i3, 1]
-        z3 = rv[i3, 2]
-        r1 = rv[i1, 3]
-        r2 = rv[i2, 3]
-        r3 = rv[i3, 3]
-        num = x1 * (y2 * z3 - z2 * y3) + y1 * (z2 * x3 - x2 * z3) + z1 * (x2 * y3 - y2 * x3)
-        r123 = r1 * r2 * r3
-        if abs(num) <= _FACE_TOL * r123:
-            continue  # on the face plane: F_f r_f = 0, w_f -> mean of the one-sided limits (0)
-        dn = (
-            r123
-            + r1 * (x2 * x3 + y2 * y3 + z2 * z3)
-            + r2 * (x3 * x1 + y3 * y1 + z3 * z1)
-            + r3 * (x1 * x2 + y1 * y2 + z1 * z2)
-        )
-        w = 2.0 * math.atan2(num, dn)
-        wsum += w
-        nx = normals[f, 0]
-        ny = normals[f, 1]
-        nz = normals[f, 2]
-        nr = nx * x1 + ny * y1 + nz * z1
-        u -= nr * nr * w
-        wn = w * nr
-        gx -= nx * wn
-        gy -= ny * wn
-        gz -= nz * wn
-        jxx -= nx * nx * w
-        jyy -= ny * ny * w
-        jzz -= nz * nz * w
-        jxy -= nx * ny * w
-        jxz -= nx * nz * w
-        jyz -= ny * nz * w
-    g_out[0] = -grho * gx
-    g_out[1] = -grho * gy
-    g_out[2] = -grho * gz
-    J_out[0, 0] = grho * jxx
-    J_out[1, 1] = grho * jyy
-    J_out[2, 2] = grho * jzz
-    J_out[0, 1] = grho * jxy
-    J_out[1, 0] = grho * jxy
-    J_out[0, 2] = grho * jxz
-    J_out[2, 0] = grho * jxz
-    J_out[1, 2] = grho * jyz
-    J_out[2, 1] = grho * jyz
-    return 0.5 * grho * u, wsum
+    A = np.empty((16, _KB))
+    T = np.empty((11, _KB))
+    s = np.zeros(11)  # g (3), u, J (xx yy zz xy xz yz), w
+    ne = edges.shape[0]
+    for k0 in range(0, ne, _KB):
+        nk = min(_KB, ne - k0)
+        for j in range(nk):
+            i1 = edges[k0 + j, 0]
+            i2 = edges[k0 + j, 1]
+            for c in range(4):
+                A[c, j] = rv[i1, c]
+                A[4 + c, j] = rv[i2, c]
+            for c in range(6):
+                A[8 + c, j] = E[k0 + j, c]
+        for j in range(nk):
+            ax = A[0, j]
+            ay = A[1, j]
+            az = A[2, j]
+            ra = A[3, j]
+            ex = A[4, j] - ax
+            ey = A[5, j] - ay
+            ez = A[6, j] - az
+            rb = A[7, j]
+            el = math.sqrt(ex * ex + ey * ey + ez * ez)
+            # den = ra + rb - el evaluated without cancellation: (ra + t1) + (rb - t2), t = r.u
+            t1 = (ax * ex + ay * ey + az * ez) / el
+            t2 = t1 + el
+            cx = ay * ez - az * ey
+            cy = az * ex - ax * ez
+            cz = ax * ey - ay * ex
+            d2 = (cx * cx + cy * cy + cz * cz) / (el * el)  # squared distance to the edge line
+            qa = ra - t1
+            qb = rb + t2
+            pa = ra + t1 if t1 >= 0.0 else (d2 / qa if qa > 0.0 else 0.0)
+            pb = rb - t2 if t2 <= 0.0 else (d2 / qb if qb > 0.0 else 0.0)
+            den = pa + pb
+            # on the edge segment (den <= tol): E_e r_e L_e -> 0, finite part of J
+            le = vlog((ra + rb + el) / den if den > _EDGE_TOL * el else 1.0)
+            exx = A[8, j]
+            eyy = A[9, j]
+            ezz = A[10, j]
+            exy = A[11, j]
+            exz = A[12, j]
+            eyz = A[13, j]
+            erx = exx * ax + exy * ay + exz * az
+            ery = exy * ax + eyy * ay + eyz * az
+            erz = exz * ax + eyz * ay + ezz * az
+            T[0, j] = erx * le
+            T[1, j] = ery * le
+            T[2, j] = erz * le
+            if not full:
+                continue
+            T[3, j] = (ax * erx + ay * ery + az * erz) * le
+            T[4, j] = exx * le
+            T[5, j] = eyy * le
+            T[6, j] = ezz * le
+            T[7, j] = exy * le
+            T[8, j] = exz * le
+            T[9, j] = eyz * le
+        for j in range(nk):
+            for c in range(10 if full else 3):
+                s[c] += T[c, j]
+    nfc = faces.shape[0]
+    for f0 in range(0, nfc, _KB):
+        nf = min(_KB, nfc - f0)
+        for j in range(nf):
+            for v in range(3):
+                i = faces[f0 + j, v]
+                for c in range(4):
+                    A[4 * v + c, j] = rv[i, c]
+            for c in range(3):
+                A[12 + c, j] = normals[f0 + j, c]
+        for j in range(nf):
+            x1 = A[0, j]
+            y1 = A[1, j]
+            z1 = A[2, j]
+            r1 = A[3, j]
+            x2 = A[4, j]
+            y2 = A[5, j]
+            z2 = A[6, j]
+            r2 = A[7, j]
+            x3 = A[8, j]
+            y3 = A[9, j]
+            z3 = A[10, j]
+            r3 = A[11, j]
+            num = x1 * (y2 * z3 - z2 * y3) + y1 * (z2 * x3 - x2 * z3) + z1 * (x2 * y3 - y2 * x3)
+            r123 = r1 * r2 * r3
+            dn = (
+                r123
+                + r1 * (x2 * x3 + y2 * y3 + z2 * z3)
+                + r2 * (x3 * x1 + y3 * y1 + z3 * z1)
+                + r3 * (x1 * x2 + y1 * y2 + z1 * z2)
+            )
+            # on the face plane: F_f r_f = 0, w_f -> mean of the one-sided limits (0)
+            w = 2.0 * vatan2(num, dn) if abs(num) > _FACE_TOL * r123 else 0.0
+            nx = A[12, j]
+            ny = A[13, j]
+            nz = A[14, j]
+            nr = nx * x1 + ny * y1 + nz * z1
+            wn = w * nr
+            T[0, j] = nx * wn
+            T[1, j] = ny * wn
+            T[2, j] = nz * wn
+            if not full:
+                continue
+            T[3, j] = nr * nr * w
+            T[4, j] = nx * nx * w
+            T[5, j] = ny * ny * w
+            T[6, j] = nz * nz * w
+            T[7, j] = nx * ny * w
+            T[8, j] = nx * nz * w
+            T[9, j] = ny * nz * w
+            T[10, j] = w
+        for j in range(nf):
+            for c in range(11 if full else 3):
+                s[c] -= T[c, j]
+    g_out[0] = -grho * s[0]
+    g_out[1] = -grho * s[1]
+    g_out[2] = -grho * s[2]
+    if full:
+        J_out[0, 0] = grho * s[4]
+        J_out[1, 1] = grho * s[5]
+        J_out[2, 2] = grho * s[6]
+        J_out[0, 1] = grho * s[7]
+        J_out[1, 0] = grho * s[7]
+        J_out[0, 2] = grho * s[8]
+        J_out[2, 0] = grho * s[8]
+        J_out[1, 2] = grho * s[9]
+        J_out[2, 1] = grho * s[9]
+    return 0.5 * grho * s[3], -s[10]
 
 
 @njit(cache=True, fastmath=False, error_model="numpy")
@@ -207,7 +228,7 @@ def point_field(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out):
     """Single-point kernel: fills g_out (3,) km/s^2 and J_out (3,3) 1/s^2 at (x, y, z) km.
 
     Returns the potential U, km^2/s^2."""
-    u, _ = _point(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out)
+    u, _ = _point(verts, faces, edges, E, normals, grho, x, y, z, True, g_out, J_out)
     return u
 
 
@@ -216,89 +237,7 @@ def point_accel(verts, faces, edges, E, normals, grho, x, y, z, g_out, J_out):
     """Acceleration only: fills g_out (3,) km/s^2 at (x, y, z) km with the arithmetic of
     :func:`point_field` (the same g, bit for bit), without the potential and the gravity gradient
     (J_out is left as it is; the argument keeps the point-kernel signature).  Returns 0."""
-    nv = verts.shape[0]
-    rv = np.empty((nv, 4))
-    for i in range(nv):
-        dx = verts[i, 0] - x
-        dy = verts[i, 1] - y
-        dz = verts[i, 2] - z
-        rv[i, 0] = dx
-        rv[i, 1] = dy
-        rv[i, 2] = dz
-        rv[i, 3] = math.sqrt(dx * dx + dy * dy + dz * dz)
-    gx = 0.0
-    gy = 0.0
-    gz = 0.0
-    for k in range(edges.shape[0]):
-        i1 = edges[k, 0]
-        i2 = edges[k, 1]
-        ax = rv[i1, 0]
-        ay = rv[i1, 1]
-        az = rv[i1, 2]
-        ra = rv[i1, 3]
-        ex = rv[i2, 0] - ax
-        ey = rv[i2, 1] - ay
-        ez = rv[i2, 2] - az
-        el = math.sqrt(ex * ex + ey * ey + ez * ez)
-        rb = rv[i2, 3]
-        t1 = (ax * ex + ay * ey + az * ez) / el
-        t2 = t1 + el
-        cx = ay * ez - az * ey
-        cy = az * ex - ax * ez
-        cz = ax * ey - ay * ex
-        d2 = (cx * cx + cy * cy + cz * cz) / (el * el)
-        if t1 >= 0.0:
-            pa = ra + t1
-        else:
-            pa = d2 / (ra - t1) if ra - t1 > 0.0 else 0.0
-        if t2 <= 0.0:
-            pb = rb - t2
-        else:
-            pb = d2 / (rb + t2) if rb + t2 > 0.0 else 0.0
-        den = pa + pb
-        if den <= _EDGE_TOL * el:
-            continue
-        le = math.log((ra + rb + el) / den)
-        gx += (E[k, 0] * ax + E[k, 3] * ay + E[k, 4] * az) * le
-        gy += (E[k, 3] * ax + E[k, 1] * ay + E[k, 5] * az) * le
-        gz += (E[k, 4] * ax + E[k, 5] * ay + E[k, 2] * az) * le
-    for f in range(faces.shape[0]):
-        i1 = faces[f, 0]
-        i2 = faces[f, 1]
-        i3 = faces[f, 2]
-        x1 = rv[i1, 0]
-        y1 = rv[i1, 1]
-        z1 = rv[i1, 2]
-        x2 = rv[i2, 0]
-        y2 = rv[i2, 1]
-        z2 = rv[i2, 2]
-        x3 = rv[i3, 0]
-        y3 = rv[i3, 1]
-        z3 = rv[i3, 2]
-        r1 = rv[i1, 3]
-        r2 = rv[i2, 3]
-        r3 = rv[i3, 3]
-        num = x1 * (y2 * z3 - z2 * y3) + y1 * (z2 * x3 - x2 * z3) + z1 * (x2 * y3 - y2 * x3)
-        r123 = r1 * r2 * r3
-        if abs(num) <= _FACE_TOL * r123:
-            continue
-        dn = (
-            r123
-            + r1 * (x2 * x3 + y2 * y3 + z2 * z3)
-            + r2 * (x3 * x1 + y3 * y1 + z3 * z1)
-            + r3 * (x1 * x2 + y1 * y2 + z1 * z2)
-        )
-        w = 2.0 * math.atan2(num, dn)
-        nx = normals[f, 0]
-        ny = normals[f, 1]
-        nz = normals[f, 2]
-        wn = w * (nx * x1 + ny * y1 + nz * z1)
-        gx -= nx * wn
-        gy -= ny * wn
-        gz -= nz * wn
-    g_out[0] = -grho * gx
-    g_out[1] = -grho * gy
-    g_out[2] = -grho * gz
+    _point(verts, faces, edges, E, normals, grho, x, y, z, False, g_out, J_out)
     return 0.0
 
 
@@ -328,12 +267,13 @@ def batch_coefficients(verts, faces, edges, E, normals):
     return (np.ascontiguousarray(CE), np.ascontiguousarray(CF), np.ascontiguousarray(EG))
 
 
-# Branch-free log and atan2 for the batched kernel: no library call, so that LLVM vectorizes the edge and
-# face loops across the batch's points.  Both are within about one unit in the last place of the correctly
-# rounded value (polynomial error below 0.01 ulp; the rest is the rounding of the argument reduction), so the
-# field differs from one evaluated with the C library's log/atan2 at the rounding level only.  Coefficients:
-# Chebyshev fits (50-digit arithmetic) of (atan(z)/z - 1)/z^2 on z^2 in [0, tan^2(pi/8)] and of
-# (2 atanh(s)/s - 2)/s^2 on s^2 in [0, ((sqrt 2 - 1)/(sqrt 2 + 1))^2].
+# Branch-free log and atan2 for both kernels: no library call, so that LLVM vectorizes the edge and face
+# loops (across the batch's points, across a block of edges or faces at one point).  Both are within about
+# one unit in the last place of the correctly rounded value (polynomial error below 0.01 ulp; the rest is the
+# rounding of the argument reduction), so the field differs from one evaluated with the C library's
+# log/atan2 at the rounding level only.  Coefficients: Chebyshev fits (50-digit arithmetic) of
+# (atan(z)/z - 1)/z^2 on z^2 in [0, tan^2(pi/8)] and of (2 atanh(s)/s - 2)/s^2 on s^2 in
+# [0, ((sqrt 2 - 1)/(sqrt 2 + 1))^2].
 _A0, _A1, _A2, _A3, _A4, _A5, _A6, _A7, _A8, _A9, _A10, _A11 = (
     -0.3333333333333333, 0.19999999999999804, -0.14285714285659828, 0.11111111105155447,
     -0.09090908753500877, 0.07692296375032143, -0.06666424885738255, 0.05878928997834775,
@@ -594,7 +534,7 @@ def _field_batched(verts, faces, edges, EG, CE, CF, grho, P, U, g, J, W):
 @njit(parallel=True, fastmath=False, cache=True, error_model="numpy")
 def field_scalar(verts, faces, edges, E, normals, grho, P, U, g, J, W):
     for i in prange(P.shape[0]):
-        u, w = _point(verts, faces, edges, E, normals, grho, P[i, 0], P[i, 1], P[i, 2], g[i], J[i])
+        u, w = _point(verts, faces, edges, E, normals, grho, P[i, 0], P[i, 1], P[i, 2], True, g[i], J[i])
         U[i] = u
         W[i] = w
 
