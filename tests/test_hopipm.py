@@ -218,6 +218,16 @@ def test_scp_solve_with_hopipm_matches_clarabel(core_shape, config):
     assert not any(r["solver_fallback"] for r in a.log)
 
 
+def _random_kkt(rng, n_var, n_row, density, delta):
+    """A random quasi-definite K = [[delta I, A'], [A, -H]] (A n_row x n_var of the given density, H
+    diagonal in [0.1, 2]): (K, its upper triangle U with sorted indices, the pivot signs)."""
+    A = sp.random(n_row, n_var, density=density, random_state=rng, format="csc")
+    K = sp.bmat([[sp.eye(n_var) * delta, A.T], [A, -sp.diags(rng.uniform(0.1, 2.0, n_row))]]).tocsc()
+    U = sp.triu(K).tocsc()
+    U.sort_indices()
+    return K, U, np.r_[np.ones(n_var), -np.ones(n_row)]
+
+
 def test_static_factorization_equals_the_tree_walking_one():
     """Reference: the up-looking LDL' of Davis (2006, Ch. 4) that walks the elimination tree
     (:func:`ldl_numeric`).  The factorization on the precomputed pattern of L
@@ -225,15 +235,9 @@ def test_static_factorization_equals_the_tree_walking_one():
     the same regularized pivots, and L D L' reproduces the quasi-definite matrix."""
     from hoplib.scp.ipm_ldl import ldl_numeric, ldl_numeric_static, ldl_pattern, ldl_symbolic
 
-    rng = np.random.default_rng(3)
-    n_var, n_row = 40, 25
-    A = sp.random(n_row, n_var, density=0.15, random_state=rng, format="csc")
-    K = sp.bmat([[sp.eye(n_var) * 1e-3, A.T], [A, -sp.diags(rng.uniform(0.1, 2.0, n_row))]]).tocsc()
-    U = sp.triu(K).tocsc()
-    U.sort_indices()
-    N = n_var + n_row
+    K, U, signs = _random_kkt(np.random.default_rng(3), 40, 25, 0.15, 1e-3)
+    N = K.shape[0]
     Kp, Ki = U.indptr.astype(np.int64), U.indices.astype(np.int64)
-    signs = np.r_[np.ones(n_var), -np.ones(n_row)]
     parent, Lp = ldl_symbolic(N, Kp, Ki)
     Li0, Lx0, D0, nr0 = ldl_numeric(N, Kp, Ki, U.data, parent, Lp, signs, 1e-13, 2e-7)
     Li, Rp, Rc, Rq = ldl_pattern(N, Kp, Ki, parent, Lp)
@@ -399,16 +403,11 @@ def test_compiled_iteration_helpers():
     dz[2] = np.nan
     assert not finite_direction(dx, dz, 0.1, 0.2)
     assert not finite_direction(dx, np.zeros(m), np.inf, 0.0)
-    n_var, n_row = 30, 20
-    A = sp.random(n_row, n_var, density=0.2, random_state=rng, format="csc")
-    K = sp.bmat([[sp.eye(n_var) * 1e-2, A.T], [A, -sp.diags(rng.uniform(0.1, 2.0, n_row))]]).tocsc()
-    U = sp.triu(K).tocsc()
-    U.sort_indices()
-    N = n_var + n_row
+    K, U, signs = _random_kkt(rng, 30, 20, 0.2, 1e-2)
+    N = K.shape[0]
     Kp, Ki = U.indptr.astype(np.int64), U.indices.astype(np.int64)
     parent, Lp = ldl_symbolic(N, Kp, Ki)
     Li, Rp, Rc, Rq = ldl_pattern(N, Kp, Ki, parent, Lp)
-    signs = np.r_[np.ones(n_var), -np.ones(n_row)]
     Lx, D, _ = ldl_numeric_static(N, Kp, Ki, U.data, Lp, Li, Rp, Rc, Rq, signs, 1e-13, 2e-7)
     rhs = rng.standard_normal(N)
     np.testing.assert_allclose(ldl_solve(N, Lp, Li, Lx, D, rhs), np.linalg.solve(K.toarray(), rhs), rtol=1e-9,
