@@ -98,7 +98,7 @@ warmstart:                          # paper Sec. III-A
 
 scp:                                # paper Sec. III-B
   n_intervals: 300
-  gravity_source: exact             # grid | exact: exact Werner-Scheeres costs ~30 ms per iteration (of ~150 ms) and avoids grid error; the Monte Carlo always uses the grid
+  gravity_source: exact             # grid | exact: exact Werner-Scheeres costs ~18 ms per iteration (of ~170 ms) and avoids grid error; the Monte Carlo always uses the grid
   d_safe_km: 0.05
   glide_slope_deg: 60.0
   glide_radius_km: 0.8
