@@ -144,14 +144,17 @@ def _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, p
             best_qz = qz
             best_reg = reg
     stack = np.empty(_STACK, np.int64)
+    dstack = np.empty(_STACK)  # the box distance of each pushed node (computed once)
     sp = 0
-    if _aabb_d2(lo, hi, 0, px, py, pz) <= best_d2 * (1.0 + _TIE_REL):
+    d_root = _aabb_d2(lo, hi, 0, px, py, pz)
+    if d_root <= best_d2 * (1.0 + _TIE_REL):
         stack[0] = 0
+        dstack[0] = d_root
         sp = 1
     while sp > 0:
         sp -= 1
         nd = stack[sp]
-        if _aabb_d2(lo, hi, nd, px, py, pz) > best_d2 * (1.0 + _TIE_REL):
+        if dstack[sp] > best_d2 * (1.0 + _TIE_REL):
             continue
         if left[nd] < 0:
             s = start[nd]
@@ -180,9 +183,13 @@ def _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn, p
             if dl <= dr:
                 stack[sp] = r_
                 stack[sp + 1] = l_
+                dstack[sp] = dr
+                dstack[sp + 1] = dl
             else:
                 stack[sp] = l_
                 stack[sp + 1] = r_
+                dstack[sp] = dl
+                dstack[sp + 1] = dr
             sp += 2
     if best_i < 0:
         return best_d2, -1, 1.0, -1
@@ -281,6 +288,36 @@ def _batch_facet(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
                               g_origin, g_h, g_n, g_vals, g_tri, P[n, 0], P[n, 1], P[n, 2])
         idx[n] = fi
         out[n] = sd
+
+
+@njit(cache=True)
+def _batch_signed_path(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
+                       g_origin, g_h, g_n, g_vals, g_tri, P, idx, out):
+    """Nearest facets idx (n,) and exact signed clearance out (n,) km of the points P (n,3) km of a
+    path, in order: each search is :func:`_facet_query`'s (seeded with the grid cell's facet) within
+    the distance of the previous point's closest facet, widened past the tie tolerance (the boxes
+    beyond it hold no facet the search could keep or tie with: the same result, fewer boxes)."""
+    tp = -1
+    for n in range(P.shape[0]):
+        px, py, pz = P[n, 0], P[n, 1], P[n, 2]
+        r2 = np.inf
+        if tp >= 0:
+            qx, qy, qz, _r = _closest_on_triangle(px, py, pz, A, B, C, tp)
+            dx = px - qx
+            dy = py - qy
+            dz = pz - qz
+            r2 = (dx * dx + dy * dy + dz * dz) * (1.0 + 16.0 * _TIE_REL) + 1e-24
+        t0 = -1
+        i, j, k, rc = _grid_cell(g_origin, g_h, g_n, px, py, pz)
+        if i >= 0:
+            t0 = g_tri[i, j, k]
+        d2, fi, sg, tp = _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
+                                    px, py, pz, r2, t0)
+        if fi < 0:  # nothing within the bound (rounding at the bound): the unbounded search
+            d2, fi, sg, tp = _bvh_query(lo, hi, left, right, start, count, A, B, C, orig, fn, vpn, epn,
+                                        px, py, pz, np.inf, t0)
+        idx[n] = fi
+        out[n] = sg * np.sqrt(d2)
 
 
 @njit(cache=True, parallel=True)
@@ -508,6 +545,20 @@ class SurfaceIndex:
         _batch_signed(*self.kernel_args, P, out)
         return out
 
+    def path_clearance(self, points) -> np.ndarray:
+        """(n,) exact signed distance, km, of the points (n, 3) km of a path (consecutive points close
+        together): :meth:`signed_clearance`, each search seeded with the previous point's facet too."""
+        return self.path_facet_index(points)[1]
+
+    def path_facet_index(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`nearest_facet_index` of the points (n, 3) km of a path, each search seeded with the
+        previous point's facet too."""
+        P = self._points(points)
+        idx = np.empty(len(P), np.int64)
+        out = np.empty(len(P))
+        _batch_signed_path(*self.kernel_args, P, idx, out)
+        return idx, out
+
     def bounded_clearance(self, points, cutoff_km: float) -> np.ndarray:
         """(n,) signed distance, km, exact where |phi| < cutoff_km (km); elsewhere a same-sign
         value v with cutoff_km <= |v| <= |phi|."""
@@ -603,17 +654,18 @@ def _batch_closest(V, F, idx, P, out):
         out[i, 2] = qz
 
 
-def closest_points(shape: Shape, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def closest_points(shape: Shape, points, path: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closest surface points and the clearance gradient.
 
     points: (n, 3) km.  Returns (q (n, 3) km closest surface points, signed clearance (n,) km,
     unit gradient of the signed clearance (n, 3): (p - q)/|p - q| outside, (q - p)/|p - q| inside,
     the facet normal where |p - q| < 1e-9 km).  phi(p') ~ phi(p) + grad . (p' - p) = grad . (p' - q)
-    to first order: the clearance half-space of the SCP.
+    to first order: the clearance half-space of the SCP.  ``path``: consecutive points lie close
+    together (the searches seeded along them, :meth:`SurfaceIndex.path_facet_index`).
     """
     index = surface_index(shape)
     P = index._points(points)
-    idx, sd = index.nearest_facet_index(P)
+    idx, sd = index.path_facet_index(P) if path else index.nearest_facet_index(P)
     q = np.empty_like(P)
     _batch_closest(np.ascontiguousarray(shape.vertices, np.float64),
                    np.ascontiguousarray(shape.faces, np.int64), idx, P, q)

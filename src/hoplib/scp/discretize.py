@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from hoplib.scp.foh_kernels import expm_rows, row_norm_max
+
 __all__ = ["expm_batch", "foh_discretize", "foh_interior", "hermite_midpoints", "hermite_points"]
 
 
@@ -112,23 +114,29 @@ def foh_interior(J_hat: np.ndarray, off_hat: np.ndarray, omega_hat: float, h: fl
         raise ValueError(f"forcing must be (a1_hat, a2_hat, higher), got {len(forcing)} entries")
     a1_hat, a2_hat, higher = forcing
     M = _augmented(J_hat, off_hat, omega_hat, a1_hat, a2_hat, higher)
-    extra = []
+    N = len(J_hat)
+    inner = _exp_rows(M, np.full(N, h / (m + 1)), m + 1)  # (N, m+1, 6, n): E1^1 .. E1^(m+1)
     if extra_taus is not None:
         et = np.asarray(extra_taus, float)
         et = et[:, None] if et.ndim == 1 else et
-        extra = [expm_batch(M * (et[:, e] * h)[:, None, None]) for e in range(et.shape[1])]
-    if m == 0:
-        E = expm_batch(M * h)
-        if not extra:
-            empty = np.zeros((len(J_hat), 0, 6, 6))
-            return _blocks(E, h), (empty, empty[..., :3], empty[..., :3], empty[..., 0, :])
-        return _blocks(E, h), _blocks(np.stack(extra, axis=1), h)
-    E1 = expm_batch(M * (h / (m + 1)))
-    powers = [E1]
-    for _ in range(m):
-        powers.append(powers[-1] @ E1)
-    inner = np.stack(powers[:m] + extra, axis=1)  # (N, m [+1], n, n)
-    return _blocks(powers[m], h), _blocks(inner, h)
+        extra = [_exp_rows(M, et[:, e] * h, 1) for e in range(et.shape[1])]
+        inner = np.concatenate([inner[:, :m]] + extra + [inner[:, m:]], axis=1)
+    return _blocks(inner[:, -1], h), _blocks(inner[:, :-1], h)
+
+
+def _exp_rows(M: np.ndarray, s: np.ndarray, powers: int, terms: int = 16) -> np.ndarray:
+    """(N, powers, 6, n): the dynamics rows of exp(M[k] s[k])^p, p = 1..powers, of the generators M
+    (N,n,n) of :func:`_augmented` (scaled units) with factors s (N,) (scaled time), formed by
+    :func:`hoplib.scp.foh_kernels.expm_rows`: the Taylor series of :func:`expm_batch` with the scaling
+    (one for the stack) set by the 6x6 dynamics block alone.  The generator is block upper triangular
+    with that block first and a nilpotent rest (index <= 5), so term t of the coupling columns carries
+    at most 5 factors outside the dynamics block: its series converges at the block's rate, whatever
+    the size of the forcing columns."""
+    nrm = row_norm_max(M, s, 6) if len(M) else 0.0
+    sq = max(0, math.ceil(math.log2(nrm / 0.5))) if nrm > 0.5 else 0
+    out = np.empty((len(M), powers, 6, M.shape[-1]))
+    expm_rows(np.ascontiguousarray(M), np.ascontiguousarray(s, dtype=np.float64), sq, terms, powers, out)
+    return out
 
 
 def hermite_midpoints(r: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:

@@ -114,10 +114,10 @@ def worst_taus(shape: Any, r: np.ndarray, v: np.ndarray, dt_s: float) -> np.ndar
     v (N+1,3) km/s, step dt_s s) is nearest the surface of ``shape``, among 15 equally spaced
     interior samples: the in-interval minimum the adaptive clearance point linearizes at (the
     gradient of min_tau phi(r(tau)) is the gradient at the minimizer)."""
-    from hoplib.models.geometry import signed_clearance
+    from hoplib.models.geometry import surface_index
 
     P = hermite_points(r, v, dt_s, _DENSE)
-    phi = signed_clearance(shape, P.reshape(-1, 3)).reshape(P.shape[:2])
+    phi = surface_index(shape).path_clearance(P.reshape(-1, 3)).reshape(P.shape[:2])
     return _DENSE[np.argmin(phi, axis=1)]
 
 
@@ -130,12 +130,13 @@ def glide_masks(points: np.ndarray, problem: HopProblem, glide_radius_km: float)
 
 def clearance_model(shape: Any, points: np.ndarray, mode: str, d_safe_km: float) -> tuple:
     """Half-space data (grad (n,3), offset q (n,) = grad . anchor + d_safe) at reference points
-    (n,3) km on ``shape``: mode "distance" (closest point and clearance gradient) or "facet"
+    (n,3) km on ``shape`` (in path order where they can be: each search bounded by the previous
+    point's facet): mode "distance" (closest point and clearance gradient) or "facet"
     (nearest facet's normal and centroid, the paper's half-spaces)."""
     if mode == "distance":
         from hoplib.models.geometry import closest_points
 
-        q, _, grad = closest_points(shape, points)
+        q, _, grad = closest_points(shape, points, path=True)
         return grad, np.einsum("ij,ij->i", grad, q) + d_safe_km
     if mode == "facet":
         from hoplib.models.geometry import nearest_facet
