@@ -176,16 +176,7 @@ def _point(verts, faces, edges, E, normals, grho, x, y, z, full, g_out, J_out):
             y3 = A[9, j]
             z3 = A[10, j]
             r3 = A[11, j]
-            num = x1 * (y2 * z3 - z2 * y3) + y1 * (z2 * x3 - x2 * z3) + z1 * (x2 * y3 - y2 * x3)
-            r123 = r1 * r2 * r3
-            dn = (
-                r123
-                + r1 * (x2 * x3 + y2 * y3 + z2 * z3)
-                + r2 * (x3 * x1 + y3 * y1 + z3 * z1)
-                + r3 * (x1 * x2 + y1 * y2 + z1 * z2)
-            )
-            # on the face plane: F_f r_f = 0, w_f -> mean of the one-sided limits (0)
-            w = 2.0 * vatan2(num, dn) if abs(num) > _FACE_TOL * r123 else 0.0
+            w = _solid_angle(x1, y1, z1, r1, x2, y2, z2, r2, x3, y3, z3, r3)
             nx = A[12, j]
             ny = A[13, j]
             nz = A[14, j]
@@ -356,6 +347,23 @@ def vatan2(y, x):
     return -r if y < 0.0 else r
 
 
+@njit(inline="always", fastmath=False, error_model="numpy")
+def _solid_angle(x1, y1, z1, r1, x2, y2, z2, r2, x3, y3, z3, r3):
+    """Signed solid angle (sr) of a face seen from the point, from the face's vertex vectors (km) relative
+    to the point and their lengths (Van Oosterom & Strackee's formula, 2 atan2(r1.(r2 x r3), ...)); 0 on
+    the face's plane (F_f r_f = 0 there, w_f -> the mean of the one-sided limits).  Inlined into both
+    kernels, so that their loops stay vectorizable."""
+    num = x1 * (y2 * z3 - z2 * y3) + y1 * (z2 * x3 - x2 * z3) + z1 * (x2 * y3 - y2 * x3)
+    r123 = r1 * r2 * r3
+    dn = (
+        r123
+        + r1 * (x2 * x3 + y2 * y3 + z2 * z3)
+        + r2 * (x3 * x1 + y3 * y1 + z3 * z1)
+        + r3 * (x1 * x2 + y1 * y2 + z1 * z2)
+    )
+    return 2.0 * vatan2(num, dn) if abs(num) > _FACE_TOL * r123 else 0.0
+
+
 _B = 16  # points per vectorised batch
 
 
@@ -465,15 +473,7 @@ def _batch(verts, faces, edges, EG, CE, CF, grho, P, i0, i1, U, g, J, W):
             r1 = rn[i1_, b]
             r2 = rn[i2_, b]
             r3 = rn[i3_, b]
-            num = x1 * (y2 * z3 - z2 * y3) + y1 * (z2 * x3 - x2 * z3) + z1 * (x2 * y3 - y2 * x3)
-            r123 = r1 * r2 * r3
-            dn = (
-                r123
-                + r1 * (x2 * x3 + y2 * y3 + z2 * z3)
-                + r2 * (x3 * x1 + y3 * y1 + z3 * z1)
-                + r3 * (x1 * x2 + y1 * y2 + z1 * z2)
-            )
-            w = 2.0 * vatan2(num, dn) if abs(num) > _FACE_TOL * r123 else 0.0
+            w = _solid_angle(x1, y1, z1, r1, x2, y2, z2, r2, x3, y3, z3, r3)
             ws[b] += w
             sf[0, b] += c0 * w
             sf[1, b] += c1 * w
